@@ -1,0 +1,1 @@
+//! The `Algorithm` trait and the registry of predictors (CTSDG, ERM, baselines).

@@ -1,0 +1,6 @@
+//! `evaluate` subcommand (being written).
+#[derive(clap::Args)]
+pub struct Args {}
+pub fn run(_a: Args) -> anyhow::Result<()> {
+    anyhow::bail!("evaluate: not built yet")
+}

@@ -1,0 +1,51 @@
+//! Command-line wiring: one file per subcommand, each with its own `Args` and `run()`.
+//! Library modules never reach back into this one.
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod evaluate;
+mod nets;
+mod train;
+
+#[derive(Parser)]
+#[command(name = "ctsdg-sim", version, about = "Closed-loop SUMO evaluator for domain generalisation of vehicle intention prediction")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Build or inspect SUMO networks for the domains of a scenario file.
+    #[command(subcommand)]
+    Nets(nets::NetsCmd),
+    /// Train a predictor on source domains of a dataset.
+    Train(train::Args),
+    /// Evaluate a trained model on target domains of a dataset.
+    Evaluate(evaluate::Args),
+}
+
+pub fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_env("CTSDG_LOG"))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let r = match cli.cmd {
+        Cmd::Nets(c) => nets::run(c),
+        Cmd::Train(a) => train::run(a),
+        Cmd::Evaluate(a) => evaluate::run(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if let Some(io) = e.downcast_ref::<std::io::Error>() {
+                if io.kind() == std::io::ErrorKind::BrokenPipe {
+                    return ExitCode::SUCCESS;
+                }
+            }
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,232 @@
+//! Dataset files: one directory per domain holding `interactions.csv` (one row per
+//! sample) and `windows.csv` (one row per sample and step), plus the `domain.json`
+//! written by extraction. A *dataset directory* (what `train --data` takes) is a folder
+//! of such domain directories, e.g. `results/datasets/paper-quick/FT-1/`.
+//!
+//! Labels: class 1 = `pass` (vehicle A crosses the conflict point first), class 0 =
+//! `yield` (B crosses first). Frenét coordinates are defined in `extract::frenet`.
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Steps per window (1 s at 10 Hz).
+pub const WINDOW_STEPS: usize = 10;
+/// Features per step fed to predictors: s_A, d_A, s_B, d_B.
+pub const N_FEATURES: usize = 4;
+
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {source}")]
+    Csv { path: PathBuf, source: csv::Error },
+    #[error("{path}: sample {sample}: {msg}")]
+    Bad { path: PathBuf, sample: String, msg: String },
+    #[error("dataset {dir}: no domain '{domain}' (available: {available})")]
+    MissingDomain { dir: PathBuf, domain: String, available: String },
+}
+
+/// Interaction outcome for vehicle A.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Label {
+    /// B crosses the conflict point first (class 0).
+    Yield,
+    /// A crosses the conflict point first (class 1).
+    Pass,
+}
+
+impl Label {
+    pub fn class(self) -> usize {
+        match self {
+            Label::Yield => 0,
+            Label::Pass => 1,
+        }
+    }
+    pub fn from_class(c: usize) -> Label {
+        if c == 1 { Label::Pass } else { Label::Yield }
+    }
+}
+
+/// One step of a window: both vehicles in their own path's Frenét frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WindowStep {
+    /// Simulation time, seconds.
+    pub t_s: f64,
+    pub s_a_m: f64,
+    pub d_a_m: f64,
+    pub s_b_m: f64,
+    pub d_b_m: f64,
+    pub v_a_mps: f64,
+    pub v_b_mps: f64,
+}
+
+/// One labelled interaction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    pub sample_id: String,
+    pub domain: String,
+    pub veh_a: String,
+    pub veh_b: String,
+    pub conflict_x_m: f64,
+    pub conflict_y_m: f64,
+    /// Time of the window's last step, seconds.
+    pub window_end_s: f64,
+    /// Time-to-arrival of the first vehicle at the conflict point at the window's end
+    /// (the moment the window was cut), seconds.
+    pub window_end_tta_s: f64,
+    /// Time at which A (B) reached the conflict point, seconds.
+    pub t_cross_a_s: f64,
+    pub t_cross_b_s: f64,
+    pub label: Label,
+    /// `WINDOW_STEPS` steps, oldest first.
+    pub window: Vec<WindowStep>,
+}
+
+impl Sample {
+    /// The predictor input: `[WINDOW_STEPS][N_FEATURES]` = (s_A, d_A, s_B, d_B) per step.
+    pub fn features(&self) -> [[f32; N_FEATURES]; WINDOW_STEPS] {
+        let mut x = [[0f32; N_FEATURES]; WINDOW_STEPS];
+        for (row, w) in x.iter_mut().zip(&self.window) {
+            *row = [w.s_a_m as f32, w.d_a_m as f32, w.s_b_m as f32, w.d_b_m as f32];
+        }
+        x
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+struct InteractionRow {
+    sample_id: String,
+    domain: String,
+    veh_a: String,
+    veh_b: String,
+    conflict_x_m: f64,
+    conflict_y_m: f64,
+    window_end_s: f64,
+    window_end_tta_s: f64,
+    t_cross_a_s: f64,
+    t_cross_b_s: f64,
+    label: Label,
+}
+
+#[derive(Serialize, Deserialize)]
+struct WindowRow {
+    sample_id: String,
+    step: usize,
+    #[serde(flatten)]
+    s: WindowStep,
+}
+
+pub const INTERACTIONS_CSV: &str = "interactions.csv";
+pub const WINDOWS_CSV: &str = "windows.csv";
+
+fn csv_bytes<T: Serialize>(rows: impl Iterator<Item = T>) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.into_inner().map_err(|e| csv::Error::from(e.into_error()))
+}
+
+/// Writes `interactions.csv` and `windows.csv` into `dir` (atomically, each).
+pub fn write_domain(dir: &Path, samples: &[Sample]) -> Result<(), DatasetError> {
+    let ip = dir.join(INTERACTIONS_CSV);
+    let wp = dir.join(WINDOWS_CSV);
+    let inter = csv_bytes(samples.iter().map(|s| InteractionRow {
+        sample_id: s.sample_id.clone(),
+        domain: s.domain.clone(),
+        veh_a: s.veh_a.clone(),
+        veh_b: s.veh_b.clone(),
+        conflict_x_m: s.conflict_x_m,
+        conflict_y_m: s.conflict_y_m,
+        window_end_s: s.window_end_s,
+        window_end_tta_s: s.window_end_tta_s,
+        t_cross_a_s: s.t_cross_a_s,
+        t_cross_b_s: s.t_cross_b_s,
+        label: s.label,
+    }))
+    .map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
+    let win = csv_bytes(samples.iter().flat_map(|s| {
+        s.window.iter().enumerate().map(|(i, w)| WindowRow { sample_id: s.sample_id.clone(), step: i, s: *w })
+    }))
+    .map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
+    crate::util::write_atomic(&wp, &win).map_err(|source| DatasetError::Io { path: wp, source })?;
+    crate::util::write_atomic(&ip, &inter).map_err(|source| DatasetError::Io { path: ip, source })?;
+    Ok(())
+}
+
+/// Reads one domain directory.
+pub fn read_domain(dir: &Path) -> Result<Vec<Sample>, DatasetError> {
+    let ip = dir.join(INTERACTIONS_CSV);
+    let wp = dir.join(WINDOWS_CSV);
+    let mut rd = csv::Reader::from_path(&ip).map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
+    let mut samples = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    for r in rd.deserialize::<InteractionRow>() {
+        let r = r.map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
+        index.insert(r.sample_id.clone(), samples.len());
+        samples.push(Sample {
+            sample_id: r.sample_id,
+            domain: r.domain,
+            veh_a: r.veh_a,
+            veh_b: r.veh_b,
+            conflict_x_m: r.conflict_x_m,
+            conflict_y_m: r.conflict_y_m,
+            window_end_s: r.window_end_s,
+            window_end_tta_s: r.window_end_tta_s,
+            t_cross_a_s: r.t_cross_a_s,
+            t_cross_b_s: r.t_cross_b_s,
+            label: r.label,
+            window: Vec::with_capacity(WINDOW_STEPS),
+        });
+    }
+    let mut rd = csv::Reader::from_path(&wp).map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
+    for r in rd.deserialize::<WindowRow>() {
+        let r = r.map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
+        let Some(&i) = index.get(&r.sample_id) else {
+            return Err(DatasetError::Bad { path: wp, sample: r.sample_id, msg: "not in interactions.csv".into() });
+        };
+        if r.step != samples[i].window.len() {
+            return Err(DatasetError::Bad { path: wp, sample: r.sample_id, msg: format!("step {} out of order", r.step) });
+        }
+        samples[i].window.push(r.s);
+    }
+    for s in &samples {
+        if s.window.len() != WINDOW_STEPS {
+            return Err(DatasetError::Bad {
+                path: wp,
+                sample: s.sample_id.clone(),
+                msg: format!("has {} steps, expected {WINDOW_STEPS}", s.window.len()),
+            });
+        }
+    }
+    Ok(samples)
+}
+
+/// Domains (sub-directories with an `interactions.csv`) of a dataset directory, sorted.
+pub fn list_domains(dir: &Path) -> Result<Vec<String>, DatasetError> {
+    let rd = std::fs::read_dir(dir).map_err(|source| DatasetError::Io { path: dir.to_path_buf(), source })?;
+    let mut out: Vec<String> = rd
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join(INTERACTIONS_CSV).is_file())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// Reads the named domains of a dataset directory, in the order given.
+pub fn read_domains(dir: &Path, domains: &[String]) -> Result<Vec<Sample>, DatasetError> {
+    let available = list_domains(dir)?;
+    let mut out = Vec::new();
+    for d in domains {
+        if !available.contains(d) {
+            return Err(DatasetError::MissingDomain {
+                dir: dir.to_path_buf(),
+                domain: d.clone(),
+                available: available.join(", "),
+            });
+        }
+        out.extend(read_domain(&dir.join(d))?);
+    }
+    Ok(out)
+}

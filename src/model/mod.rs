@@ -1,0 +1,1 @@
+//! Neural predictors on candle (CPU): the VRNN front end, CTSDG and ERM.

@@ -1,0 +1,362 @@
+//! Scenario files: a TOML suite of driving domains, parsed with serde and validated
+//! into typed [`Domain`]s (SI units inside). Bad input is one [`ScenarioError`] naming
+//! the file, the domain and the field.
+//!
+//! Layout of a file (see `scenarios/paper.toml` and the README for every field):
+//! `[suite]` (name, seed), `[[domain]]` tables, and `[[sweep]]` tables that expand a
+//! `base` domain over a list or range of values of one field.
+mod drivers;
+mod sweep;
+
+pub use drivers::{DriverParam, DriverPopulation, Dist, DRIVER_PARAMS};
+
+use crate::topology::TopologySpec;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One clear error: file, domain (if any), field, message.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {}{field}: {msg}", domain.as_ref().map(|d| format!("domain {d}: ")).unwrap_or_default())]
+pub struct ScenarioError {
+    pub file: PathBuf,
+    pub domain: Option<String>,
+    pub field: String,
+    pub msg: String,
+}
+
+/// A field-level problem found during validation, before the file and domain are attached.
+#[derive(Debug)]
+pub struct FieldError {
+    pub field: String,
+    pub msg: String,
+}
+
+impl FieldError {
+    pub fn new(field: impl Into<String>, msg: impl Into<String>) -> Self {
+        FieldError { field: field.into(), msg: msg.into() }
+    }
+}
+
+/// Checks `lo <= v <= hi` (and finiteness), naming the field.
+pub fn check_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
+    if !v.is_finite() || v < lo || v > hi {
+        return Err(FieldError::new(field, format!("must be in [{lo}, {hi}], got {v}")));
+    }
+    Ok(())
+}
+
+/// Speed with an explicit unit, written `"25 mph"`, `"40 km/h"` or `"11 m/s"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Speed {
+    pub value: f64,
+    pub unit: SpeedUnit,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SpeedUnit {
+    Mph,
+    Kmh,
+    Mps,
+}
+
+impl Speed {
+    pub fn mps(&self) -> f64 {
+        match self.unit {
+            SpeedUnit::Mph => self.value * 0.44704,
+            SpeedUnit::Kmh => self.value / 3.6,
+            SpeedUnit::Mps => self.value,
+        }
+    }
+}
+
+impl TryFrom<String> for Speed {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        let t = s.trim();
+        let (num, unit) = t.split_once(char::is_whitespace).ok_or_else(|| {
+            format!("speed '{s}' needs a unit: write e.g. \"25 mph\", \"40 km/h\" or \"11 m/s\"")
+        })?;
+        let value: f64 = num.trim().parse().map_err(|_| format!("speed '{s}': '{num}' is not a number"))?;
+        let unit = match unit.trim() {
+            "mph" => SpeedUnit::Mph,
+            "km/h" | "kmh" | "kph" => SpeedUnit::Kmh,
+            "m/s" | "mps" => SpeedUnit::Mps,
+            u => return Err(format!("speed '{s}': unknown unit '{u}' (use mph, km/h or m/s)")),
+        };
+        Ok(Speed { value, unit })
+    }
+}
+
+impl From<Speed> for String {
+    fn from(s: Speed) -> String {
+        let u = match s.unit {
+            SpeedUnit::Mph => "mph",
+            SpeedUnit::Kmh => "km/h",
+            SpeedUnit::Mps => "m/s",
+        };
+        format!("{} {u}", s.value)
+    }
+}
+
+/// Right-of-way rule at the conflict junction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rule {
+    /// Yield sign on the minor approach (SUMO node `priority`, minor link state `m`).
+    Yield,
+    /// Stop sign on the minor approach (`priority_stop`, link state `s`).
+    Stop,
+    /// All-way stop (`allway_stop`, link state `w`): first come, first served.
+    AllwayStop,
+    /// Zipper merge (`zipper`, link state `Z`): alternate merging.
+    Zipper,
+    /// Priority to the right, no signs (`right_before_left`, link state `=`).
+    Priority,
+}
+
+impl Rule {
+    /// SUMO node type implementing the rule.
+    pub fn sumo_node_type(self) -> &'static str {
+        match self {
+            Rule::Yield => "priority",
+            Rule::Stop => "priority_stop",
+            Rule::AllwayStop => "allway_stop",
+            Rule::Zipper => "zipper",
+            Rule::Priority => "right_before_left",
+        }
+    }
+    /// Link state expected on the lower-priority (A) approach's link.
+    pub fn minor_link_state(self) -> char {
+        match self {
+            Rule::Yield => 'm',
+            Rule::Stop => 's',
+            Rule::AllwayStop => 'w',
+            Rule::Zipper => 'Z',
+            Rule::Priority => '=',
+        }
+    }
+    /// Whether both approaches have equal priority (A is then fixed by geometry).
+    pub fn equal_priority(self) -> bool {
+        matches!(self, Rule::AllwayStop | Rule::Zipper | Rule::Priority)
+    }
+}
+
+/// The two interacting reference paths.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathsSpec {
+    /// Angle between the two paths where they meet, degrees (see `topology`).
+    pub intersect_angle_deg: f64,
+    /// Length of each path's approach up to the conflict point, metres.
+    pub length_m: f64,
+}
+
+/// Traffic demand.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Demand {
+    /// Mean arrivals per hour on each approach (Poisson).
+    pub veh_per_hour: f64,
+    /// Share of each approach's vehicles per turn, in the topology's turn order
+    /// (roundabout: 1st, 2nd, ... exit; crossing: right, straight, left). Sums to 1.
+    #[serde(default)]
+    pub turn_shares: Option<Vec<f64>>,
+}
+
+/// A domain as written in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    pub name: String,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub topology: TopologySpec,
+    pub paths: PathsSpec,
+    pub speed_limit: Speed,
+    pub rule: Rule,
+    pub drivers: DriverPopulation,
+    pub demand: Demand,
+    /// Simulated duration of the network's sumocfg, seconds.
+    pub duration_s: f64,
+    /// Seed of this domain (default: derived from the suite seed and the name).
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Balanced samples wanted per class when simulating (default: the suite's).
+    #[serde(default)]
+    pub samples_per_class: Option<usize>,
+}
+
+/// A validated domain (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Domain {
+    pub name: String,
+    pub description: Option<String>,
+    pub topology: TopologySpec,
+    pub intersect_angle_deg: f64,
+    pub path_length_m: f64,
+    pub speed_limit: Speed,
+    pub speed_limit_mps: f64,
+    pub rule: Rule,
+    pub drivers: DriverPopulation,
+    pub demand: Demand,
+    pub duration_s: f64,
+    pub seed: u64,
+    pub samples_per_class: usize,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SuiteHeader {
+    name: String,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default = "default_samples_per_class")]
+    samples_per_class: usize,
+    #[serde(default)]
+    description: Option<String>,
+}
+
+fn default_samples_per_class() -> usize {
+    250
+}
+
+/// A parsed and validated scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Suite {
+    pub name: String,
+    pub seed: u64,
+    pub description: Option<String>,
+    pub file: PathBuf,
+    pub domains: Vec<Domain>,
+}
+
+impl Suite {
+    pub fn domain(&self, name: &str) -> Option<&Domain> {
+        self.domains.iter().find(|d| d.name == name)
+    }
+}
+
+const TOP_KEYS: &[&str] = &["suite", "domain", "sweep", "benchmark", "extraction"];
+
+/// Reads and validates a scenario file.
+pub fn load(path: &Path) -> Result<Suite, ScenarioError> {
+    let err = |domain: Option<&str>, field: &str, msg: String| ScenarioError {
+        file: path.to_path_buf(),
+        domain: domain.map(str::to_string),
+        field: field.to_string(),
+        msg,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err(None, "file", e.to_string()))?;
+    parse(&text, path)
+}
+
+/// Parses scenario text (`file` is used in error messages only).
+pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
+    let err = |domain: Option<&str>, field: &str, msg: String| ScenarioError {
+        file: file.to_path_buf(),
+        domain: domain.map(str::to_string),
+        field: field.to_string(),
+        msg,
+    };
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| err(None, "toml", e.message().to_string()))?;
+    for k in table.keys() {
+        if !TOP_KEYS.contains(&k.as_str()) {
+            return Err(err(None, k, format!("unknown top-level key (expected one of: {})", TOP_KEYS.join(", "))));
+        }
+    }
+    let header_v = table.get("suite").cloned().ok_or_else(|| err(None, "suite", "missing [suite] table".into()))?;
+    let header: SuiteHeader = de_value(header_v).map_err(|(f, m)| err(None, &format!("suite.{f}"), m))?;
+
+    // Raw domain tables: explicit [[domain]]s, then expanded [[sweep]]s.
+    let mut raws: Vec<(String, toml::Value)> = Vec::new();
+    if let Some(v) = table.get("domain") {
+        let arr = v.as_array().ok_or_else(|| err(None, "domain", "must be an array of tables ([[domain]])".into()))?;
+        for (i, d) in arr.iter().enumerate() {
+            let name = d
+                .get("name")
+                .and_then(|n| n.as_str())
+                .map(str::to_string)
+                .ok_or_else(|| err(Some(&format!("#{}", i + 1)), "name", "missing field `name`".into()))?;
+            raws.push((name, d.clone()));
+        }
+    }
+    if let Some(v) = table.get("sweep") {
+        let arr = v.as_array().ok_or_else(|| err(None, "sweep", "must be an array of tables ([[sweep]])".into()))?;
+        for (i, s) in arr.iter().enumerate() {
+            let expanded = sweep::expand(s).map_err(|(f, m)| err(Some(&format!("sweep #{}", i + 1)), &f, m))?;
+            raws.extend(expanded);
+        }
+    }
+    if raws.is_empty() {
+        return Err(err(None, "domain", "the suite has no domains".into()));
+    }
+    let mut domains: Vec<Domain> = Vec::new();
+    for (name, raw) in raws {
+        if domains.iter().any(|d| d.name == name) {
+            return Err(err(Some(&name), "name", "duplicate domain name".into()));
+        }
+        let spec: DomainSpec = de_value(raw).map_err(|(f, m)| err(Some(&name), &f, m))?;
+        let d = validate(spec, &header).map_err(|e| err(Some(&name), &e.field, e.msg))?;
+        domains.push(d);
+    }
+    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains })
+}
+
+/// Deserialises a TOML value, reporting the failing field's dotted path.
+fn de_value<T: serde::de::DeserializeOwned>(v: toml::Value) -> Result<T, (String, String)> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        let inner = inner.lines().next().unwrap_or("").to_string();
+        // For a missing or unknown field serde names it in the message; keep the path of the parent.
+        (if path == "." { "(table)".to_string() } else { path }, inner)
+    })
+}
+
+fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
+    if s.name.is_empty() || s.name.contains(['/', '\\']) || s.name.starts_with('.') {
+        return Err(FieldError::new("name", format!("'{}' is not usable as a directory name", s.name)));
+    }
+    check_range("paths.length_m", s.paths.length_m, 20.0, 2000.0)?;
+    check_range("speed_limit", s.speed_limit.mps(), 2.0, 40.0).map_err(|e| FieldError {
+        msg: format!("{} (as m/s; written {})", e.msg, String::from(s.speed_limit)),
+        ..e
+    })?;
+    check_range("duration_s", s.duration_s, 10.0, 86_400.0)?;
+    check_range("demand.veh_per_hour", s.demand.veh_per_hour, 1.0, 3600.0)?;
+    s.drivers.validate()?;
+    let turns = s.topology.n_turns();
+    if let Some(sh) = &s.demand.turn_shares {
+        if sh.len() != turns {
+            return Err(FieldError::new(
+                "demand.turn_shares",
+                format!("needs {turns} shares for this topology ({}), got {}", s.topology.turn_names().join(", "), sh.len()),
+            ));
+        }
+        for (i, &x) in sh.iter().enumerate() {
+            check_range(&format!("demand.turn_shares[{i}]"), x, 0.0, 1.0)?;
+        }
+        let sum: f64 = sh.iter().sum();
+        if (sum - 1.0).abs() > 1e-6 {
+            return Err(FieldError::new("demand.turn_shares", format!("must sum to 1, got {sum}")));
+        }
+    }
+    s.topology.validate(s.paths.intersect_angle_deg, s.paths.length_m, s.rule)?;
+    let seed = s.seed.unwrap_or_else(|| crate::util::derive_seed(suite.seed, &s.name));
+    Ok(Domain {
+        speed_limit_mps: s.speed_limit.mps(),
+        name: s.name,
+        description: s.description,
+        topology: s.topology,
+        intersect_angle_deg: s.paths.intersect_angle_deg,
+        path_length_m: s.paths.length_m,
+        speed_limit: s.speed_limit,
+        rule: s.rule,
+        drivers: s.drivers,
+        demand: s.demand,
+        duration_s: s.duration_s,
+        seed,
+        samples_per_class: s.samples_per_class.unwrap_or(suite.samples_per_class),
+    })
+}

@@ -1,0 +1,32 @@
+//! Small shared helpers: atomic file writes and stable seeds derived from names.
+use sha2::{Digest, Sha256};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a
+/// rename, so a killed run never leaves a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// A 64-bit seed derived from a parent seed and a name (SHA-256), so adding a domain
+/// or a job never changes the seeds of the others.
+pub fn derive_seed(parent: u64, name: &str) -> u64 {
+    let mut h = Sha256::new();
+    h.update(parent.to_le_bytes());
+    h.update(name.as_bytes());
+    let d = h.finalize();
+    u64::from_le_bytes(d[..8].try_into().unwrap())
+}
+
+/// Hex SHA-256 of a byte string (job keys, content checks).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let d = Sha256::digest(bytes);
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
