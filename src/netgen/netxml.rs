@@ -41,6 +41,8 @@ pub struct EdgeInfo {
     pub to: Option<String>,
     pub internal: bool,
     pub lanes: Vec<String>,
+    /// The edge's own geometry (`shape`, uncut, ending at its junctions), if not straight.
+    pub shape: Option<Vec<Vec2>>,
 }
 
 /// The parts of a SUMO network this tool reads.
@@ -66,7 +68,8 @@ pub struct RefPath {
     pub polyline: Vec<[f64; 2]>,
     /// Arc length of the conflict point along this path, metres.
     pub conflict_s_m: f64,
-    /// Heading where the path enters the conflict junction, degrees CCW from east.
+    /// Heading of the path's incoming edge where it reaches the conflict junction
+    /// (last segment of the edge geometry), degrees counter-clockwise from east.
     pub entry_heading_deg: f64,
     /// Link state (SUMO) of the path's link through the conflict junction.
     pub link_state: String,
@@ -120,6 +123,7 @@ impl Net {
                         to: n.attribute("to").map(str::to_string),
                         internal: n.attribute("function") == Some("internal"),
                         lanes: vec![],
+                        shape: n.attribute("shape").map(parse_shape),
                     };
                     for l in n.children().filter(|c| c.has_tag_name("lane")) {
                         let lid = l.attribute("id").unwrap_or_default().to_string();
@@ -241,9 +245,22 @@ impl Net {
         };
         let (_, lane_a, state_a) = entry(edges_a, &la, &sa)?;
         let (_, lane_b, state_b) = entry(edges_b, &lb, &sb)?;
-        let heading = |lane: &str| {
-            let s = &self.lanes[lane].shape;
-            let d = s[s.len() - 1] - s[s.len() - 2];
+        // Heading of an edge where it reaches its junction: the last segment of its
+        // geometry (uncut, unlike lane shapes, which netconvert trims at junctions).
+        let heading = |lane: &str| -> f64 {
+            let e = &self.edges[&self.lanes[lane].edge];
+            let end = e.to.as_ref().and_then(|j| self.junctions.get(j)).map(|j| j.1);
+            let d = match (&e.shape, end) {
+                (Some(s), _) if s.len() >= 2 => s[s.len() - 1] - s[s.len() - 2],
+                (_, Some(end)) => {
+                    let start = e.from.as_ref().and_then(|j| self.junctions.get(j)).map(|j| j.1).unwrap_or(end);
+                    end - start
+                }
+                _ => {
+                    let s = &self.lanes[lane].shape;
+                    s[s.len() - 1] - s[s.len() - 2]
+                }
+            };
             d.y.atan2(d.x).to_degrees()
         };
         let (ha, hb) = (heading(&lane_a), heading(&lane_b));

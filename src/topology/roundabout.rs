@@ -101,8 +101,17 @@ impl Topology for RoundaboutSpec {
             let p = r * dir_deg(a);
             nodes.push(node(ring_node(i), p, kind));
             let outward = dir_deg(a);
-            // Exit: radial, outward.
-            nodes.push(node(format!("x{i}"), p + self.approach_length_m * outward, "priority"));
+            // Exit: radial, outward; on a skewed conflict leg it turns away from the
+            // entry (at least 60 degrees between the two roads) so that they never cross.
+            let exit_dir = if i == c && (d.intersect_angle_deg - 90.0).abs() > 1e-9 {
+                let sep = (d.intersect_angle_deg - 90.0).abs();
+                let turn = (60.0 - sep).max(0.0);
+                let sign = if d.intersect_angle_deg < 90.0 { 1.0 } else { -1.0 };
+                dir_deg(a + sign * turn)
+            } else {
+                outward
+            };
+            nodes.push(node(format!("x{i}"), p + self.approach_length_m * exit_dir, "priority"));
             edges.push(PlainEdge { id: format!("out{i}"), from: ring_node(i), to: format!("x{i}"), lanes: self.lanes, speed_mps: v, priority: 1, shape: None });
             // Entry: radial except on the conflict leg.
             let tangent = dir_deg(a + 90.0);
