@@ -1,0 +1,49 @@
+//! Shared helpers for the integration tests: the project's SUMO environment and paths.
+#![allow(dead_code)]
+use ctsdg_sim::pyenv::SumoEnv;
+use std::path::{Path, PathBuf};
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn scenario(name: &str) -> PathBuf {
+    root().join("scenarios").join(name)
+}
+
+pub fn env() -> SumoEnv {
+    SumoEnv::discover().expect("the project's .venv (run `make venv`)")
+}
+
+pub fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_ctsdg-sim"))
+}
+
+/// Builds every domain of a scenario file under `out`; returns the domain directories.
+pub fn build_suite(file: &Path, out: &Path) -> (ctsdg_sim::scenario::Suite, Vec<PathBuf>) {
+    let suite = ctsdg_sim::scenario::load(file).unwrap();
+    let env = env();
+    let dirs = suite
+        .domains
+        .iter()
+        .map(|d| ctsdg_sim::netgen::build_domain(&env, out, &suite.name, d).unwrap())
+        .collect();
+    (suite, dirs)
+}
+
+/// All files under `dir`, relative path -> bytes.
+pub fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    fn walk(base: &Path, d: &Path, out: &mut std::collections::BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                out.insert(p.strip_prefix(base).unwrap().display().to_string(), std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    walk(dir, dir, &mut out);
+    out
+}
