@@ -1,1 +1,257 @@
-//! The `Algorithm` trait and the registry of predictors (CTSDG, ERM, baselines).
+//! The `Algorithm` trait every predictor implements, and the registry of predictors
+//! keyed by name (DomainBed's shape: construct from the input spec, the number of
+//! source domains and typed hyperparameters; `update` on a batch that carries domain
+//! labels and returns named losses; `predict`; weights out and in).
+//!
+//! Adding an algorithm is one file with a struct, its hyperparameter struct
+//! (`Default` from the original paper, `validate`), and one line in [`ALGORITHMS`];
+//! the shared training loop (`model::train`), the CLI, the model directory and the
+//! registry tests pick it up. Algorithms never implement epochs, batching, early
+//! stopping or progress reporting themselves.
+//!
+//! | name | what | file |
+//! | --- | --- | --- |
+//! | `ctsdg` | CTSDG of the paper (VRNN + contrastive match learning + L_r) | `ctsdg.rs` |
+//! | `ctsdg-no-lv` | ablation: without `L_v` | `ctsdg.rs` |
+//! | `ctsdg-no-con` | ablation: without `l_con` (Omega stays a random match) | `ctsdg.rs` |
+//! | `ctsdg-l1` | ablation: `L_beta` = l1 | `ctsdg.rs` |
+//! | `ctsdg-l2` | ablation: `L_beta` = l2 | `ctsdg.rs` |
+//! | `erm` | empirical risk minimisation, same recurrent front end, cross-entropy only | `erm.rs` |
+
+pub mod ctsdg;
+pub mod erm;
+
+use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::model::data::Split;
+use crate::model::ModelError;
+use candle_core::Tensor;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// Errors of algorithm construction and training.
+#[derive(Debug, thiserror::Error)]
+pub enum AlgorithmError {
+    #[error("unknown method '{name}' (available: {available})")]
+    UnknownMethod { name: String, available: String },
+    #[error("{algorithm}: hyperparameter {field} must be {range}, got {value}")]
+    OutOfRange { algorithm: &'static str, field: &'static str, range: &'static str, value: String },
+    #[error("{algorithm}: bad hyperparameters: {msg}")]
+    BadHparams { algorithm: &'static str, msg: String },
+    #[error("{algorithm}: {msg}")]
+    Unsupported { algorithm: &'static str, msg: String },
+    #[error("tensor operation failed: {0}")]
+    Candle(#[from] candle_core::Error),
+    #[error("{0}")]
+    Model(Box<ModelError>),
+}
+
+impl From<ModelError> for AlgorithmError {
+    fn from(e: ModelError) -> Self {
+        AlgorithmError::Model(Box::new(e))
+    }
+}
+
+/// Shape of the inputs and outputs every algorithm is built for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct InputSpec {
+    /// Steps per window (10).
+    pub steps: usize,
+    /// Features per step (4: s_A, d_A, s_B, d_B).
+    pub features: usize,
+    /// Number of classes (2: yield, pass).
+    pub classes: usize,
+}
+
+impl Default for InputSpec {
+    fn default() -> Self {
+        InputSpec { steps: WINDOW_STEPS, features: N_FEATURES, classes: 2 }
+    }
+}
+
+/// A mini-batch: indices into a training split (which also gives algorithms such as
+/// CTSDG access to matched partners outside the batch).
+pub struct Batch<'a> {
+    pub data: &'a Split,
+    pub idx: &'a [usize],
+}
+
+impl Batch<'_> {
+    pub fn len(&self) -> usize {
+        self.idx.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.idx.is_empty()
+    }
+    /// `[T * B, 4]`, time-major.
+    pub fn x(&self) -> Result<Tensor, ModelError> {
+        self.data.batch_x(self.idx)
+    }
+    /// `[B]` u32 classes.
+    pub fn y(&self) -> Result<Tensor, ModelError> {
+        self.data.batch_y(self.idx)
+    }
+    pub fn labels(&self) -> Vec<u32> {
+        self.idx.iter().map(|&i| self.data.y[i]).collect()
+    }
+    pub fn domains(&self) -> Vec<u32> {
+        self.idx.iter().map(|&i| self.data.domain[i]).collect()
+    }
+}
+
+/// Named losses of one update, the total first (name `"loss"`).
+pub type Losses = Vec<(&'static str, f64)>;
+
+/// A trainable predictor.
+pub trait Algorithm {
+    /// Registry name.
+    fn name(&self) -> &'static str;
+    /// Number of trainable scalars.
+    fn n_params(&self) -> usize;
+    /// The resolved hyperparameters (recorded in `config.json`).
+    fn hparams(&self) -> serde_json::Value;
+    /// Called before each epoch's updates with the whole training split (CTSDG
+    /// initialises and refreshes its match function here).
+    fn begin_epoch(&mut self, _epoch: usize, _train: &Split) -> Result<(), AlgorithmError> {
+        Ok(())
+    }
+    /// Short name of the training phase at `epoch`, for progress displays.
+    fn phase(&self, _epoch: usize) -> &'static str {
+        "train"
+    }
+    /// Whether the validation loss of `epoch` takes part in model selection and early
+    /// stopping (CTSDG: only in phase 2, when the classifier is trained).
+    fn selects_model(&self, _epoch: usize) -> bool {
+        true
+    }
+    /// One optimisation step on `batch`; returns the named losses.
+    fn update(&mut self, batch: &Batch) -> Result<Losses, AlgorithmError>;
+    /// Class probabilities.
+    ///
+    /// # Shapes
+    /// `x: [T * N, 4]` time-major, normalised -> `[N, classes]`.
+    fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError>;
+    /// Deep copies of all weights, by name.
+    fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError>;
+    /// Overwrites all weights; the message names the missing or mismatched tensor.
+    fn load_state(&mut self, state: &HashMap<String, Tensor>) -> Result<(), String>;
+}
+
+/// A registry entry.
+pub struct AlgorithmEntry {
+    pub name: &'static str,
+    /// One line for help texts and tables.
+    pub description: &'static str,
+    /// The defaults as JSON (the typed struct's `Default`, serialised).
+    pub default_hparams: fn() -> serde_json::Value,
+    /// Builds the algorithm from the input spec, the number of source domains, the
+    /// complete hyperparameters (JSON of the typed struct) and a seed (initial weights
+    /// and training noise come from generators derived from it).
+    pub build: fn(&InputSpec, usize, &serde_json::Value, u64) -> Result<Box<dyn Algorithm>, AlgorithmError>,
+}
+
+/// Every algorithm, by name.
+pub const ALGORITHMS: &[AlgorithmEntry] = &[
+    AlgorithmEntry {
+        name: "ctsdg",
+        description: "CTSDG (paper): VRNN, contrastive match learning, then L_y + gamma L_v + lambda L_r",
+        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg")),
+        build: |s, n, h, seed| ctsdg::build("ctsdg", s, n, h, seed),
+    },
+    AlgorithmEntry {
+        name: "ctsdg-no-lv",
+        description: "CTSDG without L_v (ablation)",
+        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-lv")),
+        build: |s, n, h, seed| ctsdg::build("ctsdg-no-lv", s, n, h, seed),
+    },
+    AlgorithmEntry {
+        name: "ctsdg-no-con",
+        description: "CTSDG without l_con: L_r on random matches (ablation)",
+        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-con")),
+        build: |s, n, h, seed| ctsdg::build("ctsdg-no-con", s, n, h, seed),
+    },
+    AlgorithmEntry {
+        name: "ctsdg-l1",
+        description: "CTSDG with L_beta = l1 (ablation)",
+        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l1")),
+        build: |s, n, h, seed| ctsdg::build("ctsdg-l1", s, n, h, seed),
+    },
+    AlgorithmEntry {
+        name: "ctsdg-l2",
+        description: "CTSDG with L_beta = l2 (ablation)",
+        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l2")),
+        build: |s, n, h, seed| ctsdg::build("ctsdg-l2", s, n, h, seed),
+    },
+    AlgorithmEntry {
+        name: "erm",
+        description: "ERM: phi_x + GRU front end and classifier, cross-entropy only",
+        default_hparams: || to_json(&erm::ErmHparams::default()),
+        build: erm::build,
+    },
+];
+
+/// The entry called `name`.
+pub fn find(name: &str) -> Result<&'static AlgorithmEntry, AlgorithmError> {
+    ALGORITHMS.iter().find(|e| e.name == name).ok_or_else(|| AlgorithmError::UnknownMethod {
+        name: name.to_string(),
+        available: ALGORITHMS.iter().map(|e| e.name).collect::<Vec<_>>().join(", "),
+    })
+}
+
+impl AlgorithmEntry {
+    /// The entry's defaults with `overrides` applied (keys must be fields of the
+    /// algorithm's hyperparameters; unknown keys are rejected when building).
+    pub fn resolve_hparams(&self, overrides: &serde_json::Map<String, serde_json::Value>) -> serde_json::Value {
+        let mut v = (self.default_hparams)();
+        if let serde_json::Value::Object(m) = &mut v {
+            for (k, x) in overrides {
+                m.insert(k.clone(), x.clone());
+            }
+        }
+        v
+    }
+}
+
+/// Parses one `key=value` hyperparameter override; the value is read as JSON when it
+/// parses (`0.1`, `true`, `"l1"`), else as a plain string (`l1`).
+pub fn parse_hparam(s: &str) -> Result<(String, serde_json::Value), String> {
+    let (k, v) = s.split_once('=').ok_or_else(|| format!("hyperparameter '{s}' is not key=value"))?;
+    let k = k.trim();
+    if k.is_empty() {
+        return Err(format!("hyperparameter '{s}' has an empty key"));
+    }
+    let v = v.trim();
+    let val = serde_json::from_str(v).unwrap_or_else(|_| serde_json::Value::String(v.to_string()));
+    Ok((k.to_string(), val))
+}
+
+/// Hyperparameter structs: checked once, with errors naming the field and range.
+pub trait Hparams: Serialize + DeserializeOwned + Default {
+    fn validate(&self) -> Result<(), AlgorithmError>;
+}
+
+/// Reads and validates typed hyperparameters from JSON.
+pub fn typed_hparams<H: Hparams>(algorithm: &'static str, v: &serde_json::Value) -> Result<H, AlgorithmError> {
+    let h: H = serde_path_to_error::deserialize(v.clone()).map_err(|e| AlgorithmError::BadHparams { algorithm, msg: e.to_string() })?;
+    h.validate()?;
+    Ok(h)
+}
+
+/// Range check helper: `Err(OutOfRange)` unless `ok`.
+pub fn check(algorithm: &'static str, field: &'static str, ok: bool, range: &'static str, value: impl std::fmt::Display) -> Result<(), AlgorithmError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(AlgorithmError::OutOfRange { algorithm, field, range, value: value.to_string() })
+    }
+}
+
+fn to_json<T: Serialize>(t: &T) -> serde_json::Value {
+    serde_json::to_value(t).expect("hyperparameters serialise")
+}
+
+/// Derives a named generator from an algorithm seed.
+pub fn rng_for(seed: u64, name: &str) -> rand::rngs::StdRng {
+    use rand::SeedableRng;
+    rand::rngs::StdRng::seed_from_u64(crate::util::derive_seed(seed, name))
+}

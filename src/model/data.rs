@@ -1,0 +1,103 @@
+//! In-memory training data: samples of the source domains, split at random into
+//! train and validation (the target domains never enter here), normalised, and
+//! gathered into time-major batch tensors.
+use super::normalizer::{Normalizer, Window};
+use super::{ModelError, DEVICE};
+use crate::dataset::{Sample, N_FEATURES, WINDOW_STEPS};
+use candle_core::Tensor;
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+
+/// Normalised windows with class and domain indices.
+#[derive(Debug, Clone, Default)]
+pub struct Split {
+    /// Normalised windows.
+    pub x: Vec<Window>,
+    /// Class per window (0 = yield, 1 = pass).
+    pub y: Vec<u32>,
+    /// Index of the window's domain in the list of source domains.
+    pub domain: Vec<u32>,
+}
+
+impl Split {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// The windows `idx` as one time-major tensor.
+    ///
+    /// # Shapes
+    /// `[WINDOW_STEPS * B, N_FEATURES]`, row `t * B + b` = step `t` of window `idx[b]`.
+    pub fn batch_x(&self, idx: &[usize]) -> Result<Tensor, ModelError> {
+        Ok(windows_tensor(idx.iter().map(|&i| &self.x[i]), idx.len())?)
+    }
+
+    /// Classes of `idx` as a `[B]` u32 tensor.
+    pub fn batch_y(&self, idx: &[usize]) -> Result<Tensor, ModelError> {
+        let y: Vec<u32> = idx.iter().map(|&i| self.y[i]).collect();
+        Ok(Tensor::from_vec(y, idx.len(), &DEVICE)?)
+    }
+}
+
+/// Time-major tensor `[WINDOW_STEPS * n, N_FEATURES]` of `n` windows.
+pub fn windows_tensor<'a>(windows: impl Iterator<Item = &'a Window> + Clone, n: usize) -> candle_core::Result<Tensor> {
+    let mut data = vec![0f32; WINDOW_STEPS * n * N_FEATURES];
+    for (b, w) in windows.enumerate() {
+        for (t, step) in w.iter().enumerate() {
+            let o = (t * n + b) * N_FEATURES;
+            data[o..o + N_FEATURES].copy_from_slice(step);
+        }
+    }
+    Tensor::from_vec(data, (WINDOW_STEPS * n, N_FEATURES), &DEVICE)
+}
+
+/// Source-domain data ready for training.
+#[derive(Debug, Clone)]
+pub struct TrainData {
+    pub train: Split,
+    pub val: Split,
+    /// Fitted on `train` only.
+    pub normalizer: Normalizer,
+    /// Source domain names; `Split::domain` indexes this list.
+    pub domains: Vec<String>,
+}
+
+impl TrainData {
+    /// Splits `samples` (all from `domains`) at random into train and a validation
+    /// share `val_fraction` (at least one window each), fits the normaliser on the
+    /// training part and normalises both.
+    pub fn from_samples(samples: &[Sample], domains: &[String], val_fraction: f64, rng: &mut StdRng) -> Result<TrainData, ModelError> {
+        if !(0.0..1.0).contains(&val_fraction) {
+            return Err(ModelError::Config(format!("val_fraction must be in [0, 1), got {val_fraction}")));
+        }
+        if samples.len() < 2 {
+            return Err(ModelError::Data(format!("need at least 2 source samples, got {}", samples.len())));
+        }
+        let mut order: Vec<usize> = (0..samples.len()).collect();
+        order.shuffle(rng);
+        let n_val = ((samples.len() as f64 * val_fraction).round() as usize).clamp(usize::from(val_fraction > 0.0), samples.len() - 1);
+        let (val_idx, train_idx) = order.split_at(n_val);
+        let domain_of = |s: &Sample| -> Result<u32, ModelError> {
+            domains
+                .iter()
+                .position(|d| *d == s.domain)
+                .map(|p| p as u32)
+                .ok_or_else(|| ModelError::Data(format!("sample {} is from domain '{}', not a source domain", s.sample_id, s.domain)))
+        };
+        let raw_train: Vec<Window> = train_idx.iter().map(|&i| samples[i].features()).collect();
+        let normalizer = Normalizer::fit(&raw_train);
+        let make = |idx: &[usize]| -> Result<Split, ModelError> {
+            let mut s = Split::default();
+            for &i in idx {
+                s.x.push(normalizer.apply(&samples[i].features()));
+                s.y.push(samples[i].label.class() as u32);
+                s.domain.push(domain_of(&samples[i])?);
+            }
+            Ok(s)
+        };
+        Ok(TrainData { train: make(train_idx)?, val: make(val_idx)?, normalizer: normalizer.clone(), domains: domains.to_vec() })
+    }
+}

@@ -1,0 +1,102 @@
+//! Recurrent building blocks shared by CTSDG's VRNN and the baselines: the GRU update
+//! (PyTorch's gate order and equations), a plain recurrent front end
+//! (`phi_x` then a GRU, the "RNN layer in front" the paper gives every baseline) and
+//! the classifier head `phi`.
+use super::params::{Linear, Mlp2, Params};
+use super::ModelError;
+use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use candle_core::Tensor;
+use rand::rngs::StdRng;
+
+type CResult<T> = candle_core::Result<T>;
+
+/// Hidden width of `phi_x`, `phi_z` and the VRNN's trunks (paper: 16).
+pub const FEAT_DIM: usize = 16;
+
+/// One GRU update from precomputed projections (PyTorch `nn.GRU` equations):
+/// `r = s(gi_r + gh_r)`, `u = s(gi_u + gh_u)`, `n = tanh(gi_n + r * gh_n)`,
+/// `h' = (1 - u) n + u h`.
+///
+/// # Shapes
+/// `gi = x W_i + b_i: [B, 3H]`, `gh = h W_h + b_h: [B, 3H]` (gate blocks r, u, n),
+/// `h: [B, H]` -> `[B, H]`.
+pub fn gru_update(gi: &Tensor, gh: &Tensor, h: &Tensor, hidden: usize) -> CResult<Tensor> {
+    let ru = candle_nn::ops::sigmoid(&(gi.narrow(1, 0, 2 * hidden)? + gh.narrow(1, 0, 2 * hidden)?)?)?;
+    let r = ru.narrow(1, 0, hidden)?;
+    let u = ru.narrow(1, hidden, hidden)?;
+    let n = (gi.narrow(1, 2 * hidden, hidden)? + (r * gh.narrow(1, 2 * hidden, hidden)?)?)?.tanh()?;
+    // (1 - u) n + u h = n + u (h - n)
+    &n + (u * (h - &n)?)?
+}
+
+/// The GRU's weight bound, PyTorch's U(-1/sqrt(H), 1/sqrt(H)).
+pub fn gru_bound(hidden: usize) -> f64 {
+    1.0 / (hidden as f64).sqrt()
+}
+
+/// `phi_x` (4 -> 16 -> 16, ReLU) followed by a GRU of hidden size `hidden`; the
+/// representation is the last hidden state.
+#[derive(Clone)]
+pub struct RecurrentEncoder {
+    pub phi_x: Mlp2,
+    /// Input projection `[16, 3H]` with the input bias.
+    pub rnn_x: Linear,
+    /// Hidden projection `[H, 3H]` with the hidden bias.
+    pub rnn_h: Linear,
+    pub hidden: usize,
+}
+
+impl RecurrentEncoder {
+    /// Parameters: `352 + 3 (16 H + H^2 + 2 H)`.
+    pub fn new(p: &mut Params, name: &str, hidden: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+        let phi_x = Mlp2::new(p, &format!("{name}.phi_x"), N_FEATURES, FEAT_DIM, FEAT_DIM, rng)?;
+        let bound = gru_bound(hidden);
+        let rnn_x = Linear {
+            w: p.uniform(&format!("{name}.rnn.x.w"), &[FEAT_DIM, 3 * hidden], bound, rng)?,
+            b: p.uniform(&format!("{name}.rnn.x.b"), &[3 * hidden], bound, rng)?,
+        };
+        let rnn_h = Linear {
+            w: p.uniform(&format!("{name}.rnn.h.w"), &[hidden, 3 * hidden], bound, rng)?,
+            b: p.uniform(&format!("{name}.rnn.h.b"), &[3 * hidden], bound, rng)?,
+        };
+        Ok(RecurrentEncoder { phi_x, rnn_x, rnn_h, hidden })
+    }
+
+    /// # Shapes
+    /// `x: [T * N, 4]` time-major -> last hidden state `[N, H]`.
+    pub fn forward(&self, x: &Tensor, n: usize) -> CResult<Tensor> {
+        let gx = self.rnn_x.forward(&self.phi_x.forward(x)?)?; // [T*N, 3H], all steps at once
+        let mut h = Tensor::zeros((n, self.hidden), candle_core::DType::F32, x.device())?;
+        for t in 0..WINDOW_STEPS {
+            let gh = self.rnn_h.forward(&h)?;
+            h = gru_update(&gx.narrow(0, t * n, n)?, &gh, &h, self.hidden)?;
+        }
+        Ok(h)
+    }
+
+    pub fn detached(&self) -> Self {
+        RecurrentEncoder { phi_x: self.phi_x.detached(), rnn_x: self.rnn_x.detached(), rnn_h: self.rnn_h.detached(), hidden: self.hidden }
+    }
+}
+
+/// The hypothesis `phi`: `in -> 16 (ReLU) -> 2` logits (paper: `h` = identity, so
+/// these are the class scores).
+#[derive(Clone)]
+pub struct Classifier {
+    pub l1: Linear,
+    pub l2: Linear,
+}
+
+impl Classifier {
+    pub fn new(p: &mut Params, name: &str, in_dim: usize, n_classes: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+        Ok(Classifier { l1: p.linear(&format!("{name}.0"), in_dim, FEAT_DIM, rng)?, l2: p.linear(&format!("{name}.1"), FEAT_DIM, n_classes, rng)? })
+    }
+    /// # Shapes
+    /// `[N, in]` -> `[N, classes]`.
+    pub fn forward(&self, x: &Tensor) -> CResult<Tensor> {
+        self.l2.forward(&self.l1.forward(x)?.relu()?)
+    }
+    pub fn detached(&self) -> Self {
+        Classifier { l1: self.l1.detached(), l2: self.l2.detached() }
+    }
+}

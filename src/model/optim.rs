@@ -1,0 +1,68 @@
+//! Adam (Kingma & Ba; PyTorch's formulation, no weight decay), updated in plain Rust.
+//!
+//! candle's `AdamW` spends about fifteen tensor operations per variable and step; for
+//! a 5.8k-parameter model that overhead dominates, so the update runs on `Vec<f32>`
+//! and writes each variable back once.
+use super::params::Params;
+use super::{ModelError, DEVICE};
+use candle_core::backprop::GradStore;
+use candle_core::{Tensor, Var};
+
+/// Adam hyperparameters (PyTorch defaults except the learning rate, which each
+/// algorithm sets; the paper uses 1e-3).
+#[derive(Debug, Clone, Copy)]
+pub struct AdamConfig {
+    pub lr: f64,
+    pub beta1: f64,
+    pub beta2: f64,
+    pub eps: f64,
+}
+
+impl AdamConfig {
+    pub fn with_lr(lr: f64) -> Self {
+        AdamConfig { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+    }
+}
+
+/// Adam over a fixed set of variables.
+pub struct Adam {
+    cfg: AdamConfig,
+    step: i32,
+    vars: Vec<Var>,
+    m: Vec<Vec<f32>>,
+    v: Vec<Vec<f32>>,
+}
+
+impl Adam {
+    /// Optimises every variable of `params`.
+    pub fn new(params: &Params, cfg: AdamConfig) -> Self {
+        let vars: Vec<Var> = params.vars().map(|(_, v)| v.clone()).collect();
+        let m = vars.iter().map(|v| vec![0f32; v.elem_count()]).collect();
+        let v = vars.iter().map(|v| vec![0f32; v.elem_count()]).collect();
+        Adam { cfg, step: 0, vars, m, v }
+    }
+
+    /// One update from the gradients of a backward pass. Variables without a gradient
+    /// are left alone (as PyTorch does for `grad is None`).
+    pub fn step(&mut self, grads: &GradStore) -> Result<(), ModelError> {
+        self.step += 1;
+        let c = self.cfg;
+        let bc1 = 1.0 - c.beta1.powi(self.step);
+        let bc2 = 1.0 - c.beta2.powi(self.step);
+        let step_size = (c.lr / bc1) as f32;
+        let inv_sqrt_bc2 = (1.0 / bc2.sqrt()) as f32;
+        let (b1, b2, eps) = (c.beta1 as f32, c.beta2 as f32, c.eps as f32);
+        for ((var, m), v) in self.vars.iter().zip(&mut self.m).zip(&mut self.v) {
+            let Some(g) = grads.get(var.as_tensor()) else { continue };
+            let g: Vec<f32> = g.flatten_all()?.to_vec1()?;
+            let mut w: Vec<f32> = var.as_tensor().flatten_all()?.to_vec1()?;
+            for i in 0..w.len() {
+                m[i] = b1 * m[i] + (1.0 - b1) * g[i];
+                v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+                w[i] -= step_size * m[i] / (v[i].sqrt() * inv_sqrt_bc2 + eps);
+            }
+            var.set(&Tensor::from_vec(w, var.shape(), &DEVICE)?)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,125 @@
+//! Named trainable parameters with seeded initialisation, and the dense layer.
+//!
+//! candle's CPU random generator cannot be seeded, so every initial value is drawn
+//! here from the caller's [`StdRng`] and handed to candle as plain data. Parameters
+//! keep their creation order, which fixes the order of optimiser state and of the
+//! names written to `weights.safetensors`.
+use super::{ModelError, DEVICE};
+use candle_core::{DType, Tensor, Var};
+use rand::rngs::StdRng;
+use rand::Rng;
+use std::collections::HashMap;
+
+/// An ordered set of named trainable variables.
+#[derive(Default)]
+pub struct Params {
+    vars: Vec<(String, Var)>,
+}
+
+impl Params {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a variable of `shape` drawn from U(-bound, bound) and returns its tensor
+    /// (which shares storage with the variable, so it sees optimiser updates).
+    pub fn uniform(&mut self, name: &str, shape: &[usize], bound: f64, rng: &mut StdRng) -> Result<Tensor, ModelError> {
+        let n: usize = shape.iter().product();
+        let data: Vec<f32> = (0..n).map(|_| rng.random_range(-bound..bound) as f32).collect();
+        self.add(name, Tensor::from_vec(data, shape, &DEVICE)?)
+    }
+
+    /// Adds a variable holding `value`.
+    pub fn add(&mut self, name: &str, value: Tensor) -> Result<Tensor, ModelError> {
+        assert!(!self.vars.iter().any(|(n, _)| n == name), "duplicate parameter name {name}");
+        let var = Var::from_tensor(&value.to_dtype(DType::F32)?)?;
+        let t = var.as_tensor().clone();
+        self.vars.push((name.to_string(), var));
+        Ok(t)
+    }
+
+    /// A dense layer `in_dim -> out_dim` with PyTorch's default initialisation:
+    /// weight and bias from U(-1/sqrt(in_dim), 1/sqrt(in_dim)).
+    pub fn linear(&mut self, name: &str, in_dim: usize, out_dim: usize, rng: &mut StdRng) -> Result<Linear, ModelError> {
+        let bound = 1.0 / (in_dim as f64).sqrt();
+        let w = self.uniform(&format!("{name}.w"), &[in_dim, out_dim], bound, rng)?;
+        let b = self.uniform(&format!("{name}.b"), &[out_dim], bound, rng)?;
+        Ok(Linear { w, b })
+    }
+
+    pub fn vars(&self) -> impl Iterator<Item = &(String, Var)> {
+        self.vars.iter()
+    }
+
+    /// Total number of scalar parameters.
+    pub fn count(&self) -> usize {
+        self.vars.iter().map(|(_, v)| v.elem_count()).sum()
+    }
+
+    /// Deep copies of all values, by name (for checkpoints and saving).
+    pub fn snapshot(&self) -> Result<Vec<(String, Tensor)>, ModelError> {
+        self.vars.iter().map(|(n, v)| Ok((n.clone(), v.as_tensor().copy()?.detach()))).collect()
+    }
+
+    /// Overwrites every variable from `values`; every name must be present with the
+    /// same shape, and no unknown name may appear.
+    pub fn restore(&self, values: &HashMap<String, Tensor>) -> Result<(), String> {
+        for (name, var) in &self.vars {
+            let Some(t) = values.get(name) else {
+                return Err(format!("missing tensor '{name}'"));
+            };
+            if t.dims() != var.dims() {
+                return Err(format!("tensor '{name}' has shape {:?}, expected {:?}", t.dims(), var.dims()));
+            }
+            let t = t.to_dtype(DType::F32).map_err(|e| format!("tensor '{name}': {e}"))?;
+            var.set(&t).map_err(|e| format!("tensor '{name}': {e}"))?;
+        }
+        if let Some(extra) = values.keys().find(|k| !self.vars.iter().any(|(n, _)| n == *k)) {
+            return Err(format!("unexpected tensor '{extra}'"));
+        }
+        Ok(())
+    }
+}
+
+/// `y = x W + b` with `W: [in, out]`, `b: [out]`.
+#[derive(Clone)]
+pub struct Linear {
+    pub w: Tensor,
+    pub b: Tensor,
+}
+
+impl Linear {
+    /// # Shapes
+    /// `x: [N, in]` -> `[N, out]`.
+    pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        x.matmul(&self.w)?.broadcast_add(&self.b)
+    }
+
+    /// The same layer detached from the autograd graph (for inference).
+    pub fn detached(&self) -> Linear {
+        Linear { w: self.w.detach(), b: self.b.detach() }
+    }
+}
+
+/// Two-layer perceptron `in -> hidden -> out` with ReLU after both layers (the
+/// paper's feature extractors `phi_x`, `phi_z`, and the VRNN's encoder, prior and
+/// decoder trunks: "two hidden layers of 16 neurons with ReLU activation").
+#[derive(Clone)]
+pub struct Mlp2 {
+    pub l1: Linear,
+    pub l2: Linear,
+}
+
+impl Mlp2 {
+    pub fn new(p: &mut Params, name: &str, in_dim: usize, hidden: usize, out: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+        Ok(Mlp2 { l1: p.linear(&format!("{name}.0"), in_dim, hidden, rng)?, l2: p.linear(&format!("{name}.1"), hidden, out, rng)? })
+    }
+    /// # Shapes
+    /// `x: [N, in]` -> `[N, out]`.
+    pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        self.l2.forward(&self.l1.forward(x)?.relu()?)?.relu()
+    }
+    pub fn detached(&self) -> Mlp2 {
+        Mlp2 { l1: self.l1.detached(), l2: self.l2.detached() }
+    }
+}

@@ -1,0 +1,236 @@
+//! The one training loop every algorithm shares: epochs, shuffled mini-batches,
+//! validation after each epoch, model selection on the validation loss with early
+//! stopping, and progress reports. Algorithms only implement `Algorithm::update`.
+use super::data::{windows_tensor, Split, TrainData};
+use super::store::{TrainedModel, TrainingConfig};
+use super::{init_threads, ModelError};
+use crate::algorithms::{self, Algorithm, Batch, InputSpec};
+use crate::dataset::Sample;
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Options of the shared loop (paper defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainOptions {
+    /// Maximum number of epochs (default: 500).
+    pub max_epochs: usize,
+    /// Windows per mini-batch (default: 16).
+    pub batch_size: usize,
+    /// Stop after this many model-selection epochs without a lower validation loss
+    /// (default: 20).
+    pub patience: usize,
+    /// Share of the source windows held out for validation (default: 0.2).
+    pub val_fraction: f64,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions { max_epochs: 500, batch_size: 16, patience: 20, val_fraction: 0.2 }
+    }
+}
+
+impl TrainOptions {
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |m: String| Err(ModelError::Config(m));
+        if self.max_epochs == 0 {
+            return bad("max_epochs must be at least 1, got 0".into());
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size must be at least 1, got 0".into());
+        }
+        if self.patience == 0 {
+            return bad("patience must be at least 1, got 0".into());
+        }
+        if !(self.val_fraction > 0.0 && self.val_fraction < 1.0) {
+            return bad(format!("val_fraction must be in (0, 1), got {}", self.val_fraction));
+        }
+        Ok(())
+    }
+}
+
+/// What happened in one epoch.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EpochReport {
+    pub epoch: usize,
+    pub phase: String,
+    /// Mean over the epoch's batches of each named loss.
+    pub losses: Vec<(String, f64)>,
+    /// Mean validation cross-entropy (nats) and accuracy.
+    pub val_loss: f64,
+    pub val_acc: f64,
+    /// Whether this epoch took part in model selection.
+    pub selects: bool,
+    /// Best selected validation loss so far.
+    pub best_val_loss: Option<f64>,
+}
+
+/// Receives a report after every epoch (the CLI draws a progress bar).
+pub trait Progress {
+    fn start(&mut self, _max_epochs: usize) {}
+    fn epoch(&mut self, _report: &EpochReport) {}
+    fn finish(&mut self) {}
+}
+
+/// Reports nothing.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// Summary of a training run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrainReport {
+    pub epochs_run: usize,
+    /// Epoch whose weights were kept (`None`: no epoch took part in selection; the
+    /// last weights were kept).
+    pub best_epoch: Option<usize>,
+    pub best_val_loss: Option<f64>,
+    pub best_val_acc: Option<f64>,
+    pub stopped_early: bool,
+    pub wall_time_s: f64,
+    pub history: Vec<EpochReport>,
+}
+
+/// Validation cross-entropy (nats, mean) and accuracy of `alg` on `split`.
+pub fn validate(alg: &dyn Algorithm, split: &Split) -> Result<(f64, f64), ModelError> {
+    if split.is_empty() {
+        return Ok((f64::NAN, f64::NAN));
+    }
+    let mut nll = 0.0;
+    let mut correct = 0usize;
+    let idx: Vec<usize> = (0..split.len()).collect();
+    for chunk in idx.chunks(1024) {
+        let x = windows_tensor(chunk.iter().map(|&i| &split.x[i]), chunk.len())?;
+        let p = alg.predict(&x, chunk.len())?.to_vec2::<f32>()?;
+        for (row, &i) in p.iter().zip(chunk) {
+            let y = split.y[i] as usize;
+            nll -= (row[y].max(1e-12) as f64).ln();
+            let pred = if row[1] > row[0] { 1 } else { 0 };
+            correct += usize::from(pred == y);
+        }
+    }
+    Ok((nll / split.len() as f64, correct as f64 / split.len() as f64))
+}
+
+/// Trains `alg` on `data.train`, selecting the weights of the epoch with the lowest
+/// validation loss among the epochs the algorithm marks for selection, and stopping
+/// after `patience` such epochs without improvement. Batch order comes from
+/// `shuffle_rng`. On return `alg` holds the selected weights.
+pub fn fit(alg: &mut dyn Algorithm, data: &TrainData, opts: &TrainOptions, shuffle_rng: &mut rand::rngs::StdRng, progress: &mut dyn Progress) -> Result<TrainReport, ModelError> {
+    opts.validate()?;
+    let t0 = Instant::now();
+    let mut order: Vec<usize> = (0..data.train.len()).collect();
+    let mut best: Option<(usize, f64, f64, Vec<(String, candle_core::Tensor)>)> = None;
+    let mut wait = 0usize;
+    let mut history = Vec::new();
+    let mut stopped_early = false;
+    progress.start(opts.max_epochs);
+    for epoch in 0..opts.max_epochs {
+        alg.begin_epoch(epoch, &data.train)?;
+        order.shuffle(shuffle_rng);
+        let mut sums: Vec<(String, f64)> = Vec::new();
+        let mut n_batches = 0usize;
+        for idx in order.chunks(opts.batch_size) {
+            let losses = alg.update(&Batch { data: &data.train, idx })?;
+            if sums.is_empty() {
+                sums = losses.iter().map(|(k, _)| (k.to_string(), 0.0)).collect();
+            }
+            for ((_, s), (_, v)) in sums.iter_mut().zip(&losses) {
+                *s += v;
+            }
+            n_batches += 1;
+        }
+        for (k, s) in &mut sums {
+            *s /= n_batches.max(1) as f64;
+            if !s.is_finite() {
+                return Err(ModelError::Data(format!("epoch {epoch}: training loss {k} is not finite ({s})")));
+            }
+        }
+        let (val_loss, val_acc) = validate(alg, &data.val)?;
+        let selects = alg.selects_model(epoch);
+        if selects {
+            if best.as_ref().is_none_or(|b| val_loss < b.1) {
+                best = Some((epoch, val_loss, val_acc, alg.state()?));
+                wait = 0;
+            } else {
+                wait += 1;
+            }
+        }
+        let report = EpochReport {
+            epoch,
+            phase: alg.phase(epoch).to_string(),
+            losses: sums,
+            val_loss,
+            val_acc,
+            selects,
+            best_val_loss: best.as_ref().map(|b| b.1),
+        };
+        progress.epoch(&report);
+        history.push(report);
+        if selects && wait >= opts.patience {
+            stopped_early = true;
+            break;
+        }
+    }
+    progress.finish();
+    let (best_epoch, best_val_loss, best_val_acc) = match best {
+        Some((e, l, a, state)) => {
+            let map: HashMap<String, candle_core::Tensor> = state.into_iter().collect();
+            alg.load_state(&map).map_err(ModelError::Data)?;
+            (Some(e), Some(l), Some(a))
+        }
+        None => (None, None, None),
+    };
+    Ok(TrainReport { epochs_run: history.len(), best_epoch, best_val_loss, best_val_acc, stopped_early, wall_time_s: t0.elapsed().as_secs_f64(), history })
+}
+
+/// What to train.
+#[derive(Debug, Clone)]
+pub struct TrainSpec {
+    /// Registry name (`ctsdg`, `erm`, ...).
+    pub method: String,
+    /// Hyperparameter overrides on top of the method's defaults.
+    pub hparams: serde_json::Map<String, serde_json::Value>,
+    pub seed: u64,
+    /// Source domains; the samples given to [`train`] must all come from them.
+    pub source_domains: Vec<String>,
+    pub options: TrainOptions,
+}
+
+/// Trains `spec.method` on `samples` (source domains only): random validation split,
+/// normaliser fitted on the training part, the shared loop, and a model ready to save.
+/// Seeds: the split, the batch order and the algorithm (weights, noise, matches) each
+/// get a generator derived from `spec.seed`.
+pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) -> Result<TrainedModel, ModelError> {
+    init_threads();
+    spec.options.validate()?;
+    if spec.source_domains.is_empty() {
+        return Err(ModelError::Config("no source domains given".into()));
+    }
+    let entry = algorithms::find(&spec.method)?;
+    let hparams = entry.resolve_hparams(&spec.hparams);
+    let data = TrainData::from_samples(samples, &spec.source_domains, spec.options.val_fraction, &mut algorithms::rng_for(spec.seed, "split"))?;
+    let mut alg = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, spec.seed)?;
+    let report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
+    let config = TrainingConfig {
+        format_version: super::store::FORMAT_VERSION,
+        crate_version: env!("CARGO_PKG_VERSION").to_string(),
+        method: spec.method.clone(),
+        hparams: alg.hparams(),
+        seed: spec.seed,
+        source_domains: spec.source_domains.clone(),
+        options: spec.options.clone(),
+        input: InputSpec::default(),
+        n_params: alg.n_params(),
+        n_train: data.train.len(),
+        n_val: data.val.len(),
+        epochs_run: report.epochs_run,
+        best_epoch: report.best_epoch,
+        best_val_loss: report.best_val_loss,
+        best_val_acc: report.best_val_acc,
+        stopped_early: report.stopped_early,
+        wall_time_s: report.wall_time_s,
+    };
+    Ok(TrainedModel { algorithm: alg, normalizer: data.normalizer, config, report: Some(report) })
+}
