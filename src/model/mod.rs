@@ -19,6 +19,7 @@ pub mod matching;
 pub mod normalizer;
 pub mod optim;
 pub mod params;
+pub mod speed;
 pub mod store;
 pub mod synthetic;
 pub mod train;

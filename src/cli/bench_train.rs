@@ -1,0 +1,87 @@
+//! `bench-train`: training-step and inference speed of CTSDG (both phases) and ERM on
+//! synthetic data, and optionally the wall time of a full training run on a dataset.
+use anyhow::Context;
+use ctsdg_sim::model::speed::{measure, SpeedReport};
+use ctsdg_sim::model::train::{NoProgress, TrainSpec};
+use ctsdg_sim::model::{self, TrainOptions};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Timed training steps per row.
+    #[arg(long, default_value_t = 300)]
+    pub steps: usize,
+    /// Mini-batch size of the timed steps.
+    #[arg(long, default_value_t = 16)]
+    pub batch_size: usize,
+    /// Also time a full training run on this dataset directory...
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// ...with these source domains (comma-separated)...
+    #[arg(long, value_delimiter = ',')]
+    pub source: Vec<String>,
+    /// ...and these methods.
+    #[arg(long, value_delimiter = ',', default_value = "ctsdg,erm")]
+    pub methods: Vec<String>,
+    /// Maximum epochs of the full run (default 500, paper).
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Also write the rows as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let none = serde_json::Map::new();
+    let infer = [1, 256, 1024];
+    let mut p2 = serde_json::Map::new();
+    p2.insert("phase1_epochs".into(), 0.into());
+    let rows: Vec<SpeedReport> = vec![
+        measure("ctsdg", &none, 0, a.batch_size, a.steps, 20, &infer)?,
+        measure("ctsdg", &p2, 0, a.batch_size, a.steps, 20, &infer)?,
+        measure("erm", &none, 0, a.batch_size, a.steps, 20, &infer)?,
+    ];
+    println!("one CPU thread; step = forward + backward + Adam, batch {}; {} timed steps", a.batch_size, a.steps);
+    println!("| method | phase | params | ms/step median (p10-p90) | windows/s @1 | @256 | @1024 |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    for r in &rows {
+        let w: Vec<String> = r.infer_windows_per_s.iter().map(|(_, w)| format!("{w:.0}")).collect();
+        println!(
+            "| {} | {} | {} | {:.3} ({:.3}-{:.3}) | {} |",
+            r.method, r.phase, r.n_params, r.step_ms_median, r.step_ms_p10, r.step_ms_p90, w.join(" | ")
+        );
+    }
+    println!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
+    let mut runs = Vec::new();
+    if let Some(dir) = &a.data {
+        anyhow::ensure!(!a.source.is_empty(), "--data needs --source");
+        let samples = ctsdg_sim::dataset::read_domains(dir, &a.source).with_context(|| format!("reading {}", dir.display()))?;
+        for m in &a.methods {
+            let d = TrainOptions::default();
+            let spec = TrainSpec {
+                method: m.clone(),
+                hparams: Default::default(),
+                seed: 0,
+                source_domains: a.source.clone(),
+                options: TrainOptions { max_epochs: a.epochs.unwrap_or(d.max_epochs), ..d },
+            };
+            let t = model::train(&samples, &spec, &mut NoProgress)?;
+            let c = &t.config;
+            println!(
+                "full run {m} on {} ({}): {} train windows, {} epochs{}, {:.1} s",
+                dir.display(),
+                a.source.join(","),
+                c.n_train,
+                c.epochs_run,
+                if c.stopped_early { " (early stop)" } else { "" },
+                c.wall_time_s
+            );
+            runs.push(serde_json::json!({"method": m, "n_train": c.n_train, "epochs": c.epochs_run, "wall_time_s": c.wall_time_s}));
+        }
+    }
+    if let Some(p) = &a.json {
+        let v = serde_json::json!({"steps": rows, "full_runs": runs});
+        ctsdg_sim::util::write_atomic(p, &serde_json::to_vec_pretty(&v)?)?;
+    }
+    Ok(())
+}
