@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod bench_train;
 mod evaluate;
 mod nets;
 mod train;
@@ -23,6 +24,8 @@ enum Cmd {
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
     Evaluate(evaluate::Args),
+    /// Time training steps and inference of CTSDG and ERM (and optionally full runs).
+    BenchTrain(bench_train::Args),
 }
 
 pub fn main() -> ExitCode {
@@ -35,6 +38,7 @@ pub fn main() -> ExitCode {
         Cmd::Nets(c) => nets::run(c),
         Cmd::Train(a) => train::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
+        Cmd::BenchTrain(a) => bench_train::run(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
