@@ -159,6 +159,11 @@ impl Ctsdg {
         Ok(Ctsdg { name, hp, params, vrnn, phi, adam, noise: rng_for(seed, "noise"), match_rng: rng_for(seed, "match"), matches: None, epoch: 0 })
     }
 
+    /// The trainable parameters (for gradient checks and inspection).
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
     pub fn hparams_typed(&self) -> &CtsdgHparams {
         &self.hp
     }

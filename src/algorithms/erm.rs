@@ -65,6 +65,11 @@ impl Erm {
         Ok(Erm { hp, params, enc, phi, adam })
     }
 
+    /// The trainable parameters (for gradient checks and inspection).
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
     /// Cross-entropy of a batch, as a graph.
     pub fn loss(&self, batch: &Batch) -> Result<Tensor, AlgorithmError> {
         let logits = self.phi.forward(&self.enc.forward(&batch.x()?, batch.len())?)?;

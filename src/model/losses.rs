@@ -172,3 +172,104 @@ pub fn match_distance(anchor: &Tensor, partner: &Tensor, has_partner: &[bool], m
     let w: Vec<f32> = has_partner.iter().map(|&v| if v { 1.0 / n_valid as f32 } else { 0.0 }).collect();
     (metric.distance(anchor, partner)? * Tensor::from_vec(w, has_partner.len(), anchor.device())?)?.sum_all()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::DEVICE;
+
+    fn t(v: &[f32]) -> Tensor {
+        Tensor::from_slice(v, v.len(), &DEVICE).unwrap()
+    }
+    fn vals(x: &Tensor) -> Vec<f32> {
+        x.to_vec1().unwrap()
+    }
+
+    #[test]
+    fn kl_of_diagonal_gaussians_matches_closed_form() {
+        let (mq, sq, mp, sp) = ([0.3f64, -1.0, 2.0], [0.5f64, 1.0, 2.0], [0.0f64, 0.5, 2.0], [1.0f64, 0.25, 2.0]);
+        let f = |a: &[f64; 3]| t(&a.map(|x| x as f32));
+        let kl = vals(&kl_diag_gauss(&f(&mq), &f(&sq), &f(&mp), &f(&sp)).unwrap());
+        for i in 0..3 {
+            // KL(N(m1, s1^2) || N(m2, s2^2)) = ln(s2/s1) + (s1^2 + (m1-m2)^2) / (2 s2^2) - 1/2
+            let want = (sp[i] / sq[i]).ln() + (sq[i].powi(2) + (mq[i] - mp[i]).powi(2)) / (2.0 * sp[i].powi(2)) - 0.5;
+            assert!((kl[i] as f64 - want).abs() < 1e-5, "{i}: {} vs {want}", kl[i]);
+        }
+        assert!(kl[2].abs() < 1e-6, "KL of identical Gaussians is 0");
+    }
+
+    #[test]
+    fn gaussian_nll_matches_closed_form() {
+        let (x, m, s) = ([1.0f64, -0.5, 3.0], [0.0f64, -0.5, 1.0], [1.0f64, 0.1, 4.0]);
+        let f = |a: &[f64; 3]| t(&a.map(|x| x as f32));
+        let nll = vals(&gauss_nll(&f(&x), &f(&m), &f(&s)).unwrap());
+        for i in 0..3 {
+            let density = (-(x[i] - m[i]).powi(2) / (2.0 * s[i] * s[i])).exp() / (s[i] * (2.0 * std::f64::consts::PI).sqrt());
+            assert!((nll[i] as f64 + density.ln()).abs() < 1e-5, "{i}: {} vs {}", nll[i], -density.ln());
+        }
+    }
+
+    #[test]
+    fn softplus_values_and_gradient() {
+        let x = candle_core::Var::from_tensor(&t(&[-3.0, 0.0, 2.0, 30.0])).unwrap();
+        let y = softplus(x.as_tensor()).unwrap();
+        let want = [-3f64, 0.0, 2.0, 30.0].map(|v: f64| v.exp().ln_1p());
+        for (a, b) in vals(&y).iter().zip(want) {
+            assert!((*a as f64 - b).abs() < 1e-5);
+        }
+        let g = y.sum_all().unwrap().backward().unwrap();
+        let g = vals(g.get(x.as_tensor()).unwrap());
+        for (a, v) in g.iter().zip([-3f64, 0.0, 2.0, 30.0]) {
+            assert!((*a as f64 - 1.0 / (1.0 + (-v).exp())).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn contrastive_loss_matches_hand_computation() {
+        // Anchors (2-D), their partners, classes; anchor 2 has no partner.
+        let a = [[1.0f32, 0.0], [0.0, 1.0], [1.0, 1.0], [-1.0, 0.5]];
+        let p = [[0.8f32, 0.6], [0.0, 2.0], [5.0, 5.0], [-1.0, -1.0]];
+        let y = [0u32, 1, 0, 1];
+        let has = [true, true, false, true];
+        let tau = 0.5;
+        let ta = Tensor::from_iter(a.iter().flatten().copied(), &DEVICE).unwrap().reshape((4, 2)).unwrap();
+        let tp = Tensor::from_iter(p.iter().flatten().copied(), &DEVICE).unwrap().reshape((4, 2)).unwrap();
+        let got = contrastive(&ta, &tp, &y, &has, Metric::Cosine, tau).unwrap().to_scalar::<f32>().unwrap() as f64;
+        let cos = |u: [f32; 2], v: [f32; 2]| {
+            let d = (u[0] * v[0] + u[1] * v[1]) as f64;
+            d / (((u[0] * u[0] + u[1] * u[1]) as f64).sqrt() * ((v[0] * v[0] + v[1] * v[1]) as f64).sqrt())
+        };
+        let mut want = 0.0;
+        for j in [0usize, 1, 3] {
+            let pos = (cos(a[j], p[j]) / tau).exp();
+            let neg: f64 = (0..4).filter(|&i| y[i] != y[j]).map(|i| (cos(a[j], a[i]) / tau).exp()).sum();
+            want += -(pos / (pos + neg)).ln();
+        }
+        want /= 3.0;
+        assert!((got - want).abs() < 1e-4, "{got} vs {want}");
+        // l1 similarity = -distance.
+        let got1 = contrastive(&ta, &tp, &y, &has, Metric::L1, tau).unwrap().to_scalar::<f32>().unwrap() as f64;
+        let l1 = |u: [f32; 2], v: [f32; 2]| -(((u[0] - v[0]).abs() + (u[1] - v[1]).abs()) as f64);
+        let mut want1 = 0.0;
+        for j in [0usize, 1, 3] {
+            let pos = (l1(a[j], p[j]) / tau).exp();
+            let neg: f64 = (0..4).filter(|&i| y[i] != y[j]).map(|i| (l1(a[j], a[i]) / tau).exp()).sum();
+            want1 += -(pos / (pos + neg)).ln();
+        }
+        want1 /= 3.0;
+        assert!((got1 - want1).abs() < 1e-3, "{got1} vs {want1}");
+    }
+
+    #[test]
+    fn match_distance_averages_the_metric_over_matched_pairs() {
+        let a = Tensor::from_slice(&[1f32, 0.0, 0.0, 1.0, 3.0, 4.0], (3, 2), &DEVICE).unwrap();
+        let b = Tensor::from_slice(&[0f32, 1.0, 0.0, 2.0, 0.0, 0.0], (3, 2), &DEVICE).unwrap();
+        let has = [true, true, false];
+        let cos = match_distance(&a, &b, &has, Metric::Cosine).unwrap().to_scalar::<f32>().unwrap();
+        assert!((cos - 0.5).abs() < 1e-6, "(1 - 0 + 1 - 1) / 2, got {cos}");
+        let l1 = match_distance(&a, &b, &has, Metric::L1).unwrap().to_scalar::<f32>().unwrap();
+        assert!((l1 - 1.5).abs() < 1e-6, "(2 + 1) / 2, got {l1}");
+        let l2 = match_distance(&a, &b, &has, Metric::L2).unwrap().to_scalar::<f32>().unwrap();
+        assert!((l2 - (2f32.sqrt() + 1.0) / 2.0).abs() < 1e-5, "got {l2}");
+    }
+}

@@ -91,3 +91,62 @@ impl Matches {
         Matches { partner }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn data(n: usize, seed: u64) -> (Vec<f32>, Vec<u32>, Vec<u32>) {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let emb = (0..n * 2).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+        let y = (0..n).map(|_| rng.random_range(0..2u32)).collect();
+        let d = (0..n).map(|_| rng.random_range(0..3u32)).collect();
+        (emb, y, d)
+    }
+
+    #[test]
+    fn nearest_match_equals_brute_force_over_all_pairs() {
+        let (emb, y, d) = data(300, 1);
+        for metric in [Metric::Cosine, Metric::L1, Metric::L2] {
+            let m = Matches::nearest(&emb, 2, &y, &d, metric);
+            for i in 0..y.len() {
+                // Reference: scan every window, keep valid ones, first minimum wins.
+                let mut best: Option<(f32, usize)> = None;
+                for j in 0..y.len() {
+                    if y[j] != y[i] || d[j] == d[i] {
+                        continue;
+                    }
+                    let dist = metric.distance_slice(&emb[i * 2..i * 2 + 2], &emb[j * 2..j * 2 + 2]);
+                    if best.is_none_or(|(b, _)| dist < b) {
+                        best = Some((dist, j));
+                    }
+                }
+                assert_eq!(m.partner[i], best.map(|b| b.1), "{metric:?} window {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn random_match_is_same_class_other_domain_and_seeded() {
+        let (_, y, d) = data(200, 2);
+        let m = Matches::random(&y, &d, &mut StdRng::seed_from_u64(5));
+        for (i, p) in m.partner.iter().enumerate() {
+            let p = p.expect("every class has windows in every domain here");
+            assert_eq!(y[p], y[i]);
+            assert_ne!(d[p], d[i]);
+        }
+        assert_eq!(m, Matches::random(&y, &d, &mut StdRng::seed_from_u64(5)));
+        assert_ne!(m, Matches::random(&y, &d, &mut StdRng::seed_from_u64(6)));
+    }
+
+    #[test]
+    fn window_without_candidates_has_no_partner() {
+        let y = [0u32, 0, 1];
+        let d = [0u32, 1, 0];
+        let m = Matches::random(&y, &d, &mut StdRng::seed_from_u64(0));
+        assert_eq!(m.partner, vec![Some(1), Some(0), None]);
+        let n = Matches::nearest(&[0.0, 1.0, 1.0, 0.0, 1.0, 1.0], 2, &y, &d, Metric::L2);
+        assert_eq!(n.partner, vec![Some(1), Some(0), None]);
+    }
+}

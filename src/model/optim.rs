@@ -66,3 +66,35 @@ impl Adam {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn adam_steps_match_the_closed_form() {
+        let mut p = Params::new();
+        let w = p.uniform("w", &[2], 1.0, &mut rand::rngs::StdRng::seed_from_u64(0)).unwrap();
+        let w0: Vec<f32> = w.to_vec1().unwrap();
+        let mut adam = Adam::new(&p, AdamConfig::with_lr(0.1));
+        // loss = sum(3 w^2 ... ) -> grad = 6 w; two steps by hand in f64.
+        let (mut m, mut v, mut x) = ([0f64; 2], [0f64; 2], w0.iter().map(|&a| a as f64).collect::<Vec<_>>());
+        for step in 1..=2 {
+            let loss = (w.sqr().unwrap() * 3.0).unwrap().sum_all().unwrap();
+            adam.step(&loss.backward().unwrap()).unwrap();
+            for i in 0..2 {
+                let g = 6.0 * x[i];
+                m[i] = 0.9 * m[i] + 0.1 * g;
+                v[i] = 0.999 * v[i] + 0.001 * g * g;
+                let mh = m[i] / (1.0 - 0.9f64.powi(step));
+                let vh = v[i] / (1.0 - 0.999f64.powi(step));
+                x[i] -= 0.1 * mh / (vh.sqrt() + 1e-8);
+            }
+        }
+        let got: Vec<f32> = w.to_vec1().unwrap();
+        for i in 0..2 {
+            assert!((got[i] as f64 - x[i]).abs() < 1e-5, "{} vs {}", got[i], x[i]);
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! The algorithm registry and CTSDG's loss terms: every entry builds, trains, and
+//! round-trips its weights; parameter counts stay within 10% of CTSDG's; each
+//! ablation switch changes exactly the term it names; gradients are finite;
+//! hyperparameters are validated; a model overfits 64 windows.
+use ctsdg_sim::algorithms::ctsdg::{Ctsdg, CtsdgHparams, CtsdgTerms};
+use ctsdg_sim::algorithms::erm::{Erm, ErmHparams};
+use ctsdg_sim::algorithms::{self, Algorithm, Batch, InputSpec, ALGORITHMS};
+use ctsdg_sim::model::data::TrainData;
+use ctsdg_sim::model::losses::Metric;
+use ctsdg_sim::model::synthetic::synthetic_domains;
+use ctsdg_sim::model::train::{fit, validate, NoProgress};
+use ctsdg_sim::model::{init_threads, TrainOptions};
+use std::collections::HashMap;
+
+fn data(per_domain: usize) -> TrainData {
+    init_threads();
+    let s = synthetic_domains(&["A", "B"], per_domain, 3);
+    TrainData::from_samples(&s, &["A".into(), "B".into()], 0.2, &mut algorithms::rng_for(0, "split")).unwrap()
+}
+
+#[test]
+fn every_registry_entry_trains_saves_loads_and_predicts_identically() {
+    let d = data(48);
+    let ctsdg_params = (algorithms::find("ctsdg").unwrap().build)(&InputSpec::default(), 2, &(algorithms::find("ctsdg").unwrap().default_hparams)(), 0).unwrap().n_params();
+    assert_eq!(ctsdg_params, 5794);
+    for e in ALGORITHMS {
+        let mut a = (e.build)(&InputSpec::default(), 2, &(e.default_hparams)(), 1).unwrap();
+        assert_eq!(a.name(), e.name);
+        let n = a.n_params() as f64;
+        assert!((n - ctsdg_params as f64).abs() <= 0.1 * ctsdg_params as f64, "{}: {n} parameters", e.name);
+        for epoch in [0, 30] {
+            a.begin_epoch(epoch, &d.train).unwrap();
+            for k in 0..3 {
+                let idx: Vec<usize> = (k * 16..k * 16 + 16).collect();
+                let losses = a.update(&Batch { data: &d.train, idx: &idx }).unwrap();
+                assert_eq!(losses[0].0, "loss");
+                assert!(losses.iter().all(|(_, v)| v.is_finite()), "{}: {losses:?}", e.name);
+            }
+        }
+        let x = d.val.batch_x(&(0..d.val.len()).collect::<Vec<_>>()).unwrap();
+        let p = a.predict(&x, d.val.len()).unwrap();
+        assert_eq!(p.dims(), &[d.val.len(), 2]);
+        let state: HashMap<_, _> = a.state().unwrap().into_iter().collect();
+        let mut b = (e.build)(&InputSpec::default(), 2, &a.hparams(), 99).unwrap();
+        let pb0 = b.predict(&x, d.val.len()).unwrap().to_vec2::<f32>().unwrap();
+        assert_ne!(pb0, p.to_vec2::<f32>().unwrap(), "{}: a different seed gives different weights", e.name);
+        b.load_state(&state).unwrap();
+        assert_eq!(b.predict(&x, d.val.len()).unwrap().to_vec2::<f32>().unwrap(), p.to_vec2::<f32>().unwrap(), "{}", e.name);
+    }
+}
+
+/// Terms of the same batch for two variants built from the same seed (so the same
+/// weights and the same noise).
+fn terms(name: &'static str, hp: CtsdgHparams, epoch: usize) -> CtsdgTerms {
+    let d = data(64);
+    let mut c = Ctsdg::new(name, &InputSpec::default(), 2, hp, 5).unwrap();
+    c.begin_epoch(0, &d.train).unwrap();
+    c.set_epoch(epoch);
+    let idx: Vec<usize> = (0..16).collect();
+    c.losses(&Batch { data: &d.train, idx: &idx }).unwrap().1
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-5 * (1.0 + a.abs().max(b.abs()))
+}
+
+#[test]
+fn each_ablation_switch_changes_exactly_the_term_it_names() {
+    for epoch in [0usize, 30] {
+        let full = terms("ctsdg", CtsdgHparams::for_variant("ctsdg"), epoch);
+        assert_eq!(full.phase, if epoch == 0 { 1 } else { 2 });
+        assert!(full.lv != 0.0 && full.kl > 0.0);
+        if epoch == 0 {
+            assert!(full.con > 0.0 && full.ly == 0.0 && full.lr == 0.0);
+            assert!(close(full.total, full.con + 1e-4 * full.lv));
+        } else {
+            assert!(full.con == 0.0 && full.ly > 0.0 && full.lr > 0.0);
+            assert!(close(full.total, full.ly + 1e-4 * full.lv + full.lr));
+        }
+        // w/o L_v: L_v gone, every other term identical.
+        let t = terms("ctsdg-no-lv", CtsdgHparams::for_variant("ctsdg-no-lv"), epoch);
+        assert_eq!((t.lv, t.kl, t.nll), (0.0, 0.0, 0.0));
+        assert!(close(t.con, full.con) && close(t.ly, full.ly) && close(t.lr, full.lr));
+        assert!(close(t.total, full.total - 1e-4 * full.lv), "{epoch}: {t:?} vs {full:?}");
+        // w/o l_con: the contrastive term gone, the rest identical.
+        let t = terms("ctsdg-no-con", CtsdgHparams::for_variant("ctsdg-no-con"), epoch);
+        assert_eq!(t.con, 0.0);
+        assert!(close(t.lv, full.lv) && close(t.ly, full.ly) && close(t.lr, full.lr));
+        assert!(close(t.total, full.total - full.con));
+        // L_beta = l1 / l2: only the metric-based terms (l_con, L_r) change.
+        for v in ["ctsdg-l1", "ctsdg-l2"] {
+            let t = terms(if v == "ctsdg-l1" { "ctsdg-l1" } else { "ctsdg-l2" }, CtsdgHparams::for_variant(v), epoch);
+            assert!(close(t.lv, full.lv) && close(t.ly, full.ly), "{v}");
+            if epoch == 0 {
+                assert!(!close(t.con, full.con), "{v}: l_con uses the metric");
+            } else {
+                assert!(!close(t.lr, full.lr), "{v}: L_r uses the metric");
+            }
+        }
+    }
+}
+
+#[test]
+fn without_l_con_the_match_function_stays_random() {
+    let d = data(64);
+    let mut full = Ctsdg::new("ctsdg", &InputSpec::default(), 2, CtsdgHparams { phase1_epochs: 3, ..Default::default() }, 2).unwrap();
+    let mut nocon = Ctsdg::new("ctsdg-no-con", &InputSpec::default(), 2, CtsdgHparams { phase1_epochs: 3, ..CtsdgHparams::for_variant("ctsdg-no-con") }, 2).unwrap();
+    full.begin_epoch(0, &d.train).unwrap();
+    nocon.begin_epoch(0, &d.train).unwrap();
+    let init = full.matches().unwrap().clone();
+    assert_eq!(&init, nocon.matches().unwrap(), "same seed, same random initial match");
+    full.begin_epoch(1, &d.train).unwrap();
+    nocon.begin_epoch(1, &d.train).unwrap();
+    assert_eq!(nocon.matches().unwrap(), &init);
+    assert_ne!(full.matches().unwrap(), &init, "the nearest-neighbour refresh changed the match");
+    // Refreshed partners are nearest neighbours of phi(q(x)).
+    let all: Vec<usize> = (0..d.train.len()).collect();
+    let emb = full.embed(&d.train, &all).unwrap();
+    let want = ctsdg_sim::model::matching::Matches::nearest(&emb, 2, &d.train.y, &d.train.domain, Metric::Cosine);
+    assert_eq!(full.matches().unwrap(), &want);
+}
+
+fn assert_finite_grads(params: &ctsdg_sim::model::params::Params, grads: &candle_core::backprop::GradStore, what: &str) {
+    let mut n = 0;
+    for (name, v) in params.vars() {
+        if let Some(g) = grads.get(v.as_tensor()) {
+            let g: Vec<f32> = g.flatten_all().unwrap().to_vec1().unwrap();
+            assert!(g.iter().all(|x| x.is_finite()), "{what}: gradient of {name} not finite");
+            n += 1;
+        }
+    }
+    assert!(n > 0, "{what}: no gradients");
+}
+
+#[test]
+fn gradients_are_finite_and_reach_every_parameter() {
+    let d = data(64);
+    let idx: Vec<usize> = (0..16).collect();
+    for epoch in [0usize, 30] {
+        let mut c = Ctsdg::new("ctsdg", &InputSpec::default(), 2, CtsdgHparams::default(), 0).unwrap();
+        c.begin_epoch(0, &d.train).unwrap();
+        c.set_epoch(epoch);
+        let (total, _) = c.losses(&Batch { data: &d.train, idx: &idx }).unwrap();
+        let g = total.backward().unwrap();
+        assert_finite_grads(c.params(), &g, "ctsdg");
+        let missing: Vec<&String> = c.params().vars().filter(|(_, v)| g.get(v.as_tensor()).is_none()).map(|(n, _)| n).collect();
+        assert!(missing.is_empty(), "epoch {epoch}: no gradient for {missing:?}");
+    }
+    let e = Erm::new(&InputSpec::default(), ErmHparams::default(), 0).unwrap();
+    let g = e.loss(&Batch { data: &d.train, idx: &idx }).unwrap().backward().unwrap();
+    assert_finite_grads(e.params(), &g, "erm");
+}
+
+#[test]
+fn hyperparameters_are_validated_with_the_field_named() {
+    let e = algorithms::find("ctsdg").unwrap();
+    let mut o = serde_json::Map::new();
+    o.insert("tau".into(), (-1.0).into());
+    let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().unwrap().to_string();
+    assert!(err.contains("tau") && err.contains("(0, inf)"), "{err}");
+    let mut o = serde_json::Map::new();
+    o.insert("gama".into(), 1.0.into());
+    let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().unwrap().to_string();
+    assert!(err.contains("gama"), "{err}");
+    let err = (e.build)(&InputSpec::default(), 1, &(e.default_hparams)(), 0).err().unwrap().to_string();
+    assert!(err.contains("2 source domains"), "{err}");
+    let err = algorithms::find("ctsdgg").err().unwrap().to_string();
+    assert!(err.contains("ctsdg-no-lv") && err.contains("erm"), "{err}");
+    assert_eq!(algorithms::parse_hparam("metric=l1").unwrap(), ("metric".into(), serde_json::json!("l1")));
+    assert_eq!(algorithms::parse_hparam("gamma=0.5").unwrap(), ("gamma".into(), serde_json::json!(0.5)));
+    assert!(algorithms::parse_hparam("gamma").is_err());
+    let mut o = serde_json::Map::new();
+    o.insert("metric".into(), "l2".into());
+    let a = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).unwrap();
+    assert_eq!(a.hparams()["metric"], "l2");
+    let erm = algorithms::find("erm").unwrap();
+    let mut o = serde_json::Map::new();
+    o.insert("hidden".into(), 0.into());
+    let err = (erm.build)(&InputSpec::default(), 2, &erm.resolve_hparams(&o), 0).err().unwrap().to_string();
+    assert!(err.contains("hidden"), "{err}");
+}
+
+#[test]
+fn ctsdg_and_erm_overfit_64_windows() {
+    let s = synthetic_domains(&["A", "B"], 32, 11);
+    init_threads();
+    let mut d = TrainData::from_samples(&s, &["A".into(), "B".into()], 0.2, &mut algorithms::rng_for(0, "split")).unwrap();
+    // Train on all 64 windows and select on them too.
+    let mut all = d.train.clone();
+    all.x.extend(d.val.x.iter().copied());
+    all.y.extend(d.val.y.iter().copied());
+    all.domain.extend(d.val.domain.iter().copied());
+    assert_eq!(all.len(), 64);
+    d.train = all.clone();
+    d.val = all.clone();
+    let opts = TrainOptions { max_epochs: 300, patience: 300, batch_size: 16, val_fraction: 0.2 };
+    for (name, hp) in [("ctsdg", serde_json::json!({"phase1_epochs": 5, "lr": 0.01})), ("erm", serde_json::json!({"lr": 0.01}))] {
+        let e = algorithms::find(name).unwrap();
+        let mut a = (e.build)(&InputSpec::default(), 2, &hp, 0).unwrap();
+        let r = fit(a.as_mut(), &d, &opts, &mut algorithms::rng_for(0, "shuffle"), &mut NoProgress).unwrap();
+        let (loss, acc) = validate(a.as_ref(), &all).unwrap();
+        assert_eq!(acc, 1.0, "{name}: training accuracy {acc}, loss {loss}, {} epochs", r.epochs_run);
+    }
+}
