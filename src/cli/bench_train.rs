@@ -26,6 +26,10 @@ pub struct Args {
     /// Maximum epochs of the full run (default 500, paper).
     #[arg(long)]
     pub epochs: Option<usize>,
+    /// Also time full training runs (paper defaults) on a synthetic two-domain set
+    /// with this many windows per domain (when no real dataset exists yet).
+    #[arg(long)]
+    pub synthetic_per_domain: Option<usize>,
     /// Also write the rows as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -53,30 +57,37 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     println!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
     let mut runs = Vec::new();
+    let mut jobs = Vec::new();
     if let Some(dir) = &a.data {
         anyhow::ensure!(!a.source.is_empty(), "--data needs --source");
         let samples = ctsdg_sim::dataset::read_domains(dir, &a.source).with_context(|| format!("reading {}", dir.display()))?;
+        jobs.push((dir.display().to_string(), a.source.clone(), samples));
+    }
+    if let Some(n) = a.synthetic_per_domain {
+        let samples = ctsdg_sim::model::synthetic::synthetic_domains(&["S-1", "S-2"], n, 0);
+        jobs.push((format!("synthetic ({n} per domain)"), vec!["S-1".to_string(), "S-2".to_string()], samples));
+    }
+    for (label, sources, samples) in &jobs {
         for m in &a.methods {
             let d = TrainOptions::default();
             let spec = TrainSpec {
                 method: m.clone(),
                 hparams: Default::default(),
                 seed: 0,
-                source_domains: a.source.clone(),
+                source_domains: sources.clone(),
                 options: TrainOptions { max_epochs: a.epochs.unwrap_or(d.max_epochs), ..d },
             };
-            let t = model::train(&samples, &spec, &mut NoProgress)?;
+            let t = model::train(samples, &spec, &mut NoProgress)?;
             let c = &t.config;
             println!(
-                "full run {m} on {} ({}): {} train windows, {} epochs{}, {:.1} s",
-                dir.display(),
-                a.source.join(","),
+                "full run {m} on {label} ({}): {} train windows, {} epochs{}, {:.1} s",
+                sources.join(","),
                 c.n_train,
                 c.epochs_run,
                 if c.stopped_early { " (early stop)" } else { "" },
                 c.wall_time_s
             );
-            runs.push(serde_json::json!({"method": m, "n_train": c.n_train, "epochs": c.epochs_run, "wall_time_s": c.wall_time_s}));
+            runs.push(serde_json::json!({"data": label, "method": m, "n_train": c.n_train, "epochs": c.epochs_run, "wall_time_s": c.wall_time_s}));
         }
     }
     if let Some(p) = &a.json {

@@ -58,7 +58,7 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
         let windows: Vec<_> = (0..b).map(|i| data.train.x[i % n]).collect();
         let x = windows_tensor(windows.iter(), b)?;
         alg.predict(&x, b)?; // warm-up
-        let reps = (20_000 / b).max(5);
+        let reps = (100_000 / b).max(5);
         let t0 = Instant::now();
         for _ in 0..reps {
             // Includes building the input tensor, as a caller would.
