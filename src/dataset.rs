@@ -112,8 +112,32 @@ struct InteractionRow {
 struct WindowRow {
     sample_id: String,
     step: usize,
-    #[serde(flatten)]
-    s: WindowStep,
+    t_s: f64,
+    s_a_m: f64,
+    d_a_m: f64,
+    s_b_m: f64,
+    d_b_m: f64,
+    v_a_mps: f64,
+    v_b_mps: f64,
+}
+
+impl WindowRow {
+    fn new(sample_id: &str, step: usize, w: &WindowStep) -> WindowRow {
+        WindowRow {
+            sample_id: sample_id.to_string(),
+            step,
+            t_s: w.t_s,
+            s_a_m: w.s_a_m,
+            d_a_m: w.d_a_m,
+            s_b_m: w.s_b_m,
+            d_b_m: w.d_b_m,
+            v_a_mps: w.v_a_mps,
+            v_b_mps: w.v_b_mps,
+        }
+    }
+    fn step(&self) -> WindowStep {
+        WindowStep { t_s: self.t_s, s_a_m: self.s_a_m, d_a_m: self.d_a_m, s_b_m: self.s_b_m, d_b_m: self.d_b_m, v_a_mps: self.v_a_mps, v_b_mps: self.v_b_mps }
+    }
 }
 
 pub const INTERACTIONS_CSV: &str = "interactions.csv";
@@ -146,7 +170,7 @@ pub fn write_domain(dir: &Path, samples: &[Sample]) -> Result<(), DatasetError> 
     }))
     .map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
     let win = csv_bytes(samples.iter().flat_map(|s| {
-        s.window.iter().enumerate().map(|(i, w)| WindowRow { sample_id: s.sample_id.clone(), step: i, s: *w })
+        s.window.iter().enumerate().map(|(i, w)| WindowRow::new(&s.sample_id, i, w))
     }))
     .map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
     crate::util::write_atomic(&wp, &win).map_err(|source| DatasetError::Io { path: wp, source })?;
@@ -188,7 +212,7 @@ pub fn read_domain(dir: &Path) -> Result<Vec<Sample>, DatasetError> {
         if r.step != samples[i].window.len() {
             return Err(DatasetError::Bad { path: wp, sample: r.sample_id, msg: format!("step {} out of order", r.step) });
         }
-        samples[i].window.push(r.s);
+        samples[i].window.push(r.step());
     }
     for s in &samples {
         if s.window.len() != WINDOW_STEPS {

@@ -16,3 +16,6 @@ pub mod netgen;
 pub mod util;
 pub mod model;
 pub mod algorithms;
+pub mod sim;
+pub mod extract;
+pub mod simulate;

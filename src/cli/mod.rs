@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 mod evaluate;
 mod nets;
+mod simulate;
 mod train;
 
 #[derive(Parser)]
@@ -19,6 +20,11 @@ enum Cmd {
     /// Build or inspect SUMO networks for the domains of a scenario file.
     #[command(subcommand)]
     Nets(nets::NetsCmd),
+    /// Simulate domains in SUMO and extract labelled interactions into a dataset.
+    Simulate(simulate::Args),
+    /// One simulation worker process (used by `simulate`).
+    #[command(hide = true)]
+    SimWorker(simulate::WorkerArgs),
     /// Train a predictor on source domains of a dataset.
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
@@ -33,6 +39,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match cli.cmd {
         Cmd::Nets(c) => nets::run(c),
+        Cmd::Simulate(a) => simulate::run(a),
+        Cmd::SimWorker(a) => simulate::worker(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
     };

@@ -268,8 +268,24 @@ impl Net {
         // Conflict point: start of the first shared lane (merge), else the first crossing.
         let shared = la.iter().position(|l| lb.contains(l));
         let (point, ca, cb, merging) = if let Some(ia) = shared {
+            // Merging paths converge tangentially: the conflict point is where they
+            // meet, the first point of A within MEET_M of B (at the latest, the start
+            // of the shared lane).
             let ib = lb.iter().position(|l| *l == la[ia]).unwrap();
-            (self.lanes[&la[ia]].shape[0], oa[ia], ob[ib], true)
+            let fa = crate::extract::frenet::FrenetPath::new(pa.clone(), 0.0);
+            let fb = crate::extract::frenet::FrenetPath::new(pb.clone(), 0.0);
+            let mut found = (self.lanes[&la[ia]].shape[0], oa[ia], ob[ib]);
+            let mut s = 0.0;
+            while s < oa[ia] {
+                let p = fa.point_at(s);
+                let (sb, db) = fb.project_in(p, 0.0, ob[ib] + 0.5);
+                if db.abs() <= MEET_M {
+                    found = (p, s, sb);
+                    break;
+                }
+                s += 0.1;
+            }
+            (found.0, found.1, found.2, true)
         } else {
             let (p, sa_, sb_, _, _) = first_crossing(&pa, &pb)
                 .ok_or_else(|| self.bad(format!("reference paths {edges_a:?} and {edges_b:?} neither cross nor merge")))?;
@@ -296,6 +312,9 @@ impl Net {
         })
     }
 }
+
+/// Two merging paths meet where they come within this distance, metres.
+pub const MEET_M: f64 = 0.5;
 
 fn r3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0

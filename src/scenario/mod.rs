@@ -182,7 +182,7 @@ pub struct DomainSpec {
     /// Seed of this domain (default: derived from the suite seed and the name).
     #[serde(default)]
     pub seed: Option<u64>,
-    /// Balanced samples wanted per class when simulating (default: the suite's).
+    /// Balanced samples wanted per class when simulating (default: the preset's).
     #[serde(default)]
     pub samples_per_class: Option<usize>,
 }
@@ -202,7 +202,8 @@ pub struct Domain {
     pub demand: Demand,
     pub duration_s: f64,
     pub seed: u64,
-    pub samples_per_class: usize,
+    /// Overrides the extraction preset's `samples_per_class` for this domain.
+    pub samples_per_class: Option<usize>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -211,14 +212,76 @@ struct SuiteHeader {
     name: String,
     #[serde(default)]
     seed: u64,
-    #[serde(default = "default_samples_per_class")]
-    samples_per_class: usize,
     #[serde(default)]
     description: Option<String>,
 }
 
-fn default_samples_per_class() -> usize {
-    250
+/// An extraction preset (`[extraction.quick]`, `[extraction.full]`, or any name).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// Balanced samples wanted per class and domain.
+    pub samples_per_class: usize,
+    /// Simulated-time limit per domain, seconds: a run stops there with what it found.
+    pub time_limit_s: f64,
+    #[serde(default = "d_trigger")]
+    pub trigger_tta_s: f64,
+    #[serde(default = "d_floor")]
+    pub tta_speed_floor_mps: f64,
+    #[serde(default = "d_gap")]
+    pub max_arrival_gap_s: f64,
+    #[serde(default = "d_resolve")]
+    pub max_resolve_s: f64,
+}
+
+fn d_trigger() -> f64 {
+    crate::extract::ExtractConfig::default().trigger_tta_s
+}
+fn d_floor() -> f64 {
+    crate::extract::ExtractConfig::default().tta_speed_floor_mps
+}
+fn d_gap() -> f64 {
+    crate::extract::ExtractConfig::default().max_arrival_gap_s
+}
+fn d_resolve() -> f64 {
+    crate::extract::ExtractConfig::default().max_resolve_s
+}
+
+impl Preset {
+    /// Built-in presets: `quick` (250 per class, 2 h simulated) and `full` (10 000 per class).
+    pub fn builtin(name: &str) -> Option<Preset> {
+        let e = crate::extract::ExtractConfig::default();
+        let mk = |n: usize, t: f64| Preset {
+            samples_per_class: n,
+            time_limit_s: t,
+            trigger_tta_s: e.trigger_tta_s,
+            tta_speed_floor_mps: e.tta_speed_floor_mps,
+            max_arrival_gap_s: e.max_arrival_gap_s,
+            max_resolve_s: e.max_resolve_s,
+        };
+        match name {
+            "quick" => Some(mk(250, 7200.0)),
+            "full" => Some(mk(10_000, 400_000.0)),
+            _ => None,
+        }
+    }
+
+    pub fn extract_config(&self) -> crate::extract::ExtractConfig {
+        crate::extract::ExtractConfig {
+            trigger_tta_s: self.trigger_tta_s,
+            tta_speed_floor_mps: self.tta_speed_floor_mps,
+            max_arrival_gap_s: self.max_arrival_gap_s,
+            max_resolve_s: self.max_resolve_s,
+        }
+    }
+
+    fn validate(&self) -> Result<(), FieldError> {
+        if self.samples_per_class == 0 || self.samples_per_class > 10_000_000 {
+            return Err(FieldError::new("samples_per_class", format!("must be in [1, 10000000], got {}", self.samples_per_class)));
+        }
+        check_range("time_limit_s", self.time_limit_s, 10.0, 1e8)?;
+        self.extract_config().validate()
+    }
 }
 
 /// A parsed and validated scenario file.
@@ -229,11 +292,23 @@ pub struct Suite {
     pub description: Option<String>,
     pub file: PathBuf,
     pub domains: Vec<Domain>,
+    /// Extraction presets by name (built-in `quick` and `full`, overridable in the file).
+    pub presets: std::collections::BTreeMap<String, Preset>,
 }
 
 impl Suite {
     pub fn domain(&self, name: &str) -> Option<&Domain> {
         self.domains.iter().find(|d| d.name == name)
+    }
+
+    /// A preset by name, with the error listing the ones that exist.
+    pub fn preset(&self, name: &str) -> Result<&Preset, ScenarioError> {
+        self.presets.get(name).ok_or_else(|| ScenarioError {
+            file: self.file.clone(),
+            domain: None,
+            field: "extraction".into(),
+            msg: format!("no preset '{name}' (available: {})", self.presets.keys().cloned().collect::<Vec<_>>().join(", ")),
+        })
     }
 }
 
@@ -300,7 +375,26 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
         let d = validate(spec, &header).map_err(|e| err(Some(&name), &e.field, e.msg))?;
         domains.push(d);
     }
-    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains })
+    let mut presets: std::collections::BTreeMap<String, Preset> =
+        ["quick", "full"].iter().map(|n| (n.to_string(), Preset::builtin(n).unwrap())).collect();
+    if let Some(v) = table.get("extraction") {
+        let t = v.as_table().ok_or_else(|| err(None, "extraction", "must be a table of presets ([extraction.quick], ...)".into()))?;
+        for (name, pv) in t {
+            // A preset in the file starts from the built-in one of the same name.
+            let mut merged = match Preset::builtin(name) {
+                Some(b) => toml::Value::try_from(b).unwrap(),
+                None => toml::Value::Table(Default::default()),
+            };
+            let pt = pv.as_table().ok_or_else(|| err(None, &format!("extraction.{name}"), "must be a table".into()))?;
+            for (k, x) in pt {
+                merged.as_table_mut().unwrap().insert(k.clone(), x.clone());
+            }
+            let p: Preset = de_value(merged).map_err(|(f, m)| err(None, &format!("extraction.{name}.{f}"), m))?;
+            p.validate().map_err(|e| err(None, &format!("extraction.{name}.{}", e.field.trim_start_matches("extraction.")), e.msg))?;
+            presets.insert(name.clone(), p);
+        }
+    }
+    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, presets })
 }
 
 /// Deserialises a TOML value, reporting the failing field's dotted path.
@@ -357,6 +451,6 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
         demand: s.demand,
         duration_s: s.duration_s,
         seed,
-        samples_per_class: s.samples_per_class.unwrap_or(suite.samples_per_class),
+        samples_per_class: s.samples_per_class,
     })
 }

@@ -1,0 +1,113 @@
+//! `simulate`: build nets if needed, then simulate every domain with extraction in
+//! worker processes, with a progress bar per domain and a summary table.
+//! `sim-worker` (hidden) is one such process.
+use ctsdg_sim::pyenv::SumoEnv;
+use ctsdg_sim::scenario::{self, Preset};
+use ctsdg_sim::simulate::{self, WorkerMsg};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Dataset directory (default results/datasets/<suite>-<preset>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Extraction preset: quick, full, or one defined in the scenario's [extraction.*].
+    #[arg(long, default_value = "quick")]
+    pub preset: String,
+    /// Only these domains (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub domain: Vec<String>,
+    /// Worker processes (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Root of the built nets.
+    #[arg(long, default_value = "sumo_nets")]
+    pub nets: PathBuf,
+}
+
+#[derive(clap::Args)]
+pub struct WorkerArgs {
+    pub net_dir: PathBuf,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub preset: String,
+    #[arg(long)]
+    pub preset_json: String,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let suite = scenario::load(&a.scenario)?;
+    let preset = suite.preset(&a.preset)?.clone();
+    for d in &a.domain {
+        if suite.domain(d).is_none() {
+            anyhow::bail!("{}: no domain '{d}'", a.scenario.display());
+        }
+    }
+    let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
+    let env = SumoEnv::discover()?;
+    let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &domains)?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, a.preset)));
+    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let mp = MultiProgress::new();
+    let style = ProgressStyle::with_template("{prefix:>10} [{bar:25}] {msg}").unwrap().progress_chars("=> ");
+    let bars: Vec<ProgressBar> = jobs
+        .iter()
+        .map(|j| {
+            let pb = mp.add(ProgressBar::new(1000));
+            pb.set_style(style.clone());
+            pb.set_prefix(j.domain.clone());
+            pb.set_message("waiting");
+            pb
+        })
+        .collect();
+    let exe = std::env::current_exe()?;
+    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, |i, m| match m {
+        WorkerMsg::Progress(p) => {
+            let frac_t = p.t_s / p.limit_s;
+            let frac_n = (p.kept[0].min(p.kept[1]) as f64) / p.wanted as f64;
+            bars[i].set_position((frac_t.max(frac_n).min(1.0) * 1000.0) as u64);
+            bars[i].set_message(format!("t {:>6.0}/{:.0} s  yield {}/{}  pass {}/{}", p.t_s, p.limit_s, p.kept[0], p.wanted, p.kept[1], p.wanted));
+        }
+        WorkerMsg::Done(_) => bars[i].finish(),
+        WorkerMsg::Failed(e) => bars[i].abandon_with_message(format!("FAILED: {e}")),
+    });
+    mp.clear().ok();
+    println!("dataset {}  (preset {}, {} per class wanted)", out.display(), a.preset, preset.samples_per_class);
+    println!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "stopped");
+    let mut failed = Vec::new();
+    for (j, r) in jobs.iter().zip(&results) {
+        match r {
+            Ok(r) => println!(
+                "{:<12} {:>9.0} {:>10} {:>8} {:>8} {:>8} {:>8}  {}",
+                j.domain, r.simulated_s, r.counts.candidates, r.counts.found[0], r.counts.found[1], r.counts.kept[0], r.counts.kept[1], r.stopped
+            ),
+            Err(e) => {
+                println!("{:<12} failed: {e}", j.domain);
+                failed.push(j.domain.clone());
+            }
+        }
+    }
+    if !failed.is_empty() {
+        anyhow::bail!("{} domain(s) failed: {}", failed.len(), failed.join(", "));
+    }
+    Ok(())
+}
+
+pub fn worker(a: WorkerArgs) -> anyhow::Result<()> {
+    let preset: Preset = serde_json::from_str(&a.preset_json)?;
+    let emit = |m: &WorkerMsg| println!("{}", serde_json::to_string(m).unwrap());
+    match simulate::run_domain(&a.net_dir, &a.out, &a.preset, &preset, |p| emit(&WorkerMsg::Progress(p.clone()))) {
+        Ok(r) => {
+            emit(&WorkerMsg::Done(Box::new(r)));
+            Ok(())
+        }
+        Err(e) => {
+            emit(&WorkerMsg::Failed(e.to_string()));
+            Err(e.into())
+        }
+    }
+}

@@ -1,0 +1,426 @@
+//! Streaming extraction of labelled two-vehicle interactions at a domain's conflict
+//! point, as the simulation runs, in memory that does not grow with simulated time.
+//!
+//! Each step, [`Extractor::step`] reads the vehicles on the reference paths' lanes,
+//! puts each in its own path's Frenét frame ([`frenet`]), and:
+//! - **candidate pair**: the front vehicle of path A and the front vehicle of path B,
+//!   both approaching (s < 0). "Front" means no other vehicle, of any route, is between
+//!   it and the conflict point on its path's lanes; a pair whose front is a vehicle that
+//!   does not follow the path is no candidate;
+//! - **window**: the last [`WINDOW_STEPS`] steps ending at the first step at which the
+//!   earlier vehicle's time-to-arrival (TTA = -s / max(v, `tta_speed_floor_mps`)) is at
+//!   most `trigger_tta_s`; the TTA at that moment is recorded per sample;
+//! - **filters** ([`ExtractConfig`]): interactive (the two reach the conflict point
+//!   at most `max_arrival_gap_s` apart), both observed on their path over the whole
+//!   window, no third
+//!   vehicle crossing the conflict point between the two, resolved within
+//!   `max_resolve_s`;
+//! - **label**: `pass` if A crosses the conflict point (s reaches 0, interpolated
+//!   between steps) before B, else `yield`. A is always the vehicle on path A, the
+//!   lower-priority approach (minor road, roundabout entry, merging ramp); for rules
+//!   with equal priority (all-way stop, zipper, priority to the right) A keeps the same
+//!   geometric role;
+//! - **balance**: at most `samples_per_class` samples of each class are kept.
+pub mod frenet;
+
+use crate::dataset::{Label, Sample, WindowStep, WINDOW_STEPS};
+use crate::math::Vec2;
+use crate::netgen::netxml::Geometry;
+use crate::sim::{SimError, Simulator, VehicleState};
+use frenet::FrenetPath;
+use serde::{Deserialize, Serialize};
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// Extraction settings (documented defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExtractConfig {
+    /// The window ends when the earlier vehicle's TTA falls to this, seconds (default 2.0).
+    pub trigger_tta_s: f64,
+    /// Speed floor in the TTA, m/s, so that a stopped vehicle has a finite TTA (default 1.0).
+    pub tta_speed_floor_mps: f64,
+    /// Interactivity: largest gap between the two crossing times, seconds (default 5.0).
+    pub max_arrival_gap_s: f64,
+    /// A pair whose second vehicle has not crossed this long after the window's end is
+    /// dropped, seconds (default 60).
+    pub max_resolve_s: f64,
+}
+
+impl Default for ExtractConfig {
+    fn default() -> Self {
+        ExtractConfig { trigger_tta_s: 2.0, tta_speed_floor_mps: 1.0, max_arrival_gap_s: 5.0, max_resolve_s: 60.0 }
+    }
+}
+
+impl ExtractConfig {
+    pub fn validate(&self) -> Result<(), crate::scenario::FieldError> {
+        use crate::scenario::check_range;
+        check_range("extraction.trigger_tta_s", self.trigger_tta_s, 0.1, 30.0)?;
+        check_range("extraction.tta_speed_floor_mps", self.tta_speed_floor_mps, 0.1, 10.0)?;
+        check_range("extraction.max_arrival_gap_s", self.max_arrival_gap_s, 0.0, 60.0)?;
+        check_range("extraction.max_resolve_s", self.max_resolve_s, 1.0, 600.0)?;
+        Ok(())
+    }
+}
+
+/// Counts of what extraction saw, by outcome.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counts {
+    /// Pairs whose window was cut (candidates at their trigger moment).
+    pub candidates: u64,
+    pub rejected_not_interactive: u64,
+    pub rejected_not_observed: u64,
+    pub rejected_crossed_between: u64,
+    pub rejected_unresolved: u64,
+    /// Accepted samples per class found (kept or not): [yield, pass].
+    pub found: [u64; 2],
+    /// Samples kept per class after balancing: [yield, pass].
+    pub kept: [u64; 2],
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum PathId {
+    A = 0,
+    B = 1,
+}
+
+/// One path of the zone.
+struct ZonePath {
+    frenet: FrenetPath,
+    /// Lanes of the path: (lane id, arc-length range from the path's start).
+    lanes: Vec<(String, f64, f64)>,
+    /// The two edges around the conflict junction (a route follows the path if it has them in a row).
+    key_edges: (String, String),
+}
+
+/// What a step reads: the union of both paths' lanes, and which path each is on.
+pub struct Zone {
+    pub lanes: Vec<String>,
+    /// For each zone lane: (path, index into that path's lanes).
+    lane_paths: Vec<Vec<(PathId, usize)>>,
+    paths: [ZonePath; 2],
+    /// Route id -> path the route follows through the conflict point.
+    routes: HashMap<String, Option<PathId>>,
+    pub conflict: Vec2,
+}
+
+impl Zone {
+    /// Builds the zone from a built domain's geometry and its routes (id -> edges).
+    pub fn new(g: &Geometry, routes: &HashMap<String, Vec<String>>) -> Zone {
+        let mk = |p: &crate::netgen::netxml::RefPath| {
+            let len = crate::math::polyline_length(&p.points());
+            let lanes = p
+                .lanes
+                .iter()
+                .enumerate()
+                .map(|(i, l)| (l.clone(), p.lane_offsets_m[i], p.lane_offsets_m.get(i + 1).copied().unwrap_or(len)))
+                .collect();
+            let n = p.edges.len();
+            ZonePath { frenet: FrenetPath::new(p.points(), p.conflict_s_m), lanes, key_edges: (p.edges[n - 2].clone(), p.edges[n - 1].clone()) }
+        };
+        let paths = [mk(&g.path_a), mk(&g.path_b)];
+        let mut lanes: Vec<String> = Vec::new();
+        let mut lane_paths: Vec<Vec<(PathId, usize)>> = Vec::new();
+        for (pid, p) in [(PathId::A, &paths[0]), (PathId::B, &paths[1])] {
+            for (i, (l, _, _)) in p.lanes.iter().enumerate() {
+                match lanes.iter().position(|x| x == l) {
+                    Some(k) => lane_paths[k].push((pid, i)),
+                    None => {
+                        lanes.push(l.clone());
+                        lane_paths.push(vec![(pid, i)]);
+                    }
+                }
+            }
+        }
+        let follows = |edges: &[String], key: &(String, String)| edges.windows(2).any(|w| w[0] == key.0 && w[1] == key.1);
+        let routes = routes
+            .iter()
+            .map(|(id, e)| {
+                let p = if follows(e, &paths[0].key_edges) {
+                    Some(PathId::A)
+                } else if follows(e, &paths[1].key_edges) {
+                    Some(PathId::B)
+                } else {
+                    None
+                };
+                (id.clone(), p)
+            })
+            .collect();
+        Zone { lanes, lane_paths, paths, routes, conflict: Vec2::new(g.conflict_x_m, g.conflict_y_m) }
+    }
+
+    /// Frenét (s, d) of a point on lane `k` of path `p`.
+    fn frenet(&self, p: PathId, k: usize, pos: Vec2) -> (f64, f64) {
+        let zp = &self.paths[p as usize];
+        let (_, from, to) = zp.lanes[k];
+        zp.frenet.project_in(pos, from - 0.5, to + 0.5)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Obs {
+    t: f64,
+    s: f64,
+    d: f64,
+    v: f64,
+}
+
+struct Track {
+    path: Option<PathId>,
+    hist: VecDeque<Obs>,
+    crossed_at: Option<f64>,
+    seen_step: u64,
+}
+
+struct Pending {
+    a: String,
+    b: String,
+    window_a: Vec<Obs>,
+    window_b: Vec<Obs>,
+    tta: f64,
+    t_end: f64,
+    cross_a: Option<f64>,
+    cross_b: Option<f64>,
+}
+
+/// A resolved, accepted interaction (before class balancing).
+#[derive(Debug, Clone)]
+pub struct Interaction {
+    pub sample: Sample,
+}
+
+/// The streaming extractor of one domain.
+pub struct Extractor {
+    zone: Zone,
+    cfg: ExtractConfig,
+    domain: String,
+    wanted_per_class: usize,
+    step_no: u64,
+    tracks: HashMap<String, Track>,
+    /// Pairs already decided at their trigger moment (pruned as vehicles leave).
+    decided: HashSet<(String, String)>,
+    pending: Vec<Pending>,
+    /// Recent conflict-point crossings by path vehicles: (time, vehicle).
+    crossings: VecDeque<(f64, String)>,
+    pub counts: Counts,
+    samples: Vec<Sample>,
+    buf: Vec<VehicleState>,
+}
+
+impl Extractor {
+    pub fn new(zone: Zone, cfg: ExtractConfig, domain: &str, wanted_per_class: usize) -> Extractor {
+        Extractor {
+            zone,
+            cfg,
+            domain: domain.to_string(),
+            wanted_per_class,
+            step_no: 0,
+            tracks: HashMap::new(),
+            decided: HashSet::new(),
+            pending: Vec::new(),
+            crossings: VecDeque::new(),
+            counts: Counts::default(),
+            samples: Vec::new(),
+            buf: Vec::new(),
+        }
+    }
+
+    /// Whether both classes have their wanted number of samples.
+    pub fn done(&self) -> bool {
+        self.counts.kept.iter().all(|&k| k as usize >= self.wanted_per_class)
+    }
+
+    /// Kept samples so far, in the order they resolved.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    pub fn into_samples(self) -> (Vec<Sample>, Counts) {
+        (self.samples, self.counts)
+    }
+
+    /// Live vehicles tracked (memory check).
+    pub fn tracked(&self) -> usize {
+        self.tracks.len() + self.pending.len() + self.decided.len() + self.crossings.len()
+    }
+
+    /// Reads the current step `t` from `sim` and advances extraction.
+    pub fn step(&mut self, t: f64, sim: &mut dyn Simulator) -> Result<(), SimError> {
+        self.step_no += 1;
+        let mut states = std::mem::take(&mut self.buf);
+        states.clear();
+        sim.vehicles_on_lanes(&self.zone.lanes, &mut states)?;
+        // Closest vehicle to the conflict point (s < 0) on each path's lanes, of any route.
+        let mut front: [Option<(f64, String)>; 2] = [None, None];
+        for st in &states {
+            if !self.tracks.contains_key(&st.id) {
+                let route = sim.route_id(&st.id)?;
+                let path = self.zone.routes.get(&route).copied().flatten();
+                self.tracks.insert(st.id.clone(), Track { path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), crossed_at: None, seen_step: 0 });
+            }
+            let tr = self.tracks.get_mut(&st.id).unwrap();
+            let continuous = tr.seen_step + 1 == self.step_no;
+            if tr.seen_step == self.step_no {
+                continue; // already read this step on a lane shared by both paths
+            }
+            tr.seen_step = self.step_no;
+            for &(p, k) in &self.zone.lane_paths[st.lane] {
+                let (s, d) = self.zone.frenet(p, k, st.pos);
+                if s < 0.0 && front[p as usize].as_ref().is_none_or(|(fs, _)| s > *fs) {
+                    front[p as usize] = Some((s, st.id.clone()));
+                }
+                if tr.path != Some(p) {
+                    continue;
+                }
+                if !continuous {
+                    tr.hist.clear();
+                }
+                if let Some(prev) = tr.hist.back().copied() {
+                    if prev.s < 0.0 && s >= 0.0 && tr.crossed_at.is_none() {
+                        let tc = prev.t + (t - prev.t) * (-prev.s) / (s - prev.s);
+                        tr.crossed_at = Some(tc);
+                        self.crossings.push_back((tc, st.id.clone()));
+                        for pd in self.pending.iter_mut() {
+                            if pd.a == st.id {
+                                pd.cross_a = Some(tc);
+                            } else if pd.b == st.id {
+                                pd.cross_b = Some(tc);
+                            }
+                        }
+                    }
+                }
+                tr.hist.push_back(Obs { t, s, d, v: st.speed_mps });
+                if tr.hist.len() > WINDOW_STEPS {
+                    tr.hist.pop_front();
+                }
+            }
+        }
+        self.buf = states;
+        // Vehicles that left the zone.
+        let step_no = self.step_no;
+        let gone: Vec<String> = self.tracks.iter().filter(|(_, tr)| tr.seen_step != step_no).map(|(k, _)| k.clone()).collect();
+        for g in &gone {
+            self.tracks.remove(g);
+        }
+        if !gone.is_empty() {
+            self.decided.retain(|(a, b)| !gone.contains(a) && !gone.contains(b));
+        }
+        self.try_trigger(t, &front);
+        self.resolve(t);
+        Ok(())
+    }
+
+    fn try_trigger(&mut self, t: f64, front: &[Option<(f64, String)>; 2]) {
+        let (Some((_, a)), Some((_, b))) = (&front[0], &front[1]) else { return };
+        let (ta, tb) = (&self.tracks[a], &self.tracks[b]);
+        if ta.path != Some(PathId::A) || tb.path != Some(PathId::B) || a == b {
+            return;
+        }
+        let key = (a.clone(), b.clone());
+        if self.decided.contains(&key) {
+            return;
+        }
+        let (Some(la), Some(lb)) = (ta.hist.back(), tb.hist.back()) else { return };
+        if la.t != t || lb.t != t || la.s >= 0.0 || lb.s >= 0.0 {
+            return;
+        }
+        let floor = self.cfg.tta_speed_floor_mps;
+        let tta_a = -la.s / la.v.max(floor);
+        let tta_b = -lb.s / lb.v.max(floor);
+        let tta = tta_a.min(tta_b);
+        if tta > self.cfg.trigger_tta_s {
+            return;
+        }
+        self.decided.insert(key);
+        self.counts.candidates += 1;
+        if ta.hist.len() < WINDOW_STEPS || tb.hist.len() < WINDOW_STEPS || ta.hist.iter().zip(&tb.hist).any(|(x, y)| x.t != y.t) {
+            self.counts.rejected_not_observed += 1;
+            return;
+        }
+        self.pending.push(Pending {
+            a: a.clone(),
+            b: b.clone(),
+            window_a: ta.hist.iter().copied().collect(),
+            window_b: tb.hist.iter().copied().collect(),
+            tta,
+            t_end: t,
+            cross_a: None,
+            cross_b: None,
+        });
+    }
+
+    fn resolve(&mut self, t: f64) {
+        let mut i = 0;
+        while i < self.pending.len() {
+            let pd = &self.pending[i];
+            let alive = |v: &str| self.tracks.contains_key(v);
+            let outcome = match (pd.cross_a, pd.cross_b) {
+                (Some(ca), Some(cb)) => Some(Some((ca, cb))),
+                _ if t - pd.t_end > self.cfg.max_resolve_s => Some(None),
+                (None, _) if !alive(&pd.a) => Some(None),
+                (_, None) if !alive(&pd.b) => Some(None),
+                _ => None,
+            };
+            let Some(outcome) = outcome else {
+                i += 1;
+                continue;
+            };
+            let pd = self.pending.swap_remove(i);
+            match outcome {
+                None => self.counts.rejected_unresolved += 1,
+                Some((ca, cb)) => {
+                    let (lo, hi) = (ca.min(cb), ca.max(cb));
+                    let between = self.crossings.iter().any(|(tc, v)| *tc > lo && *tc < hi && *v != pd.a && *v != pd.b);
+                    if hi - lo > self.cfg.max_arrival_gap_s {
+                        self.counts.rejected_not_interactive += 1;
+                    } else if between {
+                        self.counts.rejected_crossed_between += 1;
+                    } else {
+                        self.accept(pd, ca, cb);
+                    }
+                }
+            }
+        }
+        // Crossings older than any pending pair can need.
+        let horizon = self.pending.iter().map(|p| p.t_end).fold(t, f64::min) - 1.0;
+        while self.crossings.front().is_some_and(|(tc, _)| *tc < horizon) {
+            self.crossings.pop_front();
+        }
+    }
+
+    fn accept(&mut self, pd: Pending, ca: f64, cb: f64) {
+        let label = if ca < cb { Label::Pass } else { Label::Yield };
+        let c = label.class();
+        self.counts.found[c] += 1;
+        if self.counts.kept[c] as usize >= self.wanted_per_class {
+            return;
+        }
+        self.counts.kept[c] += 1;
+        let window = pd
+            .window_a
+            .iter()
+            .zip(&pd.window_b)
+            .map(|(a, b)| WindowStep { t_s: r(a.t, 1e1), s_a_m: r(a.s, 1e3), d_a_m: r(a.d, 1e3), s_b_m: r(b.s, 1e3), d_b_m: r(b.d, 1e3), v_a_mps: r(a.v, 1e3), v_b_mps: r(b.v, 1e3) })
+            .collect();
+        let n = self.samples.len();
+        self.samples.push(Sample {
+            sample_id: format!("{}-{:05}", self.domain, n),
+            domain: self.domain.clone(),
+            veh_a: pd.a,
+            veh_b: pd.b,
+            conflict_x_m: self.zone.conflict.x,
+            conflict_y_m: self.zone.conflict.y,
+            window_end_s: r(pd.t_end, 1e1),
+            window_end_tta_s: r(pd.tta, 1e3),
+            t_cross_a_s: r(ca, 1e3),
+            t_cross_b_s: r(cb, 1e3),
+            label,
+            window,
+        });
+    }
+}
+
+/// Rounds to 1/scale (stable CSV text).
+fn r(v: f64, scale: f64) -> f64 {
+    (v * scale).round() / scale
+}

@@ -1,0 +1,131 @@
+//! SUMO in-process through libsumo, embedded with pyo3. Start-up puts the project's
+//! venv site-packages on `sys.path` and sets `SUMO_HOME`; each step calls the SWIG
+//! functions of `libsumo._libsumo` directly (measured faster than the Python wrappers
+//! and than subscriptions, see DESIGN.md) and reads only the lanes it is asked for.
+use super::{SimError, Simulator, VehicleState};
+use crate::math::Vec2;
+use crate::pyenv::{EnvError, SumoEnv};
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
+use std::path::Path;
+
+/// Handles to the libsumo functions used per step.
+struct Funcs {
+    lib: Py<PyAny>,
+    step: Py<PyAny>,
+    lane_vehicles: Py<PyAny>,
+    position: Py<PyAny>,
+    speed: Py<PyAny>,
+    route_id: Py<PyAny>,
+    min_expected: Py<PyAny>,
+}
+
+/// One libsumo simulation (libsumo allows one per process).
+#[derive(Default)]
+pub struct Libsumo {
+    f: Option<Funcs>,
+}
+
+fn py_err(call: &str, py: Python<'_>, e: PyErr) -> SimError {
+    let tb = e.traceback(py).and_then(|t| t.format().ok()).unwrap_or_default();
+    let msg = format!("{}{}", e.value(py), if tb.is_empty() { String::new() } else { format!(" ({})", tb.trim().replace('\n', " | ")) });
+    SimError::Python { call: call.to_string(), msg }
+}
+
+/// Imports libsumo into the embedded interpreter (venv on `sys.path`, `SUMO_HOME` set).
+fn import(env: &SumoEnv) -> Result<Funcs, SimError> {
+    // SAFETY: set before any SUMO code runs in this process; no other thread reads it.
+    unsafe { std::env::set_var("SUMO_HOME", &env.sumo_home) };
+    Python::attach(|py| {
+        let sys = py.import("sys").map_err(|e| py_err("import sys", py, e))?;
+        let path = sys.getattr("path").map_err(|e| py_err("sys.path", py, e))?;
+        let path = path.cast::<PyList>().map_err(|_| SimError::Python { call: "sys.path".into(), msg: "not a list".into() })?;
+        path.insert(0, env.site_packages.display().to_string()).map_err(|e| py_err("sys.path.insert", py, e))?;
+        let lib = py
+            .import("libsumo")
+            .map_err(|e| SimError::Env(EnvError::NoLibsumo(e.value(py).to_string())))?;
+        let raw = py.import("libsumo._libsumo").map_err(|e| py_err("import libsumo._libsumo", py, e))?;
+        let get = |name: &str| raw.getattr(name).map(|f| f.unbind()).map_err(|e| py_err(name, py, e));
+        Ok(Funcs {
+            lib: lib.into_any().unbind(),
+            step: get("simulation_step")?,
+            lane_vehicles: get("lane_getLastStepVehicleIDs")?,
+            position: get("vehicle_getPosition")?,
+            speed: get("vehicle_getSpeed")?,
+            route_id: get("vehicle_getRouteID")?,
+            min_expected: get("simulation_getMinExpectedNumber")?,
+        })
+    })
+}
+
+impl Libsumo {
+    pub fn new() -> Libsumo {
+        Libsumo { f: None }
+    }
+    fn f(&self) -> Result<&Funcs, SimError> {
+        self.f.as_ref().ok_or(SimError::NotStarted)
+    }
+}
+
+impl Simulator for Libsumo {
+    fn start(&mut self, cfg: &Path, extra: &[String]) -> Result<(), SimError> {
+        let env = SumoEnv::discover()?;
+        if self.f.is_none() {
+            self.f = Some(import(&env)?);
+        }
+        let f = self.f()?;
+        Python::attach(|py| {
+            let mut args: Vec<String> = vec!["sumo".into(), "-c".into(), cfg.display().to_string()];
+            args.extend(["--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true"].map(String::from));
+            args.extend(extra.iter().cloned());
+            f.lib.bind(py).call_method1("start", (args,)).map_err(|e| py_err("libsumo.start", py, e))?;
+            Ok(())
+        })
+    }
+
+    fn step(&mut self) -> Result<f64, SimError> {
+        let f = self.f()?;
+        Python::attach(|py| {
+            f.step.bind(py).call1((0.0,)).map_err(|e| py_err("simulation.step", py, e))?;
+            let t: f64 = f.lib.bind(py).getattr("simulation").and_then(|s| s.call_method0("getTime")).and_then(|t| t.extract()).map_err(|e| py_err("simulation.getTime", py, e))?;
+            Ok(t)
+        })
+    }
+
+    fn vehicles_on_lanes(&mut self, lanes: &[String], out: &mut Vec<VehicleState>) -> Result<(), SimError> {
+        let f = self.f()?;
+        Python::attach(|py| {
+            let (lv, pos, spd) = (f.lane_vehicles.bind(py), f.position.bind(py), f.speed.bind(py));
+            for (i, lane) in lanes.iter().enumerate() {
+                let ids = lv.call1((lane.as_str(),)).map_err(|e| py_err("lane.getLastStepVehicleIDs", py, e))?;
+                let ids = ids.cast::<PyTuple>().map_err(|_| SimError::Python { call: "lane.getLastStepVehicleIDs".into(), msg: "not a tuple".into() })?;
+                for id in ids.iter() {
+                    let p = pos.call1((&id,)).map_err(|e| py_err("vehicle.getPosition", py, e))?;
+                    let (x, y): (f64, f64) = p.extract().map_err(|e| py_err("vehicle.getPosition", py, e))?;
+                    let v: f64 = spd.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getSpeed", py, e))?;
+                    let id: String = id.extract().map_err(|e| py_err("vehicle id", py, e))?;
+                    out.push(VehicleState { id, lane: i, pos: Vec2::new(x, y), speed_mps: v });
+                }
+            }
+            Ok(())
+        })
+    }
+
+    fn route_id(&mut self, veh: &str) -> Result<String, SimError> {
+        let f = self.f()?;
+        Python::attach(|py| f.route_id.bind(py).call1((veh,)).and_then(|r| r.extract()).map_err(|e| py_err("vehicle.getRouteID", py, e)))
+    }
+
+    fn min_expected(&mut self) -> Result<i64, SimError> {
+        let f = self.f()?;
+        Python::attach(|py| f.min_expected.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getMinExpectedNumber", py, e)))
+    }
+
+    fn close(&mut self) -> Result<(), SimError> {
+        let f = self.f()?;
+        Python::attach(|py| {
+            f.lib.bind(py).call_method0("close").map_err(|e| py_err("libsumo.close", py, e))?;
+            Ok(())
+        })
+    }
+}

@@ -1,0 +1,281 @@
+//! Dataset runs: one domain simulated in-process with extraction ([`run_domain`]),
+//! and several domains at once in worker processes ([`run_pool`]; libsumo holds one
+//! simulation per process). Each run writes `<out>/<domain>/` with `interactions.csv`,
+//! `windows.csv`, `domain.json` and a self-contained replay (`sim.sumocfg`,
+//! `net.net.xml`, `routes.rou.xml`): `sumo -c sim.sumocfg` replays the same vehicles.
+use crate::dataset;
+use crate::extract::{Counts, ExtractConfig, Extractor, Zone};
+use crate::netgen::{self, netxml::Geometry, DomainRecord};
+use crate::scenario::{Domain, Preset};
+use crate::sim::{libsumo::Libsumo, SimError, Simulator};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Netgen(#[from] netgen::NetgenError),
+    #[error(transparent)]
+    Dataset(#[from] dataset::DatasetError),
+    #[error("{path}: {msg}")]
+    Io { path: PathBuf, msg: String },
+    #[error("domain {domain}: worker failed: {msg}")]
+    Worker { domain: String, msg: String },
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> RunError {
+    RunError::Io { path: path.to_path_buf(), msg: e.to_string() }
+}
+
+/// `domain.json` of a dataset directory: what produced it and what was found.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct DatasetRecord {
+    pub suite: String,
+    pub domain: Domain,
+    pub preset_name: String,
+    pub preset: Preset,
+    pub extraction: ExtractConfig,
+    /// SUMO's `--seed` (also in `sim.sumocfg`).
+    pub sumo_seed: u32,
+    pub sumo_version: String,
+    pub samples_per_class: usize,
+    /// Simulated time at which the run stopped, seconds.
+    pub simulated_s: f64,
+    /// Why it stopped: "complete" (both classes full), "time_limit" or "demand_exhausted".
+    pub stopped: String,
+    pub counts: Counts,
+    /// Conflict point and reference paths (as in the net's domain.json).
+    pub geometry: Geometry,
+}
+
+/// Progress of a running domain.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Progress {
+    pub domain: String,
+    pub t_s: f64,
+    pub limit_s: f64,
+    pub kept: [u64; 2],
+    pub wanted: usize,
+}
+
+/// Reads route id -> edges from a routes file.
+pub fn read_routes(path: &Path) -> Result<HashMap<String, Vec<String>>, RunError> {
+    let text = std::fs::read_to_string(path).map_err(|e| io(path, e))?;
+    let doc = roxmltree::Document::parse(&text).map_err(|e| io(path, e))?;
+    Ok(doc
+        .descendants()
+        .filter(|n| n.has_tag_name("route"))
+        .filter_map(|n| Some((n.attribute("id")?.to_string(), n.attribute("edges")?.split_whitespace().map(str::to_string).collect())))
+        .collect())
+}
+
+/// Samples wanted per class for a domain under a preset.
+pub fn wanted(d: &Domain, p: &Preset) -> usize {
+    d.samples_per_class.unwrap_or(p.samples_per_class)
+}
+
+/// Simulates one built domain (`net_dir`) with extraction until both classes are full
+/// or the preset's time limit, writing `out_root/<domain>/`. Calls `progress` about
+/// every 10 simulated seconds.
+pub fn run_domain(
+    net_dir: &Path,
+    out_root: &Path,
+    preset_name: &str,
+    preset: &Preset,
+    mut progress: impl FnMut(&Progress),
+) -> Result<DatasetRecord, RunError> {
+    let rec = DomainRecord::load(net_dir)?;
+    let d = rec.domain.clone();
+    let want = wanted(&d, preset);
+    std::fs::create_dir_all(out_root).map_err(|e| io(out_root, e))?;
+    let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(out_root).map_err(|e| io(out_root, e))?;
+    let dir = tmp.path();
+    std::fs::copy(net_dir.join(&rec.files.net), dir.join(&rec.files.net)).map_err(|e| io(&net_dir.join(&rec.files.net), e))?;
+    // The same demand as the net's routes, flowing until the time limit.
+    let mut long = d.clone();
+    long.duration_s = preset.time_limit_s;
+    let routes_xml = netgen::xml_routes(&long, &d.topology.build(&d));
+    std::fs::write(dir.join(&rec.files.routes), routes_xml).map_err(|e| io(&dir.join(&rec.files.routes), e))?;
+    let seed = netgen::sumo_seed(&d);
+    let cfg = dir.join(netgen::CFG_FILE);
+    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, preset.time_limit_s, seed, "")).map_err(|e| io(&cfg, e))?;
+    let routes = read_routes(&dir.join(&rec.files.routes))?;
+    let zone = Zone::new(&rec.geometry, &routes);
+    let mut ex = Extractor::new(zone, preset.extract_config(), &d.name, want);
+    let mut sim = Libsumo::new();
+    sim.start(&cfg, &[])?;
+    let mut t;
+    let mut next_report = 0.0;
+    let stopped = loop {
+        t = sim.step()?;
+        ex.step(t, &mut sim)?;
+        if t >= next_report {
+            progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
+            next_report = t + 10.0;
+            if sim.min_expected()? == 0 {
+                break "demand_exhausted";
+            }
+        }
+        if ex.done() {
+            break "complete";
+        }
+        if t >= preset.time_limit_s - 1e-9 {
+            break "time_limit";
+        }
+    };
+    sim.close()?;
+    progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
+    let (samples, counts) = ex.into_samples();
+    // The replay config ends where the run stopped.
+    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed, "")).map_err(|e| io(&cfg, e))?;
+    dataset::write_domain(dir, &samples)?;
+    let out = DatasetRecord {
+        suite: rec.suite.clone(),
+        domain: d.clone(),
+        preset_name: preset_name.to_string(),
+        preset: preset.clone(),
+        extraction: preset.extract_config(),
+        sumo_seed: seed,
+        sumo_version: rec.sumo_version.clone(),
+        samples_per_class: want,
+        simulated_s: (t * 10.0).round() / 10.0,
+        stopped: stopped.to_string(),
+        counts,
+        geometry: rec.geometry.clone(),
+    };
+    let json = dir.join(netgen::DOMAIN_JSON);
+    std::fs::write(&json, serde_json::to_string_pretty(&out).unwrap() + "\n").map_err(|e| io(&json, e))?;
+    let final_dir = out_root.join(&d.name);
+    if final_dir.exists() {
+        std::fs::remove_dir_all(&final_dir).map_err(|e| io(&final_dir, e))?;
+    }
+    std::fs::rename(tmp.keep(), &final_dir).map_err(|e| io(&final_dir, e))?;
+    Ok(out)
+}
+
+/// Loads a dataset directory's `domain.json`.
+pub fn load_record(dir: &Path) -> Result<DatasetRecord, RunError> {
+    let p = dir.join(netgen::DOMAIN_JSON);
+    let text = std::fs::read_to_string(&p).map_err(|e| io(&p, e))?;
+    serde_json::from_str(&text).map_err(|e| io(&p, e))
+}
+
+/// A line a worker prints on stdout.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WorkerMsg {
+    Progress(Progress),
+    Done(Box<DatasetRecord>),
+    Failed(String),
+}
+
+/// One domain for the pool.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub domain: String,
+    pub net_dir: PathBuf,
+}
+
+/// Runs `jobs` in up to `workers` processes of `exe` (the `ctsdg-sim` binary, invoked
+/// as `exe sim-worker <net_dir> --out <out> --preset <name> --preset-json <json>`).
+/// `on_msg` sees every message; results come back in job order.
+pub fn run_pool(
+    exe: &Path,
+    jobs: &[Job],
+    out: &Path,
+    preset_name: &str,
+    preset: &Preset,
+    workers: usize,
+    mut on_msg: impl FnMut(usize, &WorkerMsg),
+) -> Vec<Result<DatasetRecord, RunError>> {
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, Option<WorkerMsg>)>();
+    let mut results: Vec<Option<Result<DatasetRecord, RunError>>> = (0..jobs.len()).map(|_| None).collect();
+    let preset_json = serde_json::to_string(preset).unwrap();
+    let mut next = 0;
+    let mut running = 0;
+    let spawn = |i: usize, tx: std::sync::mpsc::Sender<(usize, Option<WorkerMsg>)>| -> Result<(), RunError> {
+        let mut child = std::process::Command::new(exe)
+            .arg("sim-worker")
+            .arg(&jobs[i].net_dir)
+            .arg("--out")
+            .arg(out)
+            .args(["--preset", preset_name, "--preset-json", &preset_json])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .map_err(|e| io(exe, e))?;
+        let stdout = child.stdout.take().unwrap();
+        let stderr = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            let err_thread = std::thread::spawn(move || {
+                let mut s = String::new();
+                let _ = std::io::Read::read_to_string(&mut std::io::BufReader::new(stderr), &mut s);
+                s
+            });
+            let mut finished = false;
+            for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+                if let Ok(m) = serde_json::from_str::<WorkerMsg>(&line) {
+                    finished |= !matches!(m, WorkerMsg::Progress(_));
+                    let _ = tx.send((i, Some(m)));
+                }
+            }
+            let status = child.wait();
+            let errtext = err_thread.join().unwrap_or_default();
+            if !finished {
+                let msg = format!("exited with {:?}: {}", status.map(|s| s.code()), errtext.trim().lines().last().unwrap_or(""));
+                let _ = tx.send((i, Some(WorkerMsg::Failed(msg))));
+            }
+            let _ = tx.send((i, None));
+        });
+        Ok(())
+    };
+    while next < jobs.len() || running > 0 {
+        while running < workers.max(1) && next < jobs.len() {
+            if let Err(e) = spawn(next, tx.clone()) {
+                results[next] = Some(Err(e));
+            } else {
+                running += 1;
+            }
+            next += 1;
+        }
+        if running == 0 {
+            continue;
+        }
+        let Ok((i, msg)) = rx.recv() else { break };
+        match msg {
+            None => running -= 1,
+            Some(m) => {
+                on_msg(i, &m);
+                match m {
+                    WorkerMsg::Done(r) => results[i] = Some(Ok(*r)),
+                    WorkerMsg::Failed(msg) => results[i] = Some(Err(RunError::Worker { domain: jobs[i].domain.clone(), msg })),
+                    WorkerMsg::Progress(_) => {}
+                }
+            }
+        }
+    }
+    results
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.unwrap_or_else(|| Err(RunError::Worker { domain: jobs[i].domain.clone(), msg: "no result".into() })))
+        .collect()
+}
+
+/// Makes sure every domain's net is built and current (rebuilt when its `domain.json`
+/// records different parameters); returns the jobs.
+pub fn ensure_nets(env: &crate::pyenv::SumoEnv, nets_root: &Path, suite: &crate::scenario::Suite, domains: &[&Domain]) -> Result<Vec<Job>, RunError> {
+    let mut jobs = Vec::new();
+    for d in domains {
+        let dir = netgen::domain_dir(nets_root, &suite.name, &d.name);
+        let current = DomainRecord::load(&dir).map(|r| r.domain == **d && r.suite == suite.name).unwrap_or(false);
+        if !current {
+            netgen::build_domain(env, nets_root, &suite.name, d)?;
+        }
+        jobs.push(Job { domain: d.name.clone(), net_dir: dir });
+    }
+    Ok(jobs)
+}
