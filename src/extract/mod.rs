@@ -356,6 +356,12 @@ impl Extractor {
             let alive = |v: &str| self.tracks.contains_key(v);
             let outcome = match (pd.cross_a, pd.cross_b) {
                 (Some(ca), Some(cb)) => Some(Some((ca, cb))),
+                // One crossed and the other is already too late to be interactive.
+                (Some(c), None) | (None, Some(c)) if t - c > self.cfg.max_arrival_gap_s => {
+                    self.counts.rejected_not_interactive += 1;
+                    self.pending.swap_remove(i);
+                    continue;
+                }
                 _ if t - pd.t_end > self.cfg.max_resolve_s => Some(None),
                 (None, _) if !alive(&pd.a) => Some(None),
                 (_, None) if !alive(&pd.b) => Some(None),
