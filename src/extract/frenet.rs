@@ -69,3 +69,58 @@ impl FrenetPath {
         self.project_in(p, f64::MIN, f64::MAX)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_road_signs_and_distances() {
+        // A road heading east from x = -50 to x = 50, conflict point at x = 0.
+        let p = FrenetPath::new(vec![Vec2::new(-50.0, 0.0), Vec2::new(50.0, 0.0)], 50.0);
+        let (s, d) = p.project(Vec2::new(-20.0, 1.5));
+        assert!((s + 20.0).abs() < 1e-12 && (d - 1.5).abs() < 1e-12, "before the point, left: {s} {d}");
+        let (s, d) = p.project(Vec2::new(10.0, -2.0));
+        assert!((s - 10.0).abs() < 1e-12 && (d + 2.0).abs() < 1e-12, "past the point, right: {s} {d}");
+        assert_eq!(p.project(Vec2::new(0.0, 0.0)), (0.0, 0.0));
+    }
+
+    #[test]
+    fn arc_arc_length_and_lateral_offset() {
+        // Quarter circle of radius 20 around the origin, counter-clockwise from (20, 0) to
+        // (0, 20), finely sampled; conflict point at its middle (45 degrees).
+        let r = 20.0;
+        let pts: Vec<Vec2> = (0..=900).map(|i| {
+            let a = (i as f64 / 900.0) * std::f64::consts::FRAC_PI_2;
+            Vec2::new(r * a.cos(), r * a.sin())
+        }).collect();
+        let half = r * std::f64::consts::FRAC_PI_4;
+        let p = FrenetPath::new(pts, half);
+        // A point at 30 degrees, 1 m inside the circle: inside is to the left of CCW travel.
+        let a = 30f64.to_radians();
+        let (s, d) = p.project(Vec2::new((r - 1.0) * a.cos(), (r - 1.0) * a.sin()));
+        let want_s = r * a - half;
+        assert!((s - want_s).abs() < 0.01, "s {s} want {want_s}");
+        assert!((d - 1.0).abs() < 1e-3, "d {d}");
+        // At 60 degrees, 2 m outside: past the conflict point, to the right.
+        let a = 60f64.to_radians();
+        let (s, d) = p.project(Vec2::new((r + 2.0) * a.cos(), (r + 2.0) * a.sin()));
+        assert!((s - (r * a - half)).abs() < 0.01 && s > 0.0, "s {s}");
+        assert!((d + 2.0).abs() < 1e-3, "d {d}");
+        // The arc-length point lookup inverts the projection.
+        let q = p.point_at(half + 5.0);
+        let (s, d) = p.project(q);
+        assert!((s - 5.0).abs() < 1e-6 && d.abs() < 1e-6);
+    }
+
+    #[test]
+    fn restricted_search_picks_the_right_branch() {
+        // A U-turn: out along y = 0 and back along y = 4.
+        let p = FrenetPath::new(vec![Vec2::new(0.0, 0.0), Vec2::new(50.0, 0.0), Vec2::new(50.0, 4.0), Vec2::new(0.0, 4.0)], 0.0);
+        let q = Vec2::new(10.0, 1.9);
+        let (s_out, _) = p.project_in(q, 0.0, 50.0);
+        let (s_back, _) = p.project_in(q, 54.0, 104.0);
+        assert!((s_out - 10.0).abs() < 1e-9);
+        assert!((s_back - 94.0).abs() < 1e-9);
+    }
+}

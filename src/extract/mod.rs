@@ -9,7 +9,9 @@
 //!   does not follow the path is no candidate;
 //! - **window**: the last [`WINDOW_STEPS`] steps ending at the first step at which the
 //!   earlier vehicle's time-to-arrival (TTA = -s / max(v, `tta_speed_floor_mps`)) is at
-//!   most `trigger_tta_s`; the TTA at that moment is recorded per sample;
+//!   most `trigger_tta_s` (a pair that only becomes a candidate later than
+//!   `trigger_tolerance_s` after that is dropped); the TTA at that moment is recorded
+//!   per sample;
 //! - **filters** ([`ExtractConfig`]): interactive (the two reach the conflict point
 //!   at most `max_arrival_gap_s` apart), both observed on their path over the whole
 //!   window, no third
@@ -37,6 +39,10 @@ use std::collections::{HashMap, HashSet, VecDeque};
 pub struct ExtractConfig {
     /// The window ends when the earlier vehicle's TTA falls to this, seconds (default 2.0).
     pub trigger_tta_s: f64,
+    /// A pair that becomes a candidate only when its TTA is already below
+    /// `trigger_tta_s - trigger_tolerance_s` is dropped, so every window is cut at about
+    /// the same moment, seconds (default 0.5).
+    pub trigger_tolerance_s: f64,
     /// Speed floor in the TTA, m/s, so that a stopped vehicle has a finite TTA (default 1.0).
     pub tta_speed_floor_mps: f64,
     /// Interactivity: largest gap between the two crossing times, seconds (default 5.0).
@@ -48,7 +54,7 @@ pub struct ExtractConfig {
 
 impl Default for ExtractConfig {
     fn default() -> Self {
-        ExtractConfig { trigger_tta_s: 2.0, tta_speed_floor_mps: 1.0, max_arrival_gap_s: 5.0, max_resolve_s: 60.0 }
+        ExtractConfig { trigger_tta_s: 2.0, trigger_tolerance_s: 0.5, tta_speed_floor_mps: 1.0, max_arrival_gap_s: 5.0, max_resolve_s: 60.0 }
     }
 }
 
@@ -56,6 +62,7 @@ impl ExtractConfig {
     pub fn validate(&self) -> Result<(), crate::scenario::FieldError> {
         use crate::scenario::check_range;
         check_range("extraction.trigger_tta_s", self.trigger_tta_s, 0.1, 30.0)?;
+        check_range("extraction.trigger_tolerance_s", self.trigger_tolerance_s, 0.0, self.trigger_tta_s)?;
         check_range("extraction.tta_speed_floor_mps", self.tta_speed_floor_mps, 0.1, 10.0)?;
         check_range("extraction.max_arrival_gap_s", self.max_arrival_gap_s, 0.0, 60.0)?;
         check_range("extraction.max_resolve_s", self.max_resolve_s, 1.0, 600.0)?;
@@ -70,6 +77,8 @@ pub struct Counts {
     pub candidates: u64,
     pub rejected_not_interactive: u64,
     pub rejected_not_observed: u64,
+    /// Pairs that became candidates too late (TTA already below the tolerance band).
+    pub rejected_late: u64,
     pub rejected_crossed_between: u64,
     pub rejected_unresolved: u64,
     /// Accepted samples per class found (kept or not): [yield, pass].
@@ -333,6 +342,10 @@ impl Extractor {
         }
         self.decided.insert(key);
         self.counts.candidates += 1;
+        if tta < self.cfg.trigger_tta_s - self.cfg.trigger_tolerance_s {
+            self.counts.rejected_late += 1;
+            return;
+        }
         if ta.hist.len() < WINDOW_STEPS || tb.hist.len() < WINDOW_STEPS || ta.hist.iter().zip(&tb.hist).any(|(x, y)| x.t != y.t) {
             self.counts.rejected_not_observed += 1;
             return;

@@ -226,6 +226,8 @@ pub struct Preset {
     pub time_limit_s: f64,
     #[serde(default = "d_trigger")]
     pub trigger_tta_s: f64,
+    #[serde(default = "d_tol")]
+    pub trigger_tolerance_s: f64,
     #[serde(default = "d_floor")]
     pub tta_speed_floor_mps: f64,
     #[serde(default = "d_gap")]
@@ -236,6 +238,9 @@ pub struct Preset {
 
 fn d_trigger() -> f64 {
     crate::extract::ExtractConfig::default().trigger_tta_s
+}
+fn d_tol() -> f64 {
+    crate::extract::ExtractConfig::default().trigger_tolerance_s
 }
 fn d_floor() -> f64 {
     crate::extract::ExtractConfig::default().tta_speed_floor_mps
@@ -255,6 +260,7 @@ impl Preset {
             samples_per_class: n,
             time_limit_s: t,
             trigger_tta_s: e.trigger_tta_s,
+            trigger_tolerance_s: e.trigger_tolerance_s,
             tta_speed_floor_mps: e.tta_speed_floor_mps,
             max_arrival_gap_s: e.max_arrival_gap_s,
             max_resolve_s: e.max_resolve_s,
@@ -269,6 +275,7 @@ impl Preset {
     pub fn extract_config(&self) -> crate::extract::ExtractConfig {
         crate::extract::ExtractConfig {
             trigger_tta_s: self.trigger_tta_s,
+            trigger_tolerance_s: self.trigger_tolerance_s,
             tta_speed_floor_mps: self.tta_speed_floor_mps,
             max_arrival_gap_s: self.max_arrival_gap_s,
             max_resolve_s: self.max_resolve_s,

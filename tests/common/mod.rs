@@ -47,3 +47,22 @@ pub fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
     walk(dir, dir, &mut out);
     out
 }
+
+/// A copy of `scenarios/<name>` with extra TOML appended (e.g. a small extraction preset).
+pub fn scenario_with(dir: &Path, name: &str, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scenario(name)).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, format!("{text}\n{extra}\n")).unwrap();
+    p
+}
+
+/// Runs the binary; panics with its output if it fails.
+pub fn run_bin(args: &[&str]) -> String {
+    let out = std::process::Command::new(bin()).args(args).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "ctsdg-sim {args:?} failed:\n{text}");
+    text
+}
+
+/// A small extraction preset for tests.
+pub const TINY_PRESET: &str = "[extraction.tiny]\nsamples_per_class = 30\ntime_limit_s = 10000\n";

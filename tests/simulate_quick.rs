@@ -1,0 +1,37 @@
+//! The quick preset yields at least 500 balanced samples for each of the four paper
+//! domains, and every file of the dataset agrees with the others.
+mod common;
+use ctsdg_sim::dataset::{self, Label, WINDOW_STEPS};
+
+#[test]
+fn quick_preset_gives_500_balanced_samples_per_paper_domain() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    let nets = tmp.path().join("nets");
+    let text = common::run_bin(&["simulate", common::scenario("paper.toml").to_str().unwrap(), "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    assert!(text.contains("kept P"), "summary table: {text}");
+    for domain in ["FT-1", "FT-2", "FT-3", "ZS"] {
+        let dir = ds.join(domain);
+        let samples = dataset::read_domain(&dir).unwrap();
+        let pass = samples.iter().filter(|s| s.label == Label::Pass).count();
+        assert!(samples.len() >= 500, "{domain}: {} samples", samples.len());
+        assert_eq!(pass * 2, samples.len(), "{domain}: unbalanced ({pass} pass of {})", samples.len());
+        let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
+        assert_eq!(rec.counts.kept, [250, 250]);
+        assert_eq!(rec.stopped, "complete");
+        for s in &samples {
+            assert_eq!(s.domain, domain);
+            assert_eq!(s.window.len(), WINDOW_STEPS);
+            // 10 Hz, ending at the recorded moment, both approaching.
+            for w in s.window.windows(2) {
+                assert!((w[1].t_s - w[0].t_s - 0.1).abs() < 1e-6, "{}: steps not 0.1 s apart", s.sample_id);
+            }
+            let last = s.window.last().unwrap();
+            assert_eq!(last.t_s, s.window_end_s);
+            assert!(last.s_a_m < 0.0 && last.s_b_m < 0.0, "{}: not approaching", s.sample_id);
+            assert!(s.window_end_tta_s <= rec.extraction.trigger_tta_s + 1e-9 && s.window_end_tta_s >= rec.extraction.trigger_tta_s - rec.extraction.trigger_tolerance_s - 1e-9);
+            assert_eq!(s.label == Label::Pass, s.t_cross_a_s < s.t_cross_b_s);
+            assert!((s.t_cross_a_s - s.t_cross_b_s).abs() <= rec.extraction.max_arrival_gap_s);
+        }
+    }
+}
