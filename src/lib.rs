@@ -19,3 +19,4 @@ pub mod algorithms;
 pub mod sim;
 pub mod extract;
 pub mod simulate;
+pub mod simbench;

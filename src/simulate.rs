@@ -104,7 +104,8 @@ pub fn run_domain(
     let cfg = dir.join(netgen::CFG_FILE);
     std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, preset.time_limit_s, seed, "")).map_err(|e| io(&cfg, e))?;
     let routes = read_routes(&dir.join(&rec.files.routes))?;
-    let zone = Zone::new(&rec.geometry, &routes);
+    let cfg_x = preset.extract_config();
+    let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&cfg_x, d.speed_limit_mps));
     let mut ex = Extractor::new(zone, preset.extract_config(), &d.name, want);
     let mut sim = Libsumo::new();
     sim.start(&cfg, &[])?;

@@ -139,13 +139,15 @@ fn domain_json_records_paths_conflict_point_and_map() {
     for dir in dirs {
         let rec = DomainRecord::load(&dir).unwrap();
         let g = &rec.geometry;
-        for p in [&g.path_a, &g.path_b] {
+        // On path A; on path B too, or (merging paths) where A comes within MEET_M of it.
+        let tol_b = if g.merging { ctsdg_sim::netgen::netxml::MEET_M + 0.01 } else { 0.05 };
+        for (p, tol) in [(&g.path_a, 0.05), (&g.path_b, tol_b)] {
             assert!(p.polyline.len() >= 2);
             // The conflict point lies on each path at the recorded arc length.
             let pts = p.points();
             let c = ctsdg_sim::math::Vec2::new(g.conflict_x_m, g.conflict_y_m);
             let dmin = pts.windows(2).map(|w| seg_dist(c, w[0], w[1])).fold(f64::MAX, f64::min);
-            assert!(dmin < 0.05, "{}: conflict point {dmin} m off path", rec.domain.name);
+            assert!(dmin < tol, "{}: conflict point {dmin} m off path", rec.domain.name);
             assert!(p.conflict_s_m > 0.5 * rec.domain.path_length_m.min(60.0));
         }
         assert!(rec.sumo_version.starts_with("1."), "{}", rec.sumo_version);

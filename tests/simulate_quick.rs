@@ -35,3 +35,23 @@ fn quick_preset_gives_500_balanced_samples_per_paper_domain() {
         }
     }
 }
+
+#[test]
+fn extraction_memory_is_bounded_by_traffic_not_time() {
+    // One domain simulated 4x longer holds no more live state than the short run.
+    let tmp = tempfile::tempdir().unwrap();
+    let extra = "[extraction.short]\nsamples_per_class = 10000000\ntime_limit_s = 1500\n[extraction.long]\nsamples_per_class = 10000000\ntime_limit_s = 6000\n";
+    let scen = common::scenario_with(tmp.path(), "paper.toml", extra);
+    let nets = tmp.path().join("nets");
+    let mut peaks = Vec::new();
+    for p in ["short", "long"] {
+        let out = tmp.path().join(p);
+        common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", p, "--domain", "FT-2", "--out", out.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+        let rec = ctsdg_sim::simulate::load_record(&out.join("FT-2")).unwrap();
+        peaks.push((rec.counts.peak_live, rec.counts.vehicles_seen));
+    }
+    let ((short_peak, short_seen), (long_peak, long_seen)) = (peaks[0], peaks[1]);
+    assert!(long_seen > 3 * short_seen, "{long_seen} vs {short_seen} vehicles");
+    assert!(long_peak < 100, "peak live items {long_peak}");
+    assert!(long_peak <= 2 * short_peak.max(10), "live state grew with time: {short_peak} -> {long_peak}");
+}

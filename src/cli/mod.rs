@@ -7,6 +7,7 @@ mod bench_train;
 mod evaluate;
 mod nets;
 mod simulate;
+mod bench_sim;
 mod train;
 
 #[derive(Parser)]
@@ -23,6 +24,8 @@ enum Cmd {
     Nets(nets::NetsCmd),
     /// Simulate domains in SUMO and extract labelled interactions into a dataset.
     Simulate(simulate::Args),
+    /// Throughput of simulate-and-extract against plain SUMO on a large network.
+    BenchSim(bench_sim::Args),
     /// One simulation worker process (used by `simulate`).
     #[command(hide = true)]
     SimWorker(simulate::WorkerArgs),
@@ -44,6 +47,7 @@ pub fn main() -> ExitCode {
         Cmd::Nets(c) => nets::run(c),
         Cmd::Simulate(a) => simulate::run(a),
         Cmd::SimWorker(a) => simulate::worker(a),
+        Cmd::BenchSim(a) => bench_sim::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),

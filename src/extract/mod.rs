@@ -33,6 +33,13 @@ use frenet::FrenetPath;
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet, VecDeque};
 
+/// How far upstream of the conflict point extraction must see, metres: a window ends
+/// at most `trigger_tta_s` before arrival and spans 1 s, so a vehicle at twice the
+/// speed limit covers `(trigger_tta_s + 1 s + 1 s margin) x 2 v_max`, plus 20 m.
+pub fn observe_distance_m(cfg: &ExtractConfig, speed_limit_mps: f64) -> f64 {
+    (cfg.trigger_tta_s + 2.0) * 2.0 * speed_limit_mps + 20.0
+}
+
 /// Extraction settings (documented defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -85,6 +92,11 @@ pub struct Counts {
     pub found: [u64; 2],
     /// Samples kept per class after balancing: [yield, pass].
     pub kept: [u64; 2],
+    /// Vehicles seen on the zone's lanes over the run.
+    pub vehicles_seen: u64,
+    /// Largest number of live items (tracks, pending pairs, decided pairs, recent
+    /// crossings) held at once: bounded by traffic density, not by simulated time.
+    pub peak_live: u64,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -104,7 +116,11 @@ struct ZonePath {
 
 /// What a step reads: the union of both paths' lanes, and which path each is on.
 pub struct Zone {
-    pub lanes: Vec<String>,
+    /// Lanes read each step, with the lane position (m) below which vehicles are
+    /// farther than [`Zone::observe_m`] upstream of the conflict point and are skipped.
+    pub lanes: Vec<(String, f64)>,
+    /// How far upstream of the conflict point vehicles are read, metres.
+    pub observe_m: f64,
     /// For each zone lane: (path, index into that path's lanes).
     lane_paths: Vec<Vec<(PathId, usize)>>,
     paths: [ZonePath; 2],
@@ -114,28 +130,42 @@ pub struct Zone {
 }
 
 impl Zone {
-    /// Builds the zone from a built domain's geometry and its routes (id -> edges).
-    pub fn new(g: &Geometry, routes: &HashMap<String, Vec<String>>) -> Zone {
+    /// Builds the zone from a built domain's geometry and its routes (id -> edges);
+    /// vehicles are read up to `observe_m` upstream of the conflict point (see
+    /// [`observe_distance_m`]).
+    pub fn new(g: &Geometry, routes: &HashMap<String, Vec<String>>, observe_m: f64) -> Zone {
         let mk = |p: &crate::netgen::netxml::RefPath| {
             let len = crate::math::polyline_length(&p.points());
-            let lanes = p
+            let lanes: Vec<(String, f64, f64)> = p
                 .lanes
                 .iter()
                 .enumerate()
                 .map(|(i, l)| (l.clone(), p.lane_offsets_m[i], p.lane_offsets_m.get(i + 1).copied().unwrap_or(len)))
                 .collect();
+            // Downstream, only the lane holding the conflict point and the one after it
+            // are read: enough to see every vehicle once past the point.
+            let k = lanes.iter().position(|(_, _, to)| *to > p.conflict_s_m).unwrap_or(lanes.len() - 1);
+            let lanes = lanes.into_iter().take(k + 2).collect();
             let n = p.edges.len();
             ZonePath { frenet: FrenetPath::new(p.points(), p.conflict_s_m), lanes, key_edges: (p.edges[n - 2].clone(), p.edges[n - 1].clone()) }
         };
         let paths = [mk(&g.path_a), mk(&g.path_b)];
-        let mut lanes: Vec<String> = Vec::new();
+        let mut lanes: Vec<(String, f64)> = Vec::new();
         let mut lane_paths: Vec<Vec<(PathId, usize)>> = Vec::new();
         for (pid, p) in [(PathId::A, &paths[0]), (PathId::B, &paths[1])] {
-            for (i, (l, _, _)) in p.lanes.iter().enumerate() {
-                match lanes.iter().position(|x| x == l) {
-                    Some(k) => lane_paths[k].push((pid, i)),
+            let cutoff = p.frenet.origin_m - observe_m;
+            for (i, (l, from, to)) in p.lanes.iter().enumerate() {
+                if *to < cutoff {
+                    continue;
+                }
+                let min_pos = (cutoff - from).max(0.0);
+                match lanes.iter().position(|x| &x.0 == l) {
+                    Some(k) => {
+                        lane_paths[k].push((pid, i));
+                        lanes[k].1 = lanes[k].1.min(min_pos);
+                    }
                     None => {
-                        lanes.push(l.clone());
+                        lanes.push((l.clone(), min_pos));
                         lane_paths.push(vec![(pid, i)]);
                     }
                 }
@@ -155,7 +185,7 @@ impl Zone {
                 (id.clone(), p)
             })
             .collect();
-        Zone { lanes, lane_paths, paths, routes, conflict: Vec2::new(g.conflict_x_m, g.conflict_y_m) }
+        Zone { lanes, observe_m, lane_paths, paths, routes, conflict: Vec2::new(g.conflict_x_m, g.conflict_y_m) }
     }
 
     /// Frenét (s, d) of a point on lane `k` of path `p`.
@@ -265,6 +295,7 @@ impl Extractor {
             if !self.tracks.contains_key(&st.id) {
                 let route = sim.route_id(&st.id)?;
                 let path = self.zone.routes.get(&route).copied().flatten();
+                self.counts.vehicles_seen += 1;
                 self.tracks.insert(st.id.clone(), Track { path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), crossed_at: None, seen_step: 0 });
             }
             let tr = self.tracks.get_mut(&st.id).unwrap();
@@ -316,6 +347,7 @@ impl Extractor {
         }
         self.try_trigger(t, &front);
         self.resolve(t);
+        self.counts.peak_live = self.counts.peak_live.max(self.tracked() as u64);
         Ok(())
     }
 

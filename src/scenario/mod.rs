@@ -419,7 +419,7 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
     if s.name.is_empty() || s.name.contains(['/', '\\']) || s.name.starts_with('.') {
         return Err(FieldError::new("name", format!("'{}' is not usable as a directory name", s.name)));
     }
-    check_range("paths.length_m", s.paths.length_m, 20.0, 2000.0)?;
+    check_range("paths.length_m", s.paths.length_m, 20.0, 5000.0)?;
     check_range("speed_limit", s.speed_limit.mps(), 2.0, 40.0).map_err(|e| FieldError {
         msg: format!("{} (as m/s; written {})", e.msg, String::from(s.speed_limit)),
         ..e

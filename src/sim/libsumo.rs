@@ -16,6 +16,7 @@ struct Funcs {
     lane_vehicles: Py<PyAny>,
     position: Py<PyAny>,
     speed: Py<PyAny>,
+    lane_pos: Py<PyAny>,
     route_id: Py<PyAny>,
     min_expected: Py<PyAny>,
 }
@@ -52,6 +53,7 @@ fn import(env: &SumoEnv) -> Result<Funcs, SimError> {
             lane_vehicles: get("lane_getLastStepVehicleIDs")?,
             position: get("vehicle_getPosition")?,
             speed: get("vehicle_getSpeed")?,
+            lane_pos: get("vehicle_getLanePosition")?,
             route_id: get("vehicle_getRouteID")?,
             min_expected: get("simulation_getMinExpectedNumber")?,
         })
@@ -92,14 +94,22 @@ impl Simulator for Libsumo {
         })
     }
 
-    fn vehicles_on_lanes(&mut self, lanes: &[String], out: &mut Vec<VehicleState>) -> Result<(), SimError> {
+    fn vehicles_on_lanes(&mut self, lanes: &[(String, f64)], out: &mut Vec<VehicleState>) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| {
-            let (lv, pos, spd) = (f.lane_vehicles.bind(py), f.position.bind(py), f.speed.bind(py));
-            for (i, lane) in lanes.iter().enumerate() {
+            let (lv, pos, spd, lpos) = (f.lane_vehicles.bind(py), f.position.bind(py), f.speed.bind(py), f.lane_pos.bind(py));
+            for (i, (lane, min_pos)) in lanes.iter().enumerate() {
                 let ids = lv.call1((lane.as_str(),)).map_err(|e| py_err("lane.getLastStepVehicleIDs", py, e))?;
                 let ids = ids.cast::<PyTuple>().map_err(|_| SimError::Python { call: "lane.getLastStepVehicleIDs".into(), msg: "not a tuple".into() })?;
-                for id in ids.iter() {
+                // libsumo lists a lane's vehicles from its start to its end: read from the
+                // front and stop at the first one before `min_pos`.
+                for id in ids.iter().rev() {
+                    if *min_pos > 0.0 {
+                        let lp: f64 = lpos.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getLanePosition", py, e))?;
+                        if lp < *min_pos {
+                            break;
+                        }
+                    }
                     let p = pos.call1((&id,)).map_err(|e| py_err("vehicle.getPosition", py, e))?;
                     let (x, y): (f64, f64) = p.extract().map_err(|e| py_err("vehicle.getPosition", py, e))?;
                     let v: f64 = spd.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getSpeed", py, e))?;

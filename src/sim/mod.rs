@@ -33,8 +33,9 @@ pub trait Simulator {
     fn start(&mut self, cfg: &Path, extra: &[String]) -> Result<(), SimError>;
     /// Advances one step; returns the new simulation time, seconds.
     fn step(&mut self) -> Result<f64, SimError>;
-    /// Appends the vehicles currently on each of `lanes` to `out`.
-    fn vehicles_on_lanes(&mut self, lanes: &[String], out: &mut Vec<VehicleState>) -> Result<(), SimError>;
+    /// Appends the vehicles currently on each of `lanes` to `out`, skipping those whose
+    /// position along the lane is below the lane's given minimum, metres.
+    fn vehicles_on_lanes(&mut self, lanes: &[(String, f64)], out: &mut Vec<VehicleState>) -> Result<(), SimError>;
     /// The route id of a vehicle (read once per vehicle).
     fn route_id(&mut self, veh: &str) -> Result<String, SimError>;
     /// Vehicles still to come or on the road; 0 once the demand is exhausted.

@@ -44,7 +44,7 @@ impl Topology for CrossingSpec {
         if !(1..=3).contains(&self.lanes) {
             return Err(FieldError::new("topology.lanes", format!("must be in [1, 3], got {}", self.lanes)));
         }
-        check_range("topology.exit_length_m", self.exit_length_m, 20.0, 2000.0)?;
+        check_range("topology.exit_length_m", self.exit_length_m, 20.0, 5000.0)?;
         if rule == Rule::Zipper {
             return Err(rule_not_allowed(rule, "crossing", "a zipper needs two lanes merging into one: use a merge"));
         }

@@ -1,0 +1,98 @@
+//! Throughput benchmark of the simulate-and-extract pipeline: the `sim-worker` process
+//! (libsumo via pyo3, streaming extraction, dataset files) against plain `sumo` running
+//! the same sumocfg with no client, alternated in one run, as a wall-time ratio and
+//! vehicle-steps per second.
+use crate::pyenv::SumoEnv;
+use crate::scenario::Suite;
+use crate::simulate::{self, RunError};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SimBenchReport {
+    pub domain: String,
+    pub simulated_s: f64,
+    pub repeats: usize,
+    /// Wall times of plain `sumo`, seconds.
+    pub plain_s: Vec<f64>,
+    /// Wall times of the pipeline (one `sim-worker` process), seconds.
+    pub pipeline_s: Vec<f64>,
+    /// Median pipeline time / median plain time.
+    pub ratio: f64,
+    /// Vehicle-steps simulated (SUMO's UPS x its duration).
+    pub vehicle_steps: f64,
+    /// Mean vehicles on the road per step.
+    pub mean_vehicles: f64,
+    pub plain_vehicle_steps_per_s: f64,
+    pub pipeline_vehicle_steps_per_s: f64,
+    pub samples_found: u64,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let n = s.len();
+    if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) / 2.0 }
+}
+
+/// Runs the benchmark on `domain` of `suite` with preset `preset` (its time limit is
+/// the simulated duration; its samples per class should be large so that the run is
+/// never cut short). `exe` is the `ctsdg-sim` binary.
+pub fn run(
+    exe: &Path,
+    suite: &Suite,
+    domain: &str,
+    preset: &str,
+    nets_root: &Path,
+    work: &Path,
+    repeats: usize,
+) -> Result<SimBenchReport, RunError> {
+    let env = SumoEnv::discover().map_err(crate::sim::SimError::from)?;
+    let d = suite.domain(domain).ok_or_else(|| RunError::Io { path: suite.file.clone(), msg: format!("no domain '{domain}'") })?;
+    let p = suite.preset(preset).map_err(|e| RunError::Io { path: suite.file.clone(), msg: e.to_string() })?.clone();
+    let jobs = simulate::ensure_nets(&env, nets_root, suite, &[d])?;
+    let mut plain = Vec::new();
+    let mut pipe = Vec::new();
+    let mut ups_steps = Vec::new();
+    let mut found = 0;
+    let mut simulated = 0.0;
+    for _ in 0..repeats.max(1) {
+        // The pipeline first: it writes the sumocfg (and routes) that plain sumo replays.
+        let t0 = Instant::now();
+        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, |_, _| {});
+        pipe.push(t0.elapsed().as_secs_f64());
+        let rec = r.into_iter().next().unwrap()?;
+        found = rec.counts.found.iter().sum();
+        simulated = rec.simulated_s;
+        let dir = work.join(&d.name);
+        let t0 = Instant::now();
+        let out = env
+            .command("sumo")
+            .current_dir(&dir)
+            .args(["-c", crate::netgen::CFG_FILE, "--duration-log.statistics", "true", "--no-step-log", "true"])
+            .output()
+            .map_err(|e| RunError::Io { path: env.bin("sumo"), msg: e.to_string() })?;
+        plain.push(t0.elapsed().as_secs_f64());
+        let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+        let num = |key: &str| text.lines().find_map(|l| l.trim().strip_prefix(key)).and_then(|s| s.trim().trim_end_matches('s').parse::<f64>().ok());
+        if let (Some(ups), Some(dur)) = (num("UPS:"), num("Duration:")) {
+            ups_steps.push(ups * dur);
+        }
+    }
+    let vehicle_steps = ups_steps.first().copied().unwrap_or(0.0);
+    let (mp, mq) = (median(&plain), median(&pipe));
+    Ok(SimBenchReport {
+        domain: d.name.clone(),
+        simulated_s: simulated,
+        repeats: repeats.max(1),
+        ratio: mq / mp,
+        vehicle_steps,
+        mean_vehicles: vehicle_steps / (simulated / crate::netgen::STEP_S).max(1.0),
+        plain_vehicle_steps_per_s: vehicle_steps / mp,
+        pipeline_vehicle_steps_per_s: vehicle_steps / mq,
+        samples_found: found,
+        plain_s: plain,
+        pipeline_s: pipe,
+    })
+}
