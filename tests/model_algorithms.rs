@@ -5,10 +5,13 @@
 use ctsdg_sim::algorithms::ctsdg::{Ctsdg, CtsdgHparams, CtsdgTerms};
 use ctsdg_sim::algorithms::erm::{Erm, ErmHparams};
 use ctsdg_sim::algorithms::{self, Algorithm, Batch, InputSpec, ALGORITHMS};
+use ctsdg_sim::algorithms::common::{ganin_lambda, grad_reverse};
+use ctsdg_sim::algorithms::irm::dummy_scale_grad;
 use ctsdg_sim::model::data::TrainData;
 use ctsdg_sim::model::losses::Metric;
 use ctsdg_sim::model::synthetic::synthetic_domains;
 use ctsdg_sim::model::train::{fit, validate, NoProgress};
+use ctsdg_sim::model::store::{TrainedModel, TrainingConfig, FORMAT_VERSION};
 use ctsdg_sim::model::{init_threads, TrainOptions};
 use std::collections::HashMap;
 
@@ -18,16 +21,44 @@ fn data(per_domain: usize) -> TrainData {
     TrainData::from_samples(&s, &["A".into(), "B".into()], 0.2, &mut algorithms::rng_for(0, "split")).unwrap()
 }
 
+/// A model-directory record for an algorithm trained by hand (not by `train`).
+fn trained(a: Box<dyn Algorithm>, d: &TrainData, seed: u64) -> TrainedModel {
+    let config = TrainingConfig {
+        format_version: FORMAT_VERSION,
+        crate_version: "test".into(),
+        method: a.name().to_string(),
+        hparams: a.hparams(),
+        seed,
+        source_domains: d.domains.clone(),
+        options: TrainOptions::default(),
+        input: InputSpec::default(),
+        n_params: a.n_params(),
+        n_train: d.train.len(),
+        n_val: d.val.len(),
+        epochs_run: 2,
+        best_epoch: None,
+        best_val_loss: None,
+        best_val_acc: None,
+        stopped_early: false,
+        wall_time_s: 0.0,
+    };
+    TrainedModel { algorithm: a, normalizer: d.normalizer.clone(), config, report: None }
+}
+
 #[test]
-fn every_registry_entry_trains_saves_loads_and_predicts_identically() {
+fn algorithm_registry_every_entry_trains_saves_loads_and_predicts_identically() {
     let d = data(48);
     let ctsdg_params = (algorithms::find("ctsdg").unwrap().build)(&InputSpec::default(), 2, &(algorithms::find("ctsdg").unwrap().default_hparams)(), 0).unwrap().n_params();
     assert_eq!(ctsdg_params, 5794);
+    let dir = tempfile::tempdir().unwrap();
+    let raw: Vec<_> = synthetic_domains(&["A", "B"], 8, 4).iter().map(|s| s.features()).collect();
     for e in ALGORITHMS {
         let mut a = (e.build)(&InputSpec::default(), 2, &(e.default_hparams)(), 1).unwrap();
         assert_eq!(a.name(), e.name);
         let n = a.n_params() as f64;
-        assert!((n - ctsdg_params as f64).abs() <= 0.1 * ctsdg_params as f64, "{}: {n} parameters", e.name);
+        let off = (n - ctsdg_params as f64) / ctsdg_params as f64;
+        println!("{:<14} {:>6} parameters ({:+.1}% of CTSDG's)", e.name, a.n_params(), 100.0 * off);
+        assert!(off.abs() <= 0.1, "{}: {n} parameters", e.name);
         for epoch in [0, 30] {
             a.begin_epoch(epoch, &d.train).unwrap();
             for k in 0..3 {
@@ -40,12 +71,57 @@ fn every_registry_entry_trains_saves_loads_and_predicts_identically() {
         let x = d.val.batch_x(&(0..d.val.len()).collect::<Vec<_>>()).unwrap();
         let p = a.predict(&x, d.val.len()).unwrap();
         assert_eq!(p.dims(), &[d.val.len(), 2]);
+        let rows = p.to_vec2::<f32>().unwrap();
+        assert!(rows.iter().all(|r| r.iter().all(|v| v.is_finite()) && (r[0] + r[1] - 1.0).abs() < 1e-5), "{}: not probabilities", e.name);
         let state: HashMap<_, _> = a.state().unwrap().into_iter().collect();
         let mut b = (e.build)(&InputSpec::default(), 2, &a.hparams(), 99).unwrap();
         let pb0 = b.predict(&x, d.val.len()).unwrap().to_vec2::<f32>().unwrap();
-        assert_ne!(pb0, p.to_vec2::<f32>().unwrap(), "{}: a different seed gives different weights", e.name);
+        assert_ne!(pb0, rows, "{}: a different seed gives different weights", e.name);
         b.load_state(&state).unwrap();
-        assert_eq!(b.predict(&x, d.val.len()).unwrap().to_vec2::<f32>().unwrap(), p.to_vec2::<f32>().unwrap(), "{}", e.name);
+        assert_eq!(b.predict(&x, d.val.len()).unwrap().to_vec2::<f32>().unwrap(), rows, "{}", e.name);
+        // Through the real model directory: save, load, same probabilities.
+        let m = trained(a, &d, 1);
+        let want = m.predict_proba(&raw).unwrap();
+        let path = dir.path().join(e.name);
+        m.save(&path).unwrap();
+        let loaded = TrainedModel::load(&path).unwrap();
+        assert_eq!(loaded.algorithm.name(), e.name);
+        assert_eq!(loaded.algorithm.n_params(), m.algorithm.n_params());
+        assert_eq!(loaded.predict_proba(&raw).unwrap(), want, "{}: loaded model predicts differently", e.name);
+    }
+}
+
+#[test]
+fn algorithm_registry_every_entry_is_bit_for_bit_deterministic_for_a_seed() {
+    let d = data(32);
+    for e in ALGORITHMS {
+        let run = |seed: u64| {
+            let mut a = (e.build)(&InputSpec::default(), 2, &(e.default_hparams)(), seed).unwrap();
+            a.begin_epoch(30, &d.train).unwrap();
+            let mut out = Vec::new();
+            for k in 0..2 {
+                let idx: Vec<usize> = (k * 16..k * 16 + 16).collect();
+                out.extend(a.update(&Batch { data: &d.train, idx: &idx }).unwrap().into_iter().map(|(_, v)| v));
+            }
+            out
+        };
+        let first = run(7);
+        assert_eq!(first, run(7), "{}: same seed, different losses", e.name);
+        assert_ne!(first, run(8), "{}: the seed has no effect", e.name);
+    }
+}
+
+#[test]
+fn algorithm_registry_every_entry_rejects_a_bad_learning_rate_and_unknown_keys() {
+    for e in ALGORITHMS {
+        let mut o = serde_json::Map::new();
+        o.insert("lr".into(), (-1.0).into());
+        let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
+        assert!(err.contains("lr") && err.contains("(0, 1]"), "{}: {err}", e.name);
+        let mut o = serde_json::Map::new();
+        o.insert("no_such_field".into(), 1.into());
+        let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
+        assert!(err.contains("no_such_field"), "{}: {err}", e.name);
     }
 }
 
@@ -201,4 +277,35 @@ fn ctsdg_and_erm_overfit_64_windows() {
         let (loss, acc) = validate(a.as_ref(), &all).unwrap();
         assert_eq!(acc, 1.0, "{name}: training accuracy {acc}, loss {loss}, {} epochs", r.epochs_run);
     }
+}
+
+#[test]
+fn algorithm_gradient_reversal_is_identity_forward_and_negates_the_gradient() {
+    let x = candle_core::Var::from_tensor(&candle_core::Tensor::from_slice(&[0.3f32, -1.7, 2.5], 3, &ctsdg_sim::model::DEVICE).unwrap()).unwrap();
+    let y = grad_reverse(x.as_tensor(), 0.7).unwrap();
+    assert_eq!(y.to_vec1::<f32>().unwrap(), x.as_tensor().to_vec1::<f32>().unwrap(), "forward is exactly the identity");
+    // loss = sum(c * y): d loss / dx = -0.7 c.
+    let c = candle_core::Tensor::from_slice(&[1f32, 2.0, -3.0], 3, &ctsdg_sim::model::DEVICE).unwrap();
+    let g = (y * &c).unwrap().sum_all().unwrap().backward().unwrap();
+    let g: Vec<f32> = g.get(x.as_tensor()).unwrap().to_vec1().unwrap();
+    for (gi, ci) in g.iter().zip([1f32, 2.0, -3.0]) {
+        assert!((gi + 0.7 * ci).abs() < 1e-6, "{g:?}");
+    }
+    assert_eq!(ganin_lambda(1.0, 5, 0), 1.0);
+    assert_eq!(ganin_lambda(1.0, 0, 100), 0.0);
+    assert!((ganin_lambda(2.0, 50, 100) - 2.0 * (2.0 / (1.0 + (-5f64).exp()) - 1.0)).abs() < 1e-12);
+    assert!((ganin_lambda(1.0, 1000, 100) - ganin_lambda(1.0, 100, 100)).abs() < 1e-15, "capped at p = 1");
+}
+
+#[test]
+fn algorithm_irm_dummy_scale_gradient_matches_autograd() {
+    use candle_core::{Tensor, Var};
+    let dev = &ctsdg_sim::model::DEVICE;
+    let f = Tensor::from_slice(&[0.5f32, -1.0, 2.0, 0.3, -0.7, -0.2, 1.5, 1.4], (4, 2), dev).unwrap();
+    let y = Tensor::from_slice(&[1u32, 0, 0, 1], 4, dev).unwrap();
+    let w = Var::from_tensor(&Tensor::ones((), candle_core::DType::F32, dev).unwrap()).unwrap();
+    let loss = ctsdg_sim::model::losses::cross_entropy(&f.broadcast_mul(w.as_tensor()).unwrap(), &y).unwrap();
+    let auto = loss.backward().unwrap().get(w.as_tensor()).unwrap().to_scalar::<f32>().unwrap();
+    let closed = dummy_scale_grad(&f, &y).unwrap().to_scalar::<f32>().unwrap();
+    assert!(auto.abs() > 1e-3 && (auto - closed).abs() < 1e-5, "autograd {auto} vs closed form {closed}");
 }

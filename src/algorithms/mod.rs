@@ -9,6 +9,10 @@
 //! registry tests pick it up. Algorithms never implement epochs, batching, early
 //! stopping or progress reporting themselves.
 //!
+//! Every baseline has the paper's recurrent front end (`phi_x`, then a GRU) and is
+//! sized to within 10% of CTSDG's 5,794 parameters; the pieces they share (front end
+//! and classifier, gradient reversal, discriminators) are in `common.rs`.
+//!
 //! | name | what | file |
 //! | --- | --- | --- |
 //! | `ctsdg` | CTSDG of the paper (VRNN + contrastive match learning + L_r) | `ctsdg.rs` |
@@ -17,9 +21,14 @@
 //! | `ctsdg-l1` | ablation: `L_beta` = l1 | `ctsdg.rs` |
 //! | `ctsdg-l2` | ablation: `L_beta` = l2 | `ctsdg.rs` |
 //! | `erm` | empirical risk minimisation, same recurrent front end, cross-entropy only | `erm.rs` |
+//! | `irm` | IRMv1 penalty (per-domain gradient w.r.t. a dummy logit scale), annealed | `irm.rs` |
+//! | `mixup` | inter-domain mixup of windows and labels, `lam ~ Beta(alpha, alpha)` | `mixup.rs` |
 
+pub mod common;
 pub mod ctsdg;
 pub mod erm;
+pub mod irm;
+pub mod mixup;
 
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use crate::model::data::Split;
@@ -187,6 +196,18 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         description: "ERM: phi_x + GRU front end and classifier, cross-entropy only",
         default_hparams: || to_json(&erm::ErmHparams::default()),
         build: erm::build,
+    },
+    AlgorithmEntry {
+        name: "irm",
+        description: "IRM: IRMv1 penalty (per-domain dummy-scale gradient), annealed, on the ERM network",
+        default_hparams: || to_json(&irm::IrmHparams::default()),
+        build: irm::build,
+    },
+    AlgorithmEntry {
+        name: "mixup",
+        description: "Mixup: inter-domain mixup of windows and labels, Beta(alpha, alpha), on the ERM network",
+        default_hparams: || to_json(&mixup::MixupHparams::default()),
+        build: mixup::build,
     },
 ];
 

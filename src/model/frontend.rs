@@ -49,7 +49,14 @@ pub struct RecurrentEncoder {
 impl RecurrentEncoder {
     /// Parameters: `352 + 3 (16 H + H^2 + 2 H)`.
     pub fn new(p: &mut Params, name: &str, hidden: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
-        let phi_x = Mlp2::new(p, &format!("{name}.phi_x"), N_FEATURES, FEAT_DIM, FEAT_DIM, rng)?;
+        Self::with_input(p, name, N_FEATURES, hidden, rng)
+    }
+
+    /// The same front end over `in_dim` features per step (e.g. one vehicle's two
+    /// features, for a graph node); `forward` then takes `[T * N, in_dim]`.
+    /// Parameters: `16 in_dim + 288 + 3 (16 H + H^2 + 2 H)`.
+    pub fn with_input(p: &mut Params, name: &str, in_dim: usize, hidden: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+        let phi_x = Mlp2::new(p, &format!("{name}.phi_x"), in_dim, FEAT_DIM, FEAT_DIM, rng)?;
         let bound = gru_bound(hidden);
         let rnn_x = Linear {
             w: p.uniform(&format!("{name}.rnn.x.w"), &[FEAT_DIM, 3 * hidden], bound, rng)?,
@@ -63,7 +70,7 @@ impl RecurrentEncoder {
     }
 
     /// # Shapes
-    /// `x: [T * N, 4]` time-major -> last hidden state `[N, H]`.
+    /// `x: [T * N, in_dim]` time-major -> last hidden state `[N, H]`.
     pub fn forward(&self, x: &Tensor, n: usize) -> CResult<Tensor> {
         let gx = self.rnn_x.forward(&self.phi_x.forward(x)?)?; // [T*N, 3H], all steps at once
         let mut h = Tensor::zeros((n, self.hidden), candle_core::DType::F32, x.device())?;
