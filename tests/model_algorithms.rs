@@ -309,3 +309,22 @@ fn algorithm_irm_dummy_scale_gradient_matches_autograd() {
     let closed = dummy_scale_grad(&f, &y).unwrap().to_scalar::<f32>().unwrap();
     assert!(auto.abs() > 1e-3 && (auto - closed).abs() < 1e-5, "autograd {auto} vs closed form {closed}");
 }
+
+#[test]
+fn algorithm_ccsa_pairs_only_cross_domain_windows() {
+    use ctsdg_sim::algorithms::ccsa::csa_loss;
+    let dev = &ctsdg_sim::model::DEVICE;
+    // Rows 0, 1 in domain 0; rows 2, 3 in domain 1.
+    let rep = candle_core::Tensor::from_slice(&[0f32, 0.0, 0.3, 0.4, 0.0, 0.5, 2.0, 0.0], (4, 2), dev).unwrap();
+    let (classes, domains) = ([0u32, 1, 0, 1], [0u32, 0, 1, 1]);
+    let got = csa_loss(&rep, &classes, &domains, 1.0).unwrap().to_scalar::<f32>().unwrap() as f64;
+    let p = |i: usize, j: usize| {
+        let v = rep.to_vec2::<f32>().unwrap();
+        (((v[i][0] - v[j][0]).powi(2) + (v[i][1] - v[j][1]).powi(2)) as f64).sqrt()
+    };
+    // Cross-domain pairs: (0,2) same class, (0,3) other, (1,2) other, (1,3) same.
+    let want = (p(0, 2).powi(2) + (1.0 - p(0, 3)).max(0.0).powi(2) + (1.0 - p(1, 2)).max(0.0).powi(2) + p(1, 3).powi(2)) / 4.0;
+    assert!((got - want).abs() < 1e-5, "{got} vs {want}");
+    let one_domain = csa_loss(&rep, &classes, &[0, 0, 0, 0], 1.0).unwrap().to_scalar::<f32>().unwrap();
+    assert_eq!(one_domain, 0.0);
+}

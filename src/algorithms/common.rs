@@ -243,12 +243,22 @@ impl DomainAdversary {
 
 /// The `Algorithm` methods every baseline implements the same way: its registry name,
 /// and parameter count, weights and hyperparameters read from the named fields (each
-/// field is a [`Trainer`]; `self.hp` is the typed hyperparameter struct).
+/// field is a [`Trainer`]; `self.hp` is the typed hyperparameter struct). The name is
+/// a literal, or `field f` for a name kept in `self.f` (one struct, several entries).
 macro_rules! common_methods {
-    ($name:expr, $($part:ident),+) => {
+    (field $name:ident, $($part:ident),+) => {
+        fn name(&self) -> &'static str {
+            self.$name
+        }
+        $crate::algorithms::common::common_methods!(@rest $($part),+);
+    };
+    ($name:literal, $($part:ident),+) => {
         fn name(&self) -> &'static str {
             $name
         }
+        $crate::algorithms::common::common_methods!(@rest $($part),+);
+    };
+    (@rest $($part:ident),+) => {
         fn n_params(&self) -> usize {
             0 $(+ self.$part.params().count())+
         }

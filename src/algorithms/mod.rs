@@ -23,9 +23,15 @@
 //! | `erm` | empirical risk minimisation, same recurrent front end, cross-entropy only | `erm.rs` |
 //! | `irm` | IRMv1 penalty (per-domain gradient w.r.t. a dummy logit scale), annealed | `irm.rs` |
 //! | `mixup` | inter-domain mixup of windows and labels, `lam ~ Beta(alpha, alpha)` | `mixup.rs` |
+//! | `ccsa` | contrastive semantic alignment: same class across domains pulled, other class pushed past a margin | `ccsa.rs` |
+//! | `dann` | domain discriminator over the source domains behind gradient reversal | `dann.rs` |
+//! | `cdann` | one domain discriminator per class (class-conditional adversary) | `cdann.rs` (runs on `dann.rs`) |
 
+pub mod ccsa;
+pub mod cdann;
 pub mod common;
 pub mod ctsdg;
+pub mod dann;
 pub mod erm;
 pub mod irm;
 pub mod mixup;
@@ -208,6 +214,24 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         description: "Mixup: inter-domain mixup of windows and labels, Beta(alpha, alpha), on the ERM network",
         default_hparams: || to_json(&mixup::MixupHparams::default()),
         build: mixup::build,
+    },
+    AlgorithmEntry {
+        name: "ccsa",
+        description: "CCSA: cross-entropy plus contrastive semantic alignment of cross-domain pairs",
+        default_hparams: || to_json(&ccsa::CcsaHparams::default()),
+        build: ccsa::build,
+    },
+    AlgorithmEntry {
+        name: "dann",
+        description: "DANN: domain discriminator behind gradient reversal, Ganin's lambda schedule",
+        default_hparams: || to_json(&dann::DannHparams::default()),
+        build: dann::build,
+    },
+    AlgorithmEntry {
+        name: "cdann",
+        description: "C-DANN: one domain discriminator per class behind gradient reversal",
+        default_hparams: || to_json(&cdann::CdannHparams::default()),
+        build: cdann::build,
     },
 ];
 
