@@ -26,15 +26,23 @@
 //! | `ccsa` | contrastive semantic alignment: same class across domains pulled, other class pushed past a margin | `ccsa.rs` |
 //! | `dann` | domain discriminator over the source domains behind gradient reversal | `dann.rs` |
 //! | `cdann` | one domain discriminator per class (class-conditional adversary) | `cdann.rs` (runs on `dann.rs`) |
+//! | `vrada` | VRNN + source-domain discriminator behind gradient reversal | `vrada.rs` |
+//! | `cvae` | conditional VAE over the window (DESIRE-style), classification head as decoder | `cvae.rs` |
+//! | `gan` | generator/discriminator over both trajectories (Social-GAN-style) + classification head | `gan.rs` |
+//! | `gnn` | two-node A/B interaction graph, NRI node->edge->node->edge messages, edge readout | `gnn.rs` |
 
 pub mod ccsa;
 pub mod cdann;
 pub mod common;
 pub mod ctsdg;
+pub mod cvae;
 pub mod dann;
 pub mod erm;
+pub mod gan;
+pub mod gnn;
 pub mod irm;
 pub mod mixup;
+pub mod vrada;
 
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use crate::model::data::Split;
@@ -232,6 +240,30 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         description: "C-DANN: one domain discriminator per class behind gradient reversal",
         default_hparams: || to_json(&cdann::CdannHparams::default()),
         build: cdann::build,
+    },
+    AlgorithmEntry {
+        name: "vrada",
+        description: "VRADA: VRNN with a source-domain discriminator behind gradient reversal",
+        default_hparams: || to_json(&vrada::VradaHparams::default()),
+        build: vrada::build,
+    },
+    AlgorithmEntry {
+        name: "cvae",
+        description: "CVAE (DESIRE-style): conditional VAE over the window, latent-conditioned classification head",
+        default_hparams: || to_json(&cvae::CvaeHparams::default()),
+        build: cvae::build,
+    },
+    AlgorithmEntry {
+        name: "gan",
+        description: "GAN (Social-GAN-style): generator/discriminator over both trajectories, classification head",
+        default_hparams: || to_json(&gan::GanHparams::default()),
+        build: gan::build,
+    },
+    AlgorithmEntry {
+        name: "gnn",
+        description: "GNN (NRI-style): two-node A/B graph, node->edge->node->edge messages, edge readout",
+        default_hparams: || to_json(&gnn::GnnHparams::default()),
+        build: gnn::build,
     },
 ];
 
