@@ -17,10 +17,9 @@
 //! | `hidden` | 32 | GRU hidden size (5,714 parameters, as ERM) | [1, 1024] |
 //! | `alpha` | 0.25 | weight of the CSA loss, `1 - alpha` on CE (authors' code) | [0, 1] |
 //! | `margin` | 1.0 | separation margin on the representation distance (authors' code) | (0, 1000] |
-use super::common::{common_methods, require_default_spec, scalar, FrontEnd, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, scalar, FrontEnd, Trainer};
+use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::model::losses::cross_entropy;
-use crate::model::params::Params;
 use crate::model::DEVICE;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
@@ -87,10 +86,7 @@ pub struct Ccsa {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("ccsa", spec)?;
-    let hp: CcsaHparams = typed_hparams("ccsa", hp)?;
-    let mut init = rng_for(seed, "init");
-    let mut params = Params::new();
+    let (hp, mut init, mut params): (CcsaHparams, _, _) = start("ccsa", spec, hp, seed)?;
     let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
     Ok(Box::new(Ccsa { net: Trainer::new(params, hp.lr), hp, fe }))
 }

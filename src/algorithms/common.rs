@@ -12,7 +12,7 @@
 //! learns to tell the domains apart while the encoder below it receives the
 //! negated, `lambda`-scaled gradient (Ganin & Lempitsky 2015), all in one backward
 //! pass and one optimiser step.
-use super::{AlgorithmError, InputSpec};
+use super::{rng_for, typed_hparams, AlgorithmError, Hparams, InputSpec};
 use crate::model::frontend::{Classifier, RecurrentEncoder};
 use crate::model::losses::cross_entropy;
 use crate::model::optim::{Adam, AdamConfig};
@@ -30,6 +30,14 @@ pub fn require_default_spec(algorithm: &'static str, spec: &InputSpec) -> Result
         return Err(AlgorithmError::Unsupported { algorithm, msg: format!("built for {:?} inputs, got {spec:?}", InputSpec::default()) });
     }
     Ok(())
+}
+
+/// The start of every baseline's constructor: checks the input spec, reads and
+/// validates the typed hyperparameters, and returns them with the generator for the
+/// initial weights (derived from `seed`) and an empty parameter set.
+pub fn start<H: Hparams>(algorithm: &'static str, spec: &InputSpec, hp: &serde_json::Value, seed: u64) -> Result<(H, StdRng, Params), AlgorithmError> {
+    require_default_spec(algorithm, spec)?;
+    Ok((typed_hparams(algorithm, hp)?, rng_for(seed, "init"), Params::new()))
 }
 
 /// `Err(Unsupported)` for domain-adversarial methods trained on fewer than two domains.

@@ -20,11 +20,10 @@
 //! | `z_dim` | 2 | latent size (as CTSDG's VRNN) | [1, 64] |
 //! | `width` | 16 | hidden width of the recognition and prior networks | [1, 1024] |
 //! | `kl_weight` | 1.0 | weight of the KL term (1: the ELBO) | [0, 100] |
-use super::common::{common_methods, require_default_spec, scalar, Head, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, scalar, Head, Trainer};
+use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::model::frontend::{Classifier, RecurrentEncoder};
 use crate::model::losses::{cross_entropy, kl_diag_gauss, softplus};
-use crate::model::params::Params;
 use crate::model::vrnn::{normal_noise, MIN_STD};
 use crate::model::DEVICE;
 use candle_core::Tensor;
@@ -71,10 +70,7 @@ pub struct Cvae {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("cvae", spec)?;
-    let hp: CvaeHparams = typed_hparams("cvae", hp)?;
-    let mut init = rng_for(seed, "init");
-    let mut p = Params::new();
+    let (hp, mut init, mut p): (CvaeHparams, _, _) = start("cvae", spec, hp, seed)?;
     let enc = RecurrentEncoder::new(&mut p, "enc", hp.hidden, &mut init)?;
     let recognition = Head::new(&mut p, "recognition", hp.hidden + spec.classes, hp.width, 2 * hp.z_dim, &mut init)?;
     let prior = Head::new(&mut p, "prior", hp.hidden, hp.width, 2 * hp.z_dim, &mut init)?;

@@ -29,8 +29,8 @@
 //! | `d_steps` | 2 | discriminator steps per generator step (Social GAN) | [1, 100] |
 //! | `adv_weight` | 1.0 | weight of the generator's adversarial loss | [0, 100] |
 //! | `l2_weight` | 1.0 | weight of the generator's L2 loss (Social GAN) | [0, 100] |
-use super::common::{common_methods, per_window, require_default_spec, scalar, FrontEnd, Head, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, per_window, scalar, FrontEnd, Head, Trainer};
+use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::model::losses::{cross_entropy, softplus};
 use crate::model::params::Params;
 use crate::model::vrnn::normal_noise;
@@ -87,11 +87,9 @@ pub struct Gan {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("gan", spec)?;
-    let hp: GanHparams = typed_hparams("gan", hp)?;
+    let (hp, mut init, mut g): (GanHparams, _, _) = start("gan", spec, hp, seed)?;
     let window = spec.steps * spec.features;
-    let mut init = rng_for(seed, "init");
-    let (mut g, mut d) = (Params::new(), Params::new());
+    let mut d = Params::new();
     let fe = FrontEnd::new(&mut g, hp.hidden, spec.classes, &mut init)?;
     let decoder = Head::new(&mut g, "gen", hp.hidden + hp.noise_dim, hp.gen_width, window, &mut init)?;
     let disc = Head::new(&mut d, "disc", window, hp.disc_width, 1, &mut init)?;

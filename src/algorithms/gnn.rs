@@ -18,8 +18,8 @@
 //! | `lr` | 1e-3 | Adam learning rate (as CTSDG) | (0, 1] |
 //! | `hidden` | 20 | node GRU hidden size (5,690 parameters) | [1, 1024] |
 //! | `msg_width` | 16 | width of the edge and node message networks | [1, 1024] |
-use super::common::{common_methods, require_default_spec, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, Trainer};
+use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::dataset::WINDOW_STEPS;
 use crate::model::frontend::{Classifier, RecurrentEncoder};
 use crate::model::losses::cross_entropy;
@@ -108,10 +108,7 @@ pub struct Gnn {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("gnn", spec)?;
-    let hp: GnnHparams = typed_hparams("gnn", hp)?;
-    let mut init = rng_for(seed, "init");
-    let mut params = Params::new();
+    let (hp, mut init, mut params): (GnnHparams, _, _) = start("gnn", spec, hp, seed)?;
     let graph = InteractionGraph::new(&mut params, &hp, spec.classes, &mut init)?;
     Ok(Box::new(Gnn { net: Trainer::new(params, hp.lr), hp, graph }))
 }

@@ -22,10 +22,9 @@
 //! | `hidden` | 32 | GRU hidden size (5,714 parameters, as ERM) | [1, 1024] |
 //! | `irm_lambda` | 100 | penalty weight after the anneal (DomainBed) | [0, 1e8] |
 //! | `irm_penalty_anneal_iters` | 500 | updates with weight 1 before `irm_lambda` (DomainBed) | [0, 1e9] |
-use super::common::{common_methods, groups, require_default_spec, select_rows, zero, FrontEnd, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, groups, select_rows, zero, FrontEnd, Trainer};
+use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::model::losses::cross_entropy;
-use crate::model::params::Params;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 
@@ -75,10 +74,7 @@ pub struct Irm {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("irm", spec)?;
-    let hp: IrmHparams = typed_hparams("irm", hp)?;
-    let mut init = rng_for(seed, "init");
-    let mut params = Params::new();
+    let (hp, mut init, mut params): (IrmHparams, _, _) = start("irm", spec, hp, seed)?;
     let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
     Ok(Box::new(Irm { net: Trainer::new(params, hp.lr), hp, fe, updates: 0 }))
 }

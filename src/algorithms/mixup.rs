@@ -18,10 +18,9 @@
 //! | `lr` | 1e-3 | Adam learning rate (as CTSDG) | (0, 1] |
 //! | `hidden` | 32 | GRU hidden size (5,714 parameters, as ERM) | [1, 1024] |
 //! | `mixup_alpha` | 0.2 | Beta(alpha, alpha) of the mixing weight (DomainBed) | (0, 100] |
-use super::common::{common_methods, groups, require_default_spec, zero, FrontEnd, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, groups, zero, FrontEnd, Trainer};
+use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::model::losses::cross_entropy;
-use crate::model::params::Params;
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
@@ -61,10 +60,7 @@ pub struct Mixup {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("mixup", spec)?;
-    let hp: MixupHparams = typed_hparams("mixup", hp)?;
-    let mut init = rng_for(seed, "init");
-    let mut params = Params::new();
+    let (hp, mut init, mut params): (MixupHparams, _, _) = start("mixup", spec, hp, seed)?;
     let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
     let beta = Beta::new(hp.mixup_alpha, hp.mixup_alpha).map_err(|e| AlgorithmError::BadHparams { algorithm: "mixup", msg: e.to_string() })?;
     Ok(Box::new(Mixup { net: Trainer::new(params, hp.lr), hp, fe, beta, rng: rng_for(seed, "mixup") }))

@@ -17,11 +17,10 @@
 //! | `lambda` | 1.0 | final weight of the reversed gradient (Ganin) | [0, 100] |
 //! | `lambda_warmup_steps` | 1000 | updates over which the weight rises from 0 (0: constant) | [0, 1e9] |
 //! | `disc_width` | 16 | discriminator hidden width (6,100 parameters with 2 domains) | [1, 1024] |
-use super::common::{common_methods, ganin_lambda, require_default_spec, require_domains, scalar, DomainAdversary, Trainer};
-use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use super::common::{common_methods, start, ganin_lambda, require_domains, scalar, DomainAdversary, Trainer};
+use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::model::frontend::Classifier;
 use crate::model::losses::cross_entropy;
-use crate::model::params::Params;
 use crate::model::vrnn::{normal_noise, Vrnn, H_DIM, Z_DIM};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
@@ -66,11 +65,8 @@ pub struct Vrada {
 
 /// Registry constructor.
 pub fn build(spec: &InputSpec, n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
-    require_default_spec("vrada", spec)?;
     require_domains("vrada", n_domains)?;
-    let hp: VradaHparams = typed_hparams("vrada", hp)?;
-    let mut init = rng_for(seed, "init");
-    let mut params = Params::new();
+    let (hp, mut init, mut params): (VradaHparams, _, _) = start("vrada", spec, hp, seed)?;
     let vrnn = Vrnn::new(&mut params, &mut init)?;
     let phi = Classifier::new(&mut params, "phi", H_DIM, spec.classes, &mut init)?;
     let adversary = DomainAdversary::new(&mut params, H_DIM, hp.disc_width, n_domains, 1, &mut init)?;
