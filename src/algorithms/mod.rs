@@ -9,6 +9,10 @@
 //! registry tests pick it up. Algorithms never implement epochs, batching, early
 //! stopping or progress reporting themselves.
 //!
+//! Every baseline has the paper's recurrent front end (`phi_x`, then a GRU) and is
+//! sized to within 10% of CTSDG's 5,794 parameters; the pieces they share (front end
+//! and classifier, gradient reversal, discriminators) are in `common.rs`.
+//!
 //! | name | what | file |
 //! | --- | --- | --- |
 //! | `ctsdg` | CTSDG of the paper (VRNN + contrastive match learning + L_r) | `ctsdg.rs` |
@@ -17,9 +21,28 @@
 //! | `ctsdg-l1` | ablation: `L_beta` = l1 | `ctsdg.rs` |
 //! | `ctsdg-l2` | ablation: `L_beta` = l2 | `ctsdg.rs` |
 //! | `erm` | empirical risk minimisation, same recurrent front end, cross-entropy only | `erm.rs` |
+//! | `irm` | IRMv1 penalty (per-domain gradient w.r.t. a dummy logit scale), annealed | `irm.rs` |
+//! | `mixup` | inter-domain mixup of windows and labels, `lam ~ Beta(alpha, alpha)` | `mixup.rs` |
+//! | `ccsa` | contrastive semantic alignment: same class across domains pulled, other class pushed past a margin | `ccsa.rs` |
+//! | `dann` | domain discriminator over the source domains behind gradient reversal | `dann.rs` |
+//! | `cdann` | one domain discriminator per class (class-conditional adversary) | `cdann.rs` (runs on `dann.rs`) |
+//! | `vrada` | VRNN + source-domain discriminator behind gradient reversal | `vrada.rs` |
+//! | `cvae` | conditional VAE over the window (DESIRE-style), classification head as decoder | `cvae.rs` |
+//! | `gan` | generator/discriminator over both trajectories (Social-GAN-style) + classification head | `gan.rs` |
+//! | `gnn` | two-node A/B interaction graph, NRI node->edge->node->edge messages, edge readout | `gnn.rs` |
 
+pub mod ccsa;
+pub mod cdann;
+pub mod common;
 pub mod ctsdg;
+pub mod cvae;
+pub mod dann;
 pub mod erm;
+pub mod gan;
+pub mod gnn;
+pub mod irm;
+pub mod mixup;
+pub mod vrada;
 
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use crate::model::data::Split;
@@ -187,6 +210,60 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         description: "ERM: phi_x + GRU front end and classifier, cross-entropy only",
         default_hparams: || to_json(&erm::ErmHparams::default()),
         build: erm::build,
+    },
+    AlgorithmEntry {
+        name: "irm",
+        description: "IRM: IRMv1 penalty (per-domain dummy-scale gradient), annealed, on the ERM network",
+        default_hparams: || to_json(&irm::IrmHparams::default()),
+        build: irm::build,
+    },
+    AlgorithmEntry {
+        name: "mixup",
+        description: "Mixup: inter-domain mixup of windows and labels, Beta(alpha, alpha), on the ERM network",
+        default_hparams: || to_json(&mixup::MixupHparams::default()),
+        build: mixup::build,
+    },
+    AlgorithmEntry {
+        name: "ccsa",
+        description: "CCSA: cross-entropy plus contrastive semantic alignment of cross-domain pairs",
+        default_hparams: || to_json(&ccsa::CcsaHparams::default()),
+        build: ccsa::build,
+    },
+    AlgorithmEntry {
+        name: "dann",
+        description: "DANN: domain discriminator behind gradient reversal, Ganin's lambda schedule",
+        default_hparams: || to_json(&dann::DannHparams::default()),
+        build: dann::build,
+    },
+    AlgorithmEntry {
+        name: "cdann",
+        description: "C-DANN: one domain discriminator per class behind gradient reversal",
+        default_hparams: || to_json(&cdann::CdannHparams::default()),
+        build: cdann::build,
+    },
+    AlgorithmEntry {
+        name: "vrada",
+        description: "VRADA: VRNN with a source-domain discriminator behind gradient reversal",
+        default_hparams: || to_json(&vrada::VradaHparams::default()),
+        build: vrada::build,
+    },
+    AlgorithmEntry {
+        name: "cvae",
+        description: "CVAE (DESIRE-style): conditional VAE over the window, latent-conditioned classification head",
+        default_hparams: || to_json(&cvae::CvaeHparams::default()),
+        build: cvae::build,
+    },
+    AlgorithmEntry {
+        name: "gan",
+        description: "GAN (Social-GAN-style): generator/discriminator over both trajectories, classification head",
+        default_hparams: || to_json(&gan::GanHparams::default()),
+        build: gan::build,
+    },
+    AlgorithmEntry {
+        name: "gnn",
+        description: "GNN (NRI-style): two-node A/B graph, node->edge->node->edge messages, edge readout",
+        default_hparams: || to_json(&gnn::GnnHparams::default()),
+        build: gnn::build,
     },
 ];
 
