@@ -20,3 +20,4 @@ pub mod sim;
 pub mod extract;
 pub mod simulate;
 pub mod simbench;
+pub mod stream;

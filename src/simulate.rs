@@ -73,6 +73,35 @@ pub fn read_routes(path: &Path) -> Result<HashMap<String, Vec<String>>, RunError
         .collect())
 }
 
+/// A directory prepared for one simulation of a built domain.
+pub struct RunDir {
+    pub rec: DomainRecord,
+    /// The `sim.sumocfg` written into the directory.
+    pub cfg: PathBuf,
+    pub seed: u32,
+    pub zone: Zone,
+}
+
+/// Copies the net into `dir`, writes routes whose flows last until the preset's time
+/// limit (so that runs of different lengths see the same vehicles) and a sumocfg
+/// ending at `end_s`, and builds the extraction zone.
+pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) -> Result<RunDir, RunError> {
+    let rec = DomainRecord::load(net_dir)?;
+    let d = &rec.domain;
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    std::fs::copy(net_dir.join(&rec.files.net), dir.join(&rec.files.net)).map_err(|e| io(&net_dir.join(&rec.files.net), e))?;
+    let mut long = d.clone();
+    long.duration_s = preset.time_limit_s;
+    let routes_xml = netgen::xml_routes(&long, &d.topology.build(d));
+    std::fs::write(dir.join(&rec.files.routes), routes_xml).map_err(|e| io(&dir.join(&rec.files.routes), e))?;
+    let seed = netgen::sumo_seed(d);
+    let cfg = dir.join(netgen::CFG_FILE);
+    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, end_s, seed, "")).map_err(|e| io(&cfg, e))?;
+    let routes = read_routes(&dir.join(&rec.files.routes))?;
+    let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&preset.extract_config(), d.speed_limit_mps));
+    Ok(RunDir { rec, cfg, seed, zone })
+}
+
 /// Samples wanted per class for a domain under a preset.
 pub fn wanted(d: &Domain, p: &Preset) -> usize {
     d.samples_per_class.unwrap_or(p.samples_per_class)
@@ -88,24 +117,12 @@ pub fn run_domain(
     preset: &Preset,
     mut progress: impl FnMut(&Progress),
 ) -> Result<DatasetRecord, RunError> {
-    let rec = DomainRecord::load(net_dir)?;
-    let d = rec.domain.clone();
+    let d = DomainRecord::load(net_dir)?.domain;
     let want = wanted(&d, preset);
     std::fs::create_dir_all(out_root).map_err(|e| io(out_root, e))?;
     let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(out_root).map_err(|e| io(out_root, e))?;
     let dir = tmp.path();
-    std::fs::copy(net_dir.join(&rec.files.net), dir.join(&rec.files.net)).map_err(|e| io(&net_dir.join(&rec.files.net), e))?;
-    // The same demand as the net's routes, flowing until the time limit.
-    let mut long = d.clone();
-    long.duration_s = preset.time_limit_s;
-    let routes_xml = netgen::xml_routes(&long, &d.topology.build(&d));
-    std::fs::write(dir.join(&rec.files.routes), routes_xml).map_err(|e| io(&dir.join(&rec.files.routes), e))?;
-    let seed = netgen::sumo_seed(&d);
-    let cfg = dir.join(netgen::CFG_FILE);
-    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, preset.time_limit_s, seed, "")).map_err(|e| io(&cfg, e))?;
-    let routes = read_routes(&dir.join(&rec.files.routes))?;
-    let cfg_x = preset.extract_config();
-    let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&cfg_x, d.speed_limit_mps));
+    let RunDir { rec, cfg, seed, zone } = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?;
     let mut ex = Extractor::new(zone, preset.extract_config(), &d.name, want);
     let mut sim = Libsumo::new();
     sim.start(&cfg, &[])?;

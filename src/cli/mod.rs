@@ -7,6 +7,7 @@ mod bench_train;
 mod evaluate;
 mod nets;
 mod simulate;
+mod stream;
 mod bench_sim;
 mod train;
 
@@ -24,6 +25,8 @@ enum Cmd {
     Nets(nets::NetsCmd),
     /// Simulate domains in SUMO and extract labelled interactions into a dataset.
     Simulate(simulate::Args),
+    /// Run a domain with trained predictors in the loop (closed-loop evaluation).
+    Stream(stream::Args),
     /// Throughput of simulate-and-extract against plain SUMO on a large network.
     BenchSim(bench_sim::Args),
     /// One simulation worker process (used by `simulate`).
@@ -48,6 +51,7 @@ pub fn main() -> ExitCode {
         Cmd::Simulate(a) => simulate::run(a),
         Cmd::SimWorker(a) => simulate::worker(a),
         Cmd::BenchSim(a) => bench_sim::run(a),
+        Cmd::Stream(a) => stream::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),

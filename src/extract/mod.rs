@@ -278,6 +278,52 @@ impl Extractor {
         (self.samples, self.counts)
     }
 
+    /// Every live candidate pair at step time `t` (all approaching A vehicles x all
+    /// approaching B vehicles with a full window), sorted by vehicle ids.
+    pub fn live_pairs(&self, t: f64) -> Vec<LivePair> {
+        let ready = |p: PathId| {
+            let mut v: Vec<(&String, &Track)> = self
+                .tracks
+                .iter()
+                .filter(|(_, tr)| tr.path == Some(p) && tr.crossed_at.is_none() && tr.hist.len() == WINDOW_STEPS)
+                .filter(|(_, tr)| tr.hist.back().is_some_and(|o| o.t == t && o.s < 0.0))
+                .collect();
+            v.sort_by(|x, y| x.0.cmp(y.0));
+            v
+        };
+        let (va, vb) = (ready(PathId::A), ready(PathId::B));
+        let mut out = Vec::with_capacity(va.len() * vb.len());
+        for (a, ta) in &va {
+            for (b, tb) in &vb {
+                out.push(LivePair { a: (*a).clone(), b: (*b).clone(), window: make_window(&ta.hist, &tb.hist) });
+            }
+        }
+        out
+    }
+
+    /// When a vehicle reached the conflict point (while it is still tracked).
+    pub fn crossed_at(&self, veh: &str) -> Option<f64> {
+        self.tracks.get(veh).and_then(|t| t.crossed_at)
+    }
+
+    /// Whether a vehicle is still on the zone's lanes.
+    pub fn is_tracked(&self, veh: &str) -> bool {
+        self.tracks.contains_key(veh)
+    }
+
+    /// Vehicles of path A (the lower-priority approach) now on the zone's lanes, with
+    /// their latest (s, speed), nearest to the conflict point first.
+    pub fn path_a_vehicles(&self) -> Vec<(String, f64, f64)> {
+        let mut v: Vec<(String, f64, f64)> = self
+            .tracks
+            .iter()
+            .filter(|(_, tr)| tr.path == Some(PathId::A))
+            .filter_map(|(id, tr)| tr.hist.back().map(|o| (id.clone(), o.s, o.v)))
+            .collect();
+        v.sort_by(|x, y| y.1.partial_cmp(&x.1).unwrap().then(x.0.cmp(&y.0)));
+        v
+    }
+
     /// Live vehicles tracked (memory check).
     pub fn tracked(&self) -> usize {
         self.tracks.len() + self.pending.len() + self.decided.len() + self.crossings.len()
@@ -447,12 +493,7 @@ impl Extractor {
             return;
         }
         self.counts.kept[c] += 1;
-        let window = pd
-            .window_a
-            .iter()
-            .zip(&pd.window_b)
-            .map(|(a, b)| WindowStep { t_s: r(a.t, 1e1), s_a_m: r(a.s, 1e3), d_a_m: r(a.d, 1e3), s_b_m: r(b.s, 1e3), d_b_m: r(b.d, 1e3), v_a_mps: r(a.v, 1e3), v_b_mps: r(b.v, 1e3) })
-            .collect();
+        let window = make_window(&pd.window_a, &pd.window_b);
         let n = self.samples.len();
         self.samples.push(Sample {
             sample_id: format!("{}-{:05}", self.domain, n),
@@ -469,6 +510,24 @@ impl Extractor {
             window,
         });
     }
+}
+
+/// The window of a pair from both vehicles' observations (same steps), rounded as
+/// written in the dataset files: offline samples and online windows share it.
+fn make_window<'a>(a: impl IntoIterator<Item = &'a Obs>, b: impl IntoIterator<Item = &'a Obs>) -> Vec<WindowStep> {
+    a.into_iter()
+        .zip(b)
+        .map(|(a, b)| WindowStep { t_s: r(a.t, 1e1), s_a_m: r(a.s, 1e3), d_a_m: r(a.d, 1e3), s_b_m: r(b.s, 1e3), d_b_m: r(b.d, 1e3), v_a_mps: r(a.v, 1e3), v_b_mps: r(b.v, 1e3) })
+        .collect()
+}
+
+/// A live candidate pair at the current step (online prediction input): A on path A
+/// and B on path B, both approaching, both observed over the last full window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LivePair {
+    pub a: String,
+    pub b: String,
+    pub window: Vec<WindowStep>,
 }
 
 /// Rounds to 1/scale (stable CSV text).

@@ -17,6 +17,10 @@ struct Funcs {
     position: Py<PyAny>,
     speed: Py<PyAny>,
     lane_pos: Py<PyAny>,
+    set_speed: Py<PyAny>,
+    set_speed_mode: Py<PyAny>,
+    colliding: Py<PyAny>,
+    time: Py<PyAny>,
     route_id: Py<PyAny>,
     min_expected: Py<PyAny>,
 }
@@ -54,6 +58,10 @@ fn import(env: &SumoEnv) -> Result<Funcs, SimError> {
             position: get("vehicle_getPosition")?,
             speed: get("vehicle_getSpeed")?,
             lane_pos: get("vehicle_getLanePosition")?,
+            set_speed: get("vehicle_setSpeed")?,
+            set_speed_mode: get("vehicle_setSpeedMode")?,
+            colliding: get("simulation_getCollidingVehiclesIDList")?,
+            time: get("simulation_getTime")?,
             route_id: get("vehicle_getRouteID")?,
             min_expected: get("simulation_getMinExpectedNumber")?,
         })
@@ -78,7 +86,7 @@ impl Simulator for Libsumo {
         let f = self.f()?;
         Python::attach(|py| {
             let mut args: Vec<String> = vec!["sumo".into(), "-c".into(), cfg.display().to_string()];
-            args.extend(["--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true"].map(String::from));
+            args.extend(["--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true", "--duration-log.statistics", "false"].map(String::from));
             args.extend(extra.iter().cloned());
             f.lib.bind(py).call_method1("start", (args,)).map_err(|e| py_err("libsumo.start", py, e))?;
             Ok(())
@@ -89,7 +97,7 @@ impl Simulator for Libsumo {
         let f = self.f()?;
         Python::attach(|py| {
             f.step.bind(py).call1((0.0,)).map_err(|e| py_err("simulation.step", py, e))?;
-            let t: f64 = f.lib.bind(py).getattr("simulation").and_then(|s| s.call_method0("getTime")).and_then(|t| t.extract()).map_err(|e| py_err("simulation.getTime", py, e))?;
+            let t: f64 = f.time.bind(py).call0().and_then(|t| t.extract()).map_err(|e| py_err("simulation.getTime", py, e))?;
             Ok(t)
         })
     }
@@ -129,6 +137,21 @@ impl Simulator for Libsumo {
     fn min_expected(&mut self) -> Result<i64, SimError> {
         let f = self.f()?;
         Python::attach(|py| f.min_expected.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getMinExpectedNumber", py, e)))
+    }
+
+    fn set_speed(&mut self, veh: &str, v_mps: f64) -> Result<(), SimError> {
+        let f = self.f()?;
+        Python::attach(|py| f.set_speed.bind(py).call1((veh, v_mps)).map(|_| ()).map_err(|e| py_err("vehicle.setSpeed", py, e)))
+    }
+
+    fn set_speed_mode(&mut self, veh: &str, mode: i32) -> Result<(), SimError> {
+        let f = self.f()?;
+        Python::attach(|py| f.set_speed_mode.bind(py).call1((veh, mode)).map(|_| ()).map_err(|e| py_err("vehicle.setSpeedMode", py, e)))
+    }
+
+    fn colliding_vehicles(&mut self) -> Result<Vec<String>, SimError> {
+        let f = self.f()?;
+        Python::attach(|py| f.colliding.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getCollidingVehiclesIDList", py, e)))
     }
 
     fn close(&mut self) -> Result<(), SimError> {

@@ -40,6 +40,12 @@ pub trait Simulator {
     fn route_id(&mut self, veh: &str) -> Result<String, SimError>;
     /// Vehicles still to come or on the road; 0 once the demand is exhausted.
     fn min_expected(&mut self) -> Result<i64, SimError>;
+    /// Imposes a speed on a vehicle (m/s; negative hands control back to the model).
+    fn set_speed(&mut self, veh: &str, v_mps: f64) -> Result<(), SimError>;
+    /// Sets SUMO's speed mode bits of a vehicle (31 = default: regard right of way).
+    fn set_speed_mode(&mut self, veh: &str, mode: i32) -> Result<(), SimError>;
+    /// Vehicles involved in a collision during the last step.
+    fn colliding_vehicles(&mut self) -> Result<Vec<String>, SimError>;
     /// Ends the simulation.
     fn close(&mut self) -> Result<(), SimError>;
 }

@@ -1,0 +1,188 @@
+//! Closed-loop metrics, computed only from per-pair records (the `pairs.jsonl` lines),
+//! so that anyone can recompute them from the files.
+//!
+//! For each resolved pair, every prediction made for it has a *horizon*: the time from
+//! the prediction to the pair's first crossing of the conflict point. A prediction is
+//! correct when `p_pass >= 0.5` exactly when A crossed first.
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// One resolved pair and every prediction made for it, per model.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PairRecord {
+    pub pair_id: String,
+    pub domain: String,
+    pub veh_a: String,
+    pub veh_b: String,
+    /// Time of the first crossing of the conflict point, seconds.
+    pub t_first_cross_s: f64,
+    /// "pass" if A crossed first, else "yield".
+    pub label: String,
+    /// Model name -> [(prediction time s, p_pass)], oldest first.
+    pub predictions: BTreeMap<String, Vec<(f64, f32)>>,
+}
+
+impl PairRecord {
+    pub fn a_passes(&self) -> bool {
+        self.label == "pass"
+    }
+}
+
+/// Accuracy in one horizon bin.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct HorizonBin {
+    pub from_s: f64,
+    pub to_s: f64,
+    pub n: usize,
+    pub accuracy: Option<f64>,
+}
+
+/// Metrics of one model.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ModelMetrics {
+    pub model: String,
+    pub pairs: usize,
+    pub predictions: usize,
+    pub accuracy: f64,
+    pub by_horizon: Vec<HorizonBin>,
+    /// Accuracy of each pair's first prediction.
+    pub first_prediction_accuracy: f64,
+    /// Mean over pairs of the horizon from which the prediction is correct and stays
+    /// correct until the crossing (0 for pairs whose last prediction is wrong), seconds.
+    pub mean_stable_correct_horizon_s: f64,
+    /// Share of pairs whose last prediction is correct.
+    pub final_accuracy: f64,
+    /// Mean number of changes of the predicted class per pair.
+    pub mean_flips: f64,
+    pub brier: f64,
+    /// Expected calibration error, 10 equal-width confidence bins.
+    pub ece: f64,
+}
+
+/// Bin width and last edge of the horizon bins, seconds.
+pub const BIN_S: f64 = 0.5;
+pub const MAX_HORIZON_S: f64 = 5.0;
+
+/// Metrics of `model` over `pairs` (pairs without predictions by it are skipped).
+pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
+    let nb = (MAX_HORIZON_S / BIN_S).round() as usize;
+    let mut bins = vec![(0usize, 0usize); nb];
+    let (mut n, mut correct, mut brier) = (0usize, 0usize, 0.0f64);
+    let (mut npairs, mut first_ok, mut final_ok, mut flips, mut stable) = (0usize, 0usize, 0usize, 0usize, 0.0f64);
+    let mut conf_bins = vec![(0usize, 0usize, 0.0f64); 10];
+    for p in pairs {
+        let Some(preds) = p.predictions.get(model).filter(|v| !v.is_empty()) else { continue };
+        npairs += 1;
+        let y = p.a_passes();
+        let ok = |q: f32| (q >= 0.5) == y;
+        for &(t, q) in preds {
+            let h = p.t_first_cross_s - t;
+            n += 1;
+            let c = ok(q);
+            correct += c as usize;
+            brier += (q as f64 - if y { 1.0 } else { 0.0 }).powi(2);
+            if h >= 0.0 && h < MAX_HORIZON_S {
+                let b = ((h / BIN_S).floor() as usize).min(nb - 1);
+                bins[b].0 += 1;
+                bins[b].1 += c as usize;
+            }
+            let conf = (q.max(1.0 - q)) as f64;
+            let k = (((conf - 0.5) / 0.05).floor() as usize).min(9);
+            conf_bins[k].0 += 1;
+            conf_bins[k].1 += c as usize;
+            conf_bins[k].2 += conf;
+        }
+        first_ok += ok(preds[0].1) as usize;
+        final_ok += ok(preds[preds.len() - 1].1) as usize;
+        flips += preds.windows(2).filter(|w| (w[0].1 >= 0.5) != (w[1].1 >= 0.5)).count();
+        // Earliest prediction from which all later ones are correct.
+        let mut k = preds.len();
+        while k > 0 && ok(preds[k - 1].1) {
+            k -= 1;
+        }
+        if k < preds.len() {
+            stable += p.t_first_cross_s - preds[k].0;
+        }
+    }
+    let div = |a: f64, b: usize| if b == 0 { 0.0 } else { a / b as f64 };
+    let ece = conf_bins
+        .iter()
+        .filter(|b| b.0 > 0)
+        .map(|&(m, c, s)| (m as f64 / n.max(1) as f64) * (c as f64 / m as f64 - s / m as f64).abs())
+        .sum();
+    ModelMetrics {
+        model: model.to_string(),
+        pairs: npairs,
+        predictions: n,
+        accuracy: div(correct as f64, n),
+        by_horizon: bins
+            .iter()
+            .enumerate()
+            .map(|(i, &(m, c))| HorizonBin { from_s: i as f64 * BIN_S, to_s: (i + 1) as f64 * BIN_S, n: m, accuracy: (m > 0).then(|| c as f64 / m as f64) })
+            .collect(),
+        first_prediction_accuracy: div(first_ok as f64, npairs),
+        mean_stable_correct_horizon_s: div(stable, npairs),
+        final_accuracy: div(final_ok as f64, npairs),
+        mean_flips: div(flips as f64, npairs),
+        brier: div(brier, n),
+        ece,
+    }
+}
+
+/// Percentile (0..100) of a sample, nearest rank.
+pub fn percentile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let k = ((q / 100.0) * s.len() as f64).ceil().max(1.0) as usize - 1;
+    s[k.min(s.len() - 1)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(label: &str, t_cross: f64, preds: &[(f64, f32)]) -> PairRecord {
+        PairRecord {
+            pair_id: "p".into(),
+            domain: "d".into(),
+            veh_a: "a".into(),
+            veh_b: "b".into(),
+            t_first_cross_s: t_cross,
+            label: label.into(),
+            predictions: [("m".to_string(), preds.to_vec())].into_iter().collect(),
+        }
+    }
+
+    #[test]
+    fn hand_computed_case() {
+        // Pass at t = 10: predictions at 7.2 (wrong), 8.0 (right), 9.6 (right).
+        // Yield at t = 20: predictions at 19.0 (right, 0.2), 19.5 (wrong, 0.9).
+        let ps = vec![pair("pass", 10.0, &[(7.2, 0.3), (8.0, 0.8), (9.6, 1.0)]), pair("yield", 20.0, &[(19.0, 0.2), (19.5, 0.9)])];
+        let m = compute("m", &ps);
+        assert_eq!((m.pairs, m.predictions), (2, 5));
+        assert!((m.accuracy - 3.0 / 5.0).abs() < 1e-12);
+        assert!((m.first_prediction_accuracy - 0.5).abs() < 1e-12);
+        assert!((m.final_accuracy - 0.5).abs() < 1e-12);
+        assert!((m.mean_flips - 1.0).abs() < 1e-12);
+        // Stable-correct horizons: 2.0 s (from 8.0) and 0 (last wrong).
+        assert!((m.mean_stable_correct_horizon_s - 1.0).abs() < 1e-12);
+        let brier = (0.09 + 0.04 + 0.0 + 0.04 + 0.81) / 5.0;
+        assert!((m.brier - brier).abs() < 1e-6);
+        // Horizons 2.8, 2.0, 0.4, 1.0, 0.5 -> bins 5, 4, 0, 2, 1.
+        let n: Vec<usize> = m.by_horizon.iter().map(|b| b.n).collect();
+        assert_eq!(n, vec![1, 1, 1, 0, 1, 1, 0, 0, 0, 0]);
+        assert_eq!(m.by_horizon[5].accuracy, Some(0.0));
+        assert_eq!(m.by_horizon[1].accuracy, Some(0.0));
+        assert_eq!(m.by_horizon[3].accuracy, None);
+    }
+
+    #[test]
+    fn perfectly_calibrated_confident_model_has_zero_ece() {
+        let ps = vec![pair("pass", 1.0, &[(0.5, 1.0)]), pair("yield", 1.0, &[(0.5, 0.0)])];
+        let m = compute("m", &ps);
+        assert!(m.ece.abs() < 1e-9 && m.brier.abs() < 1e-9 && m.accuracy == 1.0);
+    }
+}

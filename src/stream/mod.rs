@@ -1,0 +1,354 @@
+//! Closed-loop evaluation: a domain runs in SUMO with one or more predictors in the
+//! loop. Every step, each live candidate pair with a full 1 s window (the extraction
+//! code of the offline datasets, [`Extractor::live_pairs`]) is predicted, batched across
+//! pairs; when the pair resolves (its first vehicle crosses the conflict point), every
+//! prediction made for it is scored against what happened. With `react`, a second run
+//! of the same demand hands path A's front vehicle to the first predictor
+//! ([`react::Reactor`]) and both runs are compared for safety (SSM device) and delay.
+//!
+//! Outputs in the output directory: `pairs.jsonl` (one [`metrics::PairRecord`] per
+//! resolved pair; `pairs-react.jsonl` for the reactive run), `summary.json`,
+//! `summary.md`, `accuracy-horizon.svg/.png`, and with `record_windows` also
+//! `live_windows.csv` (every predicted window, in the dataset's windows.csv columns).
+pub mod metrics;
+pub mod plot;
+pub mod react;
+
+use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
+use crate::extract::{ExtractConfig, Extractor};
+use crate::scenario::Preset;
+use crate::sim::{libsumo::Libsumo, SimError, Simulator};
+use crate::simulate::{prepare_run_dir, RunError};
+use metrics::{ModelMetrics, PairRecord};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashSet};
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// A predictor input: `[WINDOW_STEPS][N_FEATURES]` = (s_A, d_A, s_B, d_B) per step.
+pub type Window = [[f32; N_FEATURES]; WINDOW_STEPS];
+
+#[derive(Debug, thiserror::Error)]
+pub enum StreamError {
+    #[error(transparent)]
+    Run(#[from] RunError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("predictor {name}: {msg}")]
+    Predictor { name: String, msg: String },
+    #[error("{path}: {msg}")]
+    Io { path: String, msg: String },
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> StreamError {
+    StreamError::Io { path: path.display().to_string(), msg: e.to_string() }
+}
+
+/// Something that predicts `p_pass` for a batch of windows.
+pub trait Predictor {
+    fn name(&self) -> &str;
+    fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError>;
+}
+
+/// A trained model (its saved normaliser is applied to raw windows).
+pub struct ModelPredictor {
+    pub name: String,
+    pub model: crate::model::TrainedModel,
+}
+
+impl Predictor for ModelPredictor {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError> {
+        let p = self.model.predict_proba(windows).map_err(|e| StreamError::Predictor { name: self.name.clone(), msg: e.to_string() })?;
+        Ok(p.into_iter().map(|r| r[1]).collect())
+    }
+}
+
+/// A reference predictor that always says the same (`p_pass` = 1 is "always pass").
+pub struct ConstantPredictor {
+    pub name: String,
+    pub p_pass: f32,
+}
+
+impl Predictor for ConstantPredictor {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError> {
+        Ok(vec![self.p_pass; windows.len()])
+    }
+}
+
+/// Options of a stream run.
+#[derive(Debug, Clone)]
+pub struct StreamOptions {
+    /// Simulated duration, seconds.
+    pub duration_s: f64,
+    /// Also run the reactive mode and compare.
+    pub react: bool,
+    /// Write every predicted window to `live_windows.csv`.
+    pub record_windows: bool,
+}
+
+/// Timing of the predictors in the loop.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct Timing {
+    pub steps: u64,
+    pub steps_with_pairs: u64,
+    pub windows: u64,
+    pub mean_live_pairs: f64,
+    pub max_live_pairs: usize,
+    /// Prediction time per step with live pairs (all predictors), microseconds.
+    pub latency_us_p50: f64,
+    pub latency_us_p99: f64,
+    pub windows_per_s: f64,
+    /// Wall time of the whole loop, and the part spent predicting, seconds.
+    pub loop_s: f64,
+    pub predict_s: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct StreamSummary {
+    pub domain: String,
+    pub duration_s: f64,
+    pub sumo_seed: u32,
+    pub extraction: ExtractConfig,
+    pub pairs_resolved: usize,
+    /// Pairs that left the zone before either vehicle crossed.
+    pub pairs_dropped: usize,
+    pub models: Vec<ModelMetrics>,
+    pub timing: Timing,
+    /// Default and (with `react`) reactive runs.
+    pub modes: Vec<react::ModeOutcome>,
+}
+
+struct Open {
+    preds: BTreeMap<String, Vec<(f64, f32)>>,
+}
+
+fn window_features(w: &[WindowStep]) -> Window {
+    let mut x = [[0f32; N_FEATURES]; WINDOW_STEPS];
+    for (row, s) in x.iter_mut().zip(w) {
+        *row = [s.s_a_m as f32, s.d_a_m as f32, s.s_b_m as f32, s.d_b_m as f32];
+    }
+    x
+}
+
+struct ModeRun {
+    records: Vec<PairRecord>,
+    dropped: usize,
+    timing: Timing,
+    outcome: react::ModeOutcome,
+}
+
+/// One simulation of the domain in `dir` (prepared by `prepare_run_dir`).
+#[allow(clippy::too_many_arguments)]
+fn run_mode(
+    rd: &crate::simulate::RunDir,
+    dir: &Path,
+    preset: &Preset,
+    predictors: &mut [Box<dyn Predictor>],
+    opts: &StreamOptions,
+    reactive: bool,
+    jsonl: &Path,
+    windows_csv: Option<&Path>,
+) -> Result<ModeRun, StreamError> {
+    let d = &rd.rec.domain;
+    let mode = if reactive { "react" } else { "default" };
+    let zone = crate::extract::Zone::new(&rd.rec.geometry, &crate::simulate::read_routes(&dir.join(&rd.rec.files.routes))?, crate::extract::observe_distance_m(&preset.extract_config(), d.speed_limit_mps));
+    let mut ex = Extractor::new(zone, preset.extract_config(), &d.name, usize::MAX);
+    let mut sim = Libsumo::new();
+    let mut extra: Vec<String> = Vec::new();
+    if opts.react {
+        let abs = |name: String| std::path::absolute(dir.join(name)).unwrap_or_default().display().to_string();
+        let (ssm, trip) = (abs(format!("ssm-{mode}.xml")), abs(format!("tripinfo-{mode}.xml")));
+        extra.extend(["--device.ssm.probability", "1", "--device.ssm.measures", "TTC PET", "--device.ssm.file", &ssm, "--tripinfo-output", &trip].map(String::from));
+    }
+    sim.start(&rd.cfg, &extra)?;
+    let mut reactor = reactive.then(|| react::Reactor::new(&rd.rec.geometry.path_a));
+    let mut out = std::io::BufWriter::new(std::fs::File::create(jsonl).map_err(|e| io(jsonl, e))?);
+    let mut wout = match windows_csv {
+        Some(p) => Some(csv::Writer::from_path(p).map_err(|e| io(p, e))?),
+        None => None,
+    };
+    let mut open: BTreeMap<(String, String), Open> = BTreeMap::new();
+    let mut records = Vec::new();
+    let mut dropped = 0;
+    let mut timing = Timing::default();
+    let mut lat = Vec::new();
+    let mut seen_a: HashSet<String> = HashSet::new();
+    let mut collided: HashSet<String> = HashSet::new();
+    let mut n_pairs_total = 0usize;
+    let t_loop = Instant::now();
+    loop {
+        let t = sim.step()?;
+        ex.step(t, &mut sim)?;
+        timing.steps += 1;
+        let pairs = ex.live_pairs(t);
+        let mut p0: Vec<f32> = Vec::new();
+        if !pairs.is_empty() {
+            let xs: Vec<Window> = pairs.iter().map(|p| window_features(&p.window)).collect();
+            let t0 = Instant::now();
+            let mut outs = Vec::with_capacity(predictors.len());
+            for pr in predictors.iter_mut() {
+                outs.push(pr.predict(&xs)?);
+            }
+            let dt = t0.elapsed().as_secs_f64();
+            lat.push(dt * 1e6);
+            timing.predict_s += dt;
+            timing.steps_with_pairs += 1;
+            timing.windows += (xs.len() * predictors.len()) as u64;
+            timing.max_live_pairs = timing.max_live_pairs.max(pairs.len());
+            n_pairs_total += pairs.len();
+            for (k, p) in pairs.iter().enumerate() {
+                let o = open.entry((p.a.clone(), p.b.clone())).or_insert_with(|| Open { preds: BTreeMap::new() });
+                for (pr, ps) in predictors.iter().zip(&outs) {
+                    o.preds.entry(pr.name().to_string()).or_default().push((t, ps[k]));
+                }
+                if let Some(w) = wout.as_mut() {
+                    for (i, s) in p.window.iter().enumerate() {
+                        w.write_record([format!("{}|{}", p.a, p.b), i.to_string(), s.t_s.to_string(), s.s_a_m.to_string(), s.d_a_m.to_string(), s.s_b_m.to_string(), s.d_b_m.to_string(), s.v_a_mps.to_string(), s.v_b_mps.to_string()]).map_err(|e| io(Path::new("live_windows.csv"), e))?;
+                    }
+                }
+            }
+            p0 = outs.swap_remove(0);
+        }
+        for (a, _, _) in ex.path_a_vehicles() {
+            seen_a.insert(a);
+        }
+        if let Some(r) = reactor.as_mut() {
+            r.act(&mut sim, &ex, &pairs, &p0)?;
+        }
+        collided.extend(sim.colliding_vehicles()?);
+        // Resolve pairs whose first vehicle crossed; drop those that left uncrossed.
+        let keys: Vec<(String, String)> = open.keys().cloned().collect();
+        for key in keys {
+            let (ca, cb) = (ex.crossed_at(&key.0), ex.crossed_at(&key.1));
+            let first = match (ca, cb) {
+                (Some(x), Some(y)) => Some((x.min(y), x <= y)),
+                (Some(x), None) => Some((x, true)),
+                (None, Some(y)) => Some((y, false)),
+                (None, None) => None,
+            };
+            if let Some((tc, a_first)) = first {
+                let o = open.remove(&key).unwrap();
+                let rec = PairRecord {
+                    pair_id: format!("{}-{:06}", d.name, records.len()),
+                    domain: d.name.clone(),
+                    veh_a: key.0.clone(),
+                    veh_b: key.1.clone(),
+                    t_first_cross_s: (tc * 1000.0).round() / 1000.0,
+                    label: if a_first { "pass" } else { "yield" }.into(),
+                    predictions: o.preds,
+                };
+                writeln!(out, "{}", serde_json::to_string(&rec).unwrap()).map_err(|e| io(jsonl, e))?;
+                records.push(rec);
+            } else if !ex.is_tracked(&key.0) || !ex.is_tracked(&key.1) {
+                open.remove(&key);
+                dropped += 1;
+            }
+        }
+        if t >= opts.duration_s - 1e-9 {
+            break;
+        }
+    }
+    timing.loop_s = t_loop.elapsed().as_secs_f64();
+    sim.close()?;
+    out.flush().map_err(|e| io(jsonl, e))?;
+    if let Some(mut w) = wout {
+        w.flush().map_err(|e| io(Path::new("live_windows.csv"), e))?;
+    }
+    dropped += open.len();
+    timing.latency_us_p50 = metrics::percentile(&lat, 50.0);
+    timing.latency_us_p99 = metrics::percentile(&lat, 99.0);
+    timing.windows_per_s = if timing.predict_s > 0.0 { timing.windows as f64 / timing.predict_s } else { 0.0 };
+    timing.mean_live_pairs = if timing.steps_with_pairs > 0 { n_pairs_total as f64 / timing.steps_with_pairs as f64 } else { 0.0 };
+    let mut outcome = react::read_outcome(mode, &dir.join(format!("ssm-{mode}.xml")), &dir.join(format!("tripinfo-{mode}.xml")), &seen_a, collided.len());
+    if let Some(r) = &reactor {
+        outcome.controlled_vehicles = r.reactive.len();
+        outcome.go_decisions = r.go_decisions;
+        outcome.wait_decisions = r.wait_decisions;
+    }
+    Ok(ModeRun { records, dropped, timing, outcome })
+}
+
+/// Streams the built domain `net_dir` with `predictors` in the loop, writing into `out`.
+pub fn run(net_dir: &Path, out: &Path, preset: &Preset, predictors: &mut [Box<dyn Predictor>], opts: &StreamOptions) -> Result<StreamSummary, StreamError> {
+    if predictors.is_empty() {
+        return Err(StreamError::Predictor { name: "-".into(), msg: "no predictor given".into() });
+    }
+    crate::model::init_threads();
+    std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
+    let rd = prepare_run_dir(net_dir, out, preset, opts.duration_s)?;
+    let windows_csv = opts.record_windows.then(|| out.join("live_windows.csv"));
+    let base = run_mode(&rd, out, preset, predictors, opts, false, &out.join("pairs.jsonl"), windows_csv.as_deref())?;
+    let mut modes = vec![base.outcome.clone()];
+    if opts.react {
+        let r = run_mode(&rd, out, preset, predictors, opts, true, &out.join("pairs-react.jsonl"), None)?;
+        modes.push(r.outcome);
+    }
+    let models: Vec<ModelMetrics> = predictors.iter().map(|p| metrics::compute(p.name(), &base.records)).collect();
+    let summary = StreamSummary {
+        domain: rd.rec.domain.name.clone(),
+        duration_s: opts.duration_s,
+        sumo_seed: rd.seed,
+        extraction: preset.extract_config(),
+        pairs_resolved: base.records.len(),
+        pairs_dropped: base.dropped,
+        models,
+        timing: base.timing,
+        modes,
+    };
+    crate::util::write_atomic(&out.join("summary.json"), (serde_json::to_string_pretty(&summary).unwrap() + "\n").as_bytes()).map_err(|e| io(out, e))?;
+    crate::util::write_atomic(&out.join("summary.md"), markdown(&summary).as_bytes()).map_err(|e| io(out, e))?;
+    plot::accuracy_vs_horizon(&summary.models, &summary.domain, &out.join("accuracy-horizon.svg"), &out.join("accuracy-horizon.png")).map_err(|e| io(out, e))?;
+    Ok(summary)
+}
+
+/// The summary as a Markdown report.
+pub fn markdown(s: &StreamSummary) -> String {
+    let mut m = format!("# Closed-loop evaluation: {}\n\n{} s simulated, {} pairs resolved, {} dropped.\n\n", s.domain, s.duration_s, s.pairs_resolved, s.pairs_dropped);
+    m.push_str("| model | accuracy | first prediction | final | stays correct from (s) | flips/pair | Brier | ECE |\n|---|---|---|---|---|---|---|---|\n");
+    for x in &s.models {
+        m.push_str(&format!(
+            "| {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {:.3} |\n",
+            x.model, x.accuracy, x.first_prediction_accuracy, x.final_accuracy, x.mean_stable_correct_horizon_s, x.mean_flips, x.brier, x.ece
+        ));
+    }
+    m.push_str("\nAccuracy by time before the first crossing (s):\n\n| model |");
+    if let Some(x) = s.models.first() {
+        for b in &x.by_horizon {
+            m.push_str(&format!(" {:.1}-{:.1} |", b.from_s, b.to_s));
+        }
+        m.push_str("\n|---|");
+        m.push_str(&"---|".repeat(x.by_horizon.len()));
+        m.push('\n');
+    }
+    for x in &s.models {
+        m.push_str(&format!("| {} |", x.model));
+        for b in &x.by_horizon {
+            m.push_str(&b.accuracy.map(|a| format!(" {a:.3} |")).unwrap_or_else(|| " - |".into()));
+        }
+        m.push('\n');
+    }
+    let t = &s.timing;
+    m.push_str(&format!(
+        "\nPrediction latency per step: p50 {:.0} us, p99 {:.0} us; {:.0} windows/s; {:.1} live pairs per step on average (max {}); predicting took {:.1}% of the loop.\n",
+        t.latency_us_p50, t.latency_us_p99, t.windows_per_s, t.mean_live_pairs, t.max_live_pairs, 100.0 * t.predict_s / t.loop_s.max(1e-9)
+    ));
+    if s.modes.len() > 1 {
+        m.push_str("\n| mode | path-A vehicles (controlled) | collisions (vehicles) | SSM conflicts | TTC < 1.5 s | min TTC (s) | PET < 1 s | min PET (s) | mean time loss (s) |\n|---|---|---|---|---|---|---|---|---|\n");
+        for o in &s.modes {
+            let f = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
+            m.push_str(&format!(
+                "| {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} |\n",
+                o.mode, o.path_a_vehicles, o.controlled_vehicles, o.collision_vehicles, o.ssm_conflicts, o.ttc_below_1_5_s, f(o.min_ttc_s), o.pet_below_1_s, f(o.min_pet_s), f(o.mean_time_loss_s)
+            ));
+        }
+    }
+    m
+}
