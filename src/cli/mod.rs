@@ -8,6 +8,7 @@ mod evaluate;
 mod nets;
 mod simulate;
 mod stream;
+mod bench_stream;
 mod bench_sim;
 mod train;
 
@@ -27,6 +28,8 @@ enum Cmd {
     Simulate(simulate::Args),
     /// Run a domain with trained predictors in the loop (closed-loop evaluation).
     Stream(stream::Args),
+    /// Cost of a trained predictor in the streaming loop, and its raw throughput.
+    BenchStream(bench_stream::Args),
     /// Throughput of simulate-and-extract against plain SUMO on a large network.
     BenchSim(bench_sim::Args),
     /// One simulation worker process (used by `simulate`).
@@ -52,6 +55,7 @@ pub fn main() -> ExitCode {
         Cmd::SimWorker(a) => simulate::worker(a),
         Cmd::BenchSim(a) => bench_sim::run(a),
         Cmd::Stream(a) => stream::run(a),
+        Cmd::BenchStream(a) => bench_stream::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),

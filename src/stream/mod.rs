@@ -13,6 +13,7 @@
 pub mod metrics;
 pub mod plot;
 pub mod react;
+pub mod bench;
 
 use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
 use crate::extract::{ExtractConfig, Extractor};
