@@ -29,12 +29,6 @@ pub struct SimBenchReport {
     pub samples_found: u64,
 }
 
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let n = s.len();
-    if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) / 2.0 }
-}
 
 /// Runs the benchmark on `domain` of `suite` with preset `preset` (its time limit is
 /// the simulated duration; its samples per class should be large so that the run is
@@ -81,7 +75,7 @@ pub fn run(
         }
     }
     let vehicle_steps = ups_steps.first().copied().unwrap_or(0.0);
-    let (mp, mq) = (median(&plain), median(&pipe));
+    let (mp, mq) = (crate::util::median(&plain), crate::util::median(&pipe));
     Ok(SimBenchReport {
         domain: d.name.clone(),
         simulated_s: simulated,

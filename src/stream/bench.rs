@@ -27,11 +27,6 @@ pub struct StreamBenchReport {
     pub raw_windows_per_s: Vec<(usize, f64)>,
 }
 
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    s[s.len() / 2]
-}
 
 /// Runs the benchmark on the built domain `net_dir` with the model in `model_dir`.
 pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, duration_s: f64, repeats: usize) -> Result<StreamBenchReport, StreamError> {
@@ -75,7 +70,7 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
         domain: s.domain.clone(),
         duration_s,
         model: format!("{} ({})", model.config.method, model_dir.display()),
-        ratio: median(&lm) / median(&lc),
+        ratio: crate::util::median(&lm) / crate::util::median(&lc),
         loop_constant_s: lc,
         loop_model_s: lm,
         mean_live_pairs: s.timing.mean_live_pairs,
