@@ -133,6 +133,9 @@ pub struct Ctsdg {
     match_rng: StdRng,
     matches: Option<Matches>,
     epoch: usize,
+    /// Plain-Rust copy of the prediction network for small batches (built on first
+    /// use, dropped whenever the weights change).
+    fast: std::sync::OnceLock<crate::model::fast::FastCtsdg>,
 }
 
 /// Registry constructor.
@@ -156,7 +159,7 @@ impl Ctsdg {
         let vrnn = Vrnn::new(&mut params, &mut init)?;
         let phi = Classifier::new(&mut params, "phi", H_DIM, spec.classes, &mut init)?;
         let adam = Adam::new(&params, AdamConfig::with_lr(hp.lr));
-        Ok(Ctsdg { name, hp, params, vrnn, phi, adam, noise: rng_for(seed, "noise"), match_rng: rng_for(seed, "match"), matches: None, epoch: 0 })
+        Ok(Ctsdg { name, hp, params, vrnn, phi, adam, noise: rng_for(seed, "noise"), match_rng: rng_for(seed, "match"), matches: None, epoch: 0, fast: std::sync::OnceLock::new() })
     }
 
     /// The trainable parameters (for gradient checks and inspection).
@@ -277,6 +280,7 @@ impl Algorithm for Ctsdg {
         let (total, t) = self.losses(batch)?;
         let grads = total.backward()?;
         self.adam.step(&grads)?;
+        self.fast = std::sync::OnceLock::new();
         Ok(if t.phase == 1 {
             vec![("loss", t.total), ("con", t.con), ("lv", t.lv)]
         } else {
@@ -284,6 +288,17 @@ impl Algorithm for Ctsdg {
         })
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
+        if n <= crate::model::fast::FAST_MAX_BATCH {
+            let fast = match self.fast.get() {
+                Some(f) => f,
+                None => {
+                    let f = crate::model::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
+                    self.fast.get_or_init(|| f)
+                }
+            };
+            let xs = x.flatten_all()?.to_vec1::<f32>()?;
+            return Ok(Tensor::from_vec(fast.predict(&xs, n), (n, 2), x.device())?);
+        }
         let f = self.phi.detached().forward(&self.vrnn.detached().forward(x, n, None, false)?.rep)?;
         Ok(candle_nn::ops::softmax_last_dim(&f)?)
     }
@@ -291,6 +306,41 @@ impl Algorithm for Ctsdg {
         Ok(self.params.snapshot().map_err(AlgorithmError::from)?)
     }
     fn load_state(&mut self, state: &HashMap<String, Tensor>) -> Result<(), String> {
+        self.fast = std::sync::OnceLock::new();
         self.params.restore(state)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::fast::FAST_MAX_BATCH;
+    use crate::dataset::WINDOW_STEPS;
+
+    /// The plain-Rust small-batch path computes what candle's path does.
+    #[test]
+    fn fast_small_batch_path_matches_candle() {
+        let a = Ctsdg::new("ctsdg", &InputSpec::default(), 2, CtsdgHparams::default(), 3).unwrap();
+        let n = 7;
+        let mut rng = rng_for(5, "x");
+        let x = crate::model::vrnn::normal_noise(WINDOW_STEPS * n, 4, &mut rng).unwrap();
+        let fast = a.predict(&x, n).unwrap().to_vec2::<f32>().unwrap();
+        // Candle's path on the same windows, padded past the fast path's batch limit.
+        let pad = FAST_MAX_BATCH + 1;
+        let mut rows = Vec::new();
+        let xv = x.to_vec2::<f32>().unwrap();
+        for t in 0..WINDOW_STEPS {
+            for i in 0..pad {
+                rows.extend(if i < n { xv[t * n + i].clone() } else { vec![0.0; 4] });
+            }
+        }
+        let xp = Tensor::from_vec(rows, (WINDOW_STEPS * pad, 4), x.device()).unwrap();
+        let slow = a.predict(&xp, pad).unwrap().to_vec2::<f32>().unwrap();
+        for i in 0..n {
+            for c in 0..2 {
+                assert!((fast[i][c] - slow[i][c]).abs() < 1e-5, "window {i}: {:?} vs {:?}", fast[i], slow[i]);
+            }
+            assert!(fast[i][0] != 0.5, "degenerate output");
+        }
     }
 }

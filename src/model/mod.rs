@@ -13,6 +13,7 @@
 //!   setting for a model this small and what makes runs bit-for-bit reproducible.
 
 pub mod data;
+pub mod fast;
 pub mod frontend;
 pub mod losses;
 pub mod matching;

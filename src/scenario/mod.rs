@@ -253,7 +253,8 @@ fn d_resolve() -> f64 {
 }
 
 impl Preset {
-    /// Built-in presets: `quick` (250 per class, 2 h simulated) and `full` (10 000 per class).
+    /// Built-in presets: `quick` (250 per class, at most 2 h simulated) and `full`
+    /// (10 000 per class, at most 2 000 000 s simulated).
     pub fn builtin(name: &str) -> Option<Preset> {
         let e = crate::extract::ExtractConfig::default();
         let mk = |n: usize, t: f64| Preset {
@@ -267,7 +268,7 @@ impl Preset {
         };
         match name {
             "quick" => Some(mk(250, 7200.0)),
-            "full" => Some(mk(10_000, 400_000.0)),
+            "full" => Some(mk(10_000, 2_000_000.0)),
             _ => None,
         }
     }
