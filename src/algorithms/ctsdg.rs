@@ -287,6 +287,9 @@ impl Algorithm for Ctsdg {
         let f = self.phi.detached().forward(&self.vrnn.detached().forward(x, n, None, false)?.rep)?;
         Ok(candle_nn::ops::softmax_last_dim(&f)?)
     }
+    fn latent(&self, x: &Tensor, n: usize) -> Result<Option<Tensor>, AlgorithmError> {
+        Ok(Some(self.vrnn.detached().forward(x, n, None, false)?.rep))
+    }
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError> {
         Ok(self.params.snapshot().map_err(AlgorithmError::from)?)
     }

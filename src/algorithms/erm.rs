@@ -98,6 +98,9 @@ impl Algorithm for Erm {
         let f = self.phi.detached().forward(&self.enc.detached().forward(x, n)?)?;
         Ok(candle_nn::ops::softmax_last_dim(&f)?)
     }
+    fn latent(&self, x: &Tensor, n: usize) -> Result<Option<Tensor>, AlgorithmError> {
+        Ok(Some(self.enc.detached().forward(x, n)?))
+    }
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError> {
         Ok(self.params.snapshot()?)
     }

@@ -131,6 +131,14 @@ pub trait Algorithm {
     /// # Shapes
     /// `x: [T * N, 4]` time-major, normalised -> `[N, classes]`.
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError>;
+    /// The latent representation the classifier reads, for figures such as t-SNE
+    /// (`None`: the method has none to show; the default).
+    ///
+    /// # Shapes
+    /// `x: [T * N, 4]` time-major, normalised -> `[N, D]`.
+    fn latent(&self, _x: &Tensor, _n: usize) -> Result<Option<Tensor>, AlgorithmError> {
+        Ok(None)
+    }
     /// Deep copies of all weights, by name.
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError>;
     /// Overwrites all weights; the message names the missing or mismatched tensor.

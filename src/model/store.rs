@@ -92,6 +92,20 @@ impl TrainedModel {
         Ok(out)
     }
 
+    /// Latent representations of raw windows ([`Algorithm::latent`]), one row per
+    /// window, for figures such as t-SNE; `None` when the method exposes none.
+    pub fn embed(&self, windows: &[Window]) -> Result<Option<Vec<Vec<f32>>>, ModelError> {
+        init_threads();
+        let mut out = Vec::with_capacity(windows.len());
+        for chunk in windows.chunks(4096) {
+            let norm: Vec<Window> = chunk.iter().map(|w| self.normalizer.apply(w)).collect();
+            let x = windows_tensor(norm.iter(), norm.len())?;
+            let Some(z) = self.algorithm.latent(&x, norm.len())? else { return Ok(None) };
+            out.extend(z.to_vec2::<f32>()?);
+        }
+        Ok(Some(out))
+    }
+
     /// Accuracy and cross-entropy on `samples` (e.g. a target domain), overall and per
     /// domain. Class 1 (pass) is predicted when `p_pass > p_yield`.
     pub fn evaluate(&self, samples: &[Sample]) -> Result<EvalReport, ModelError> {
