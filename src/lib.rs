@@ -19,3 +19,5 @@ pub mod algorithms;
 pub mod sim;
 pub mod extract;
 pub mod simulate;
+pub mod bench;
+pub mod report;

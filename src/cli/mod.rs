@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod bench;
 mod bench_train;
 mod evaluate;
 mod nets;
@@ -30,6 +31,11 @@ enum Cmd {
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
     Evaluate(evaluate::Args),
+    /// Run (or resume) a benchmark grid and collect its tables and plots; `bench collect DIR` only collects.
+    Bench(bench::Args),
+    /// One benchmark job's process (used by `bench`).
+    #[command(hide = true)]
+    BenchWorker(bench::WorkerArgs),
     /// Time training steps and inference of CTSDG and ERM (and optionally full runs).
     BenchTrain(bench_train::Args),
 }
@@ -47,6 +53,8 @@ pub fn main() -> ExitCode {
         Cmd::Train(a) => train::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),
+        Cmd::Bench(a) => bench::run(a),
+        Cmd::BenchWorker(a) => bench::worker(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,525 @@
+//! The `[benchmark]` section of a scenario file: which splits, methods, seeds, size
+//! preset and training options a benchmark grid runs. Parsed from the raw TOML (the
+//! scenario parser ignores this table), then validated against the suite's domains and
+//! the algorithm registry, so that code after [`BenchConfig::resolve`] never re-checks
+//! raw input.
+//!
+//! ```toml
+//! [benchmark]
+//! seeds = 3                       # or a list of seed indices, e.g. [0, 1, 2] (default 3)
+//! methods = "all"                 # or a list of registry names (default: every one)
+//! exclude = []                    # registry names to leave out of "all"
+//! preset = "quick"                # extraction + training preset (CLI --preset wins)
+//! ablation_base = "ctsdg"         # optional; default: every method M with
+//!                                 # registered variants named "M-..."
+//!
+//! [[benchmark.split]]             # leave-one-domain-out: each in turn is the target
+//! leave_one_out = ["FT-1", "FT-2", "FT-3"]
+//! [[benchmark.split]]             # every subset of >= min_size sources -> one target
+//! subsets_of = ["FT-1", "FT-2", "FT-3"]
+//! min_size = 2                    # default 2
+//! target = ["ZS"]
+//! [[benchmark.split]]             # one explicit split
+//! source = ["FT-1", "FT-2"]
+//! target = ["FT-3"]
+//! [[benchmark.split]]             # one split per target (sweep suites)
+//! source = ["angle-90"]
+//! each_target = "others"          # or a list of domains
+//! # every split table also takes `group = "..."` (rows averaged together)
+//!
+//! [benchmark.training.quick]      # shared training loop options per preset
+//! max_epochs = 30                 # (defaults: the paper's, model::TrainOptions)
+//! patience = 5
+//! batch_size = 32
+//! val_fraction = 0.2
+//! hparams = { phase1_epochs = 5 } # applied to every method that has these keys
+//!
+//! [benchmark.hparams.erm]         # per-method overrides, every preset
+//! lr = 0.001
+//!
+//! [benchmark.tsne]                # t-SNE figure of learned latents
+//! methods = ["ctsdg"]             # default: the ablation bases (else the first method)
+//! split = "FT-1,FT-2 / FT-3"      # a split's name or index (default: the first)
+//! points_per_domain = 200         # default 200
+//! ```
+//!
+//! Without a `[benchmark]` section a suite runs leave-one-domain-out over all its
+//! domains with every registered method and 3 seeds.
+use crate::algorithms::{self, ALGORITHMS};
+use crate::model::TrainOptions;
+use crate::scenario::Suite;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A bad `[benchmark]` section: the file, the dotted field and what is wrong.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {field}: {msg}", file.display())]
+pub struct ConfigError {
+    pub file: PathBuf,
+    pub field: String,
+    pub msg: String,
+}
+
+/// Raw `[benchmark]` table as written.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBench {
+    seeds: Option<toml::Value>,
+    methods: Option<toml::Value>,
+    #[serde(default)]
+    exclude: Vec<String>,
+    preset: Option<String>,
+    ablation_base: Option<String>,
+    #[serde(default)]
+    split: Vec<RawSplit>,
+    #[serde(default)]
+    training: BTreeMap<String, RawTraining>,
+    #[serde(default)]
+    hparams: BTreeMap<String, toml::Table>,
+    tsne: Option<RawTsne>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSplit {
+    leave_one_out: Option<Vec<String>>,
+    subsets_of: Option<Vec<String>>,
+    min_size: Option<usize>,
+    source: Option<Vec<String>>,
+    target: Option<Vec<String>>,
+    each_target: Option<toml::Value>,
+    group: Option<String>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTraining {
+    max_epochs: Option<usize>,
+    patience: Option<usize>,
+    batch_size: Option<usize>,
+    val_fraction: Option<f64>,
+    #[serde(default)]
+    hparams: toml::Table,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTsne {
+    methods: Option<Vec<String>>,
+    split: Option<toml::Value>,
+    points_per_domain: Option<usize>,
+}
+
+/// One source/target split of the grid.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SplitSpec {
+    /// Table label, e.g. `FT-1,FT-2 / FT-3`.
+    pub name: String,
+    /// Rows of one group are averaged together (e.g. `FT` and `ZS` in the paper).
+    pub group: String,
+    pub source: Vec<String>,
+    pub target: Vec<String>,
+}
+
+impl SplitSpec {
+    fn new(source: Vec<String>, target: Vec<String>, group: String) -> SplitSpec {
+        SplitSpec { name: format!("{} / {}", source.join(","), target.join(",")), group, source, target }
+    }
+}
+
+/// Options of the t-SNE figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TsneSpec {
+    pub methods: Vec<String>,
+    /// Index into the plan's splits.
+    pub split: usize,
+    /// Windows drawn per domain (source and target alike).
+    pub points_per_domain: usize,
+}
+
+/// Which methods form the ablation table: the base and its registered variants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ablation {
+    pub base: String,
+    pub variants: Vec<String>,
+}
+
+/// A validated benchmark section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchConfig {
+    pub splits: Vec<SplitSpec>,
+    /// Registry order.
+    pub methods: Vec<String>,
+    /// Seed indices; each job's training seed is derived from the suite seed and this.
+    pub seeds: Vec<u64>,
+    pub preset: String,
+    /// Training options for the chosen preset.
+    pub options: TrainOptions,
+    /// Hyperparameter overrides per method (preset-wide keys merged in, for methods
+    /// that have them).
+    pub hparams: BTreeMap<String, serde_json::Map<String, serde_json::Value>>,
+    pub ablations: Vec<Ablation>,
+    pub tsne: TsneSpec,
+}
+
+/// The preset's training options when the file does not give them: the paper's loop
+/// for `full`, and for `quick` a short run that keeps the whole paper grid within
+/// minutes on two cores (see the README's measured figures).
+pub fn default_training(preset: &str) -> (TrainOptions, serde_json::Map<String, serde_json::Value>) {
+    let d = TrainOptions::default();
+    match preset {
+        "quick" => {
+            let mut h = serde_json::Map::new();
+            h.insert("phase1_epochs".into(), serde_json::json!(5));
+            (TrainOptions { max_epochs: 30, patience: 5, batch_size: 32, ..d }, h)
+        }
+        _ => (d, serde_json::Map::new()),
+    }
+}
+
+/// Reads the `[benchmark]` table of `file` (absent: `None`).
+fn read_raw(file: &Path) -> Result<Option<RawBench>, ConfigError> {
+    let err = |field: &str, msg: String| ConfigError { file: file.to_path_buf(), field: field.to_string(), msg };
+    let text = std::fs::read_to_string(file).map_err(|e| err("file", e.to_string()))?;
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| err("toml", e.message().to_string()))?;
+    let Some(v) = table.get("benchmark") else { return Ok(None) };
+    let raw: RawBench = serde_path_to_error::deserialize(v.clone()).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { "benchmark".to_string() } else { format!("benchmark.{path}") };
+        err(&field, e.into_inner().to_string().lines().next().unwrap_or("").to_string())
+    })?;
+    Ok(Some(raw))
+}
+
+fn toml_to_json(t: &toml::Table) -> serde_json::Map<String, serde_json::Value> {
+    match serde_json::to_value(t).expect("TOML values convert to JSON") {
+        serde_json::Value::Object(m) => m,
+        _ => unreachable!(),
+    }
+}
+
+impl BenchConfig {
+    /// Reads and validates the `[benchmark]` section of `suite.file` for `preset`
+    /// (`None`: the section's `preset`, else `quick`).
+    pub fn load(suite: &Suite, preset: Option<&str>) -> Result<BenchConfig, ConfigError> {
+        let raw = read_raw(&suite.file)?.unwrap_or_default();
+        Self::resolve(raw, suite, preset)
+    }
+
+    fn resolve(raw: RawBench, suite: &Suite, preset: Option<&str>) -> Result<BenchConfig, ConfigError> {
+        let file = &suite.file;
+        let err = |field: &str, msg: String| ConfigError { file: file.clone(), field: format!("benchmark.{field}"), msg };
+        let names: Vec<&str> = suite.domains.iter().map(|d| d.name.as_str()).collect();
+        let check_domains = |field: &str, ds: &[String]| -> Result<(), ConfigError> {
+            if ds.is_empty() {
+                return Err(err(field, "is empty".into()));
+            }
+            for d in ds {
+                if !names.contains(&d.as_str()) {
+                    return Err(err(field, format!("no domain '{d}' in the suite (domains: {})", names.join(", "))));
+                }
+            }
+            let mut seen = ds.to_vec();
+            seen.sort();
+            seen.dedup();
+            if seen.len() != ds.len() {
+                return Err(err(field, "names a domain twice".into()));
+            }
+            Ok(())
+        };
+
+        // Splits.
+        let mut splits: Vec<SplitSpec> = Vec::new();
+        let raw_splits = if raw.split.is_empty() {
+            vec![RawSplit { leave_one_out: Some(names.iter().map(|s| s.to_string()).collect()), ..Default::default() }]
+        } else {
+            raw.split.clone()
+        };
+        for (i, s) in raw_splits.iter().enumerate() {
+            let f = |k: &str| format!("split[{i}].{k}");
+            let forms = [s.leave_one_out.is_some(), s.subsets_of.is_some(), s.each_target.is_some(), s.source.is_some() && s.subsets_of.is_none() && s.each_target.is_none()];
+            let n_forms = forms.iter().filter(|&&b| b).count();
+            if n_forms != 1 {
+                return Err(err(&format!("split[{i}]"), "give exactly one of `leave_one_out`, `subsets_of` (with `target`), `source` + `each_target`, or `source` + `target`".into()));
+            }
+            if let Some(ds) = &s.leave_one_out {
+                check_domains(&f("leave_one_out"), ds)?;
+                if ds.len() < 2 {
+                    return Err(err(&f("leave_one_out"), format!("needs at least 2 domains, got {}", ds.len())));
+                }
+                if s.source.is_some() || s.target.is_some() || s.min_size.is_some() {
+                    return Err(err(&format!("split[{i}]"), "`leave_one_out` takes no `source`, `target` or `min_size`".into()));
+                }
+                let group = s.group.clone().unwrap_or_else(|| "leave-one-domain-out".into());
+                for t in ds {
+                    let src: Vec<String> = ds.iter().filter(|d| *d != t).cloned().collect();
+                    splits.push(SplitSpec::new(src, vec![t.clone()], group.clone()));
+                }
+            } else if let Some(ds) = &s.subsets_of {
+                check_domains(&f("subsets_of"), ds)?;
+                let target = s.target.clone().ok_or_else(|| err(&f("target"), "missing (subsets_of needs a target)".into()))?;
+                check_domains(&f("target"), &target)?;
+                if let Some(t) = target.iter().find(|t| ds.contains(t)) {
+                    return Err(err(&f("target"), format!("'{t}' is also in subsets_of")));
+                }
+                let min = s.min_size.unwrap_or(2);
+                if min == 0 || min > ds.len() {
+                    return Err(err(&f("min_size"), format!("must be in [1, {}], got {min}", ds.len())));
+                }
+                if ds.len() > 12 {
+                    return Err(err(&f("subsets_of"), format!("at most 12 domains, got {}", ds.len())));
+                }
+                let group = s.group.clone().unwrap_or_else(|| target.join(","));
+                // Subsets by size, then in the order the domains are listed.
+                for size in min..=ds.len() {
+                    for mask in 0u32..(1 << ds.len()) {
+                        if mask.count_ones() as usize == size {
+                            let src: Vec<String> = ds.iter().enumerate().filter(|(j, _)| mask & (1 << j) != 0).map(|(_, d)| d.clone()).collect();
+                            splits.push(SplitSpec::new(src, target.clone(), group.clone()));
+                        }
+                    }
+                }
+                // Within a size, lexicographic order of the listed positions.
+                let start = splits.len() - (min..=ds.len()).map(|k| n_choose_k(ds.len(), k)).sum::<usize>();
+                let pos = |d: &String| ds.iter().position(|x| x == d).unwrap();
+                splits[start..].sort_by(|a, b| a.source.len().cmp(&b.source.len()).then_with(|| a.source.iter().map(pos).cmp(b.source.iter().map(pos))));
+            } else if let Some(each) = &s.each_target {
+                let source = s.source.clone().unwrap_or_default();
+                check_domains(&f("source"), &source)?;
+                if s.target.is_some() {
+                    return Err(err(&format!("split[{i}]"), "give `each_target` or `target`, not both".into()));
+                }
+                let targets: Vec<String> = match each {
+                    toml::Value::String(x) if x == "others" => names.iter().filter(|d| !source.iter().any(|s| s == *d)).map(|s| s.to_string()).collect(),
+                    toml::Value::Array(a) => a
+                        .iter()
+                        .map(|v| v.as_str().map(str::to_string).ok_or_else(|| err(&f("each_target"), "must be \"others\" or a list of domain names".into())))
+                        .collect::<Result<_, _>>()?,
+                    _ => return Err(err(&f("each_target"), "must be \"others\" or a list of domain names".into())),
+                };
+                check_domains(&f("each_target"), &targets)?;
+                let group = s.group.clone().unwrap_or_else(|| format!("from {}", source.join(",")));
+                for t in targets {
+                    if source.contains(&t) {
+                        return Err(err(&f("each_target"), format!("'{t}' is also a source")));
+                    }
+                    splits.push(SplitSpec::new(source.clone(), vec![t], group.clone()));
+                }
+            } else {
+                let source = s.source.clone().unwrap_or_default();
+                check_domains(&f("source"), &source)?;
+                let target = s.target.clone().ok_or_else(|| err(&f("target"), "missing".into()))?;
+                check_domains(&f("target"), &target)?;
+                if let Some(t) = target.iter().find(|t| source.contains(t)) {
+                    return Err(err(&f("target"), format!("'{t}' is also a source")));
+                }
+                splits.push(SplitSpec::new(source, target, s.group.clone().unwrap_or_else(|| "splits".into())));
+            }
+        }
+        for (i, a) in splits.iter().enumerate() {
+            if splits[..i].iter().any(|b| b.name == a.name) {
+                return Err(err("split", format!("split '{}' appears twice", a.name)));
+            }
+        }
+
+        // Methods, in registry order.
+        let registry: Vec<&str> = ALGORITHMS.iter().map(|e| e.name).collect();
+        let known = |field: &str, m: &str| -> Result<(), ConfigError> {
+            algorithms::find(m).map(|_| ()).map_err(|e| err(field, e.to_string()))
+        };
+        let chosen: Vec<String> = match &raw.methods {
+            None => registry.iter().map(|s| s.to_string()).collect(),
+            Some(toml::Value::String(s)) if s == "all" => registry.iter().map(|s| s.to_string()).collect(),
+            Some(toml::Value::Array(a)) => {
+                let mut out = Vec::new();
+                for v in a {
+                    let m = v.as_str().ok_or_else(|| err("methods", "must be \"all\" or a list of method names".into()))?;
+                    known("methods", m)?;
+                    if out.iter().any(|x| x == m) {
+                        return Err(err("methods", format!("'{m}' is listed twice")));
+                    }
+                    out.push(m.to_string());
+                }
+                out
+            }
+            Some(_) => return Err(err("methods", "must be \"all\" or a list of method names".into())),
+        };
+        for m in &raw.exclude {
+            known("exclude", m)?;
+        }
+        let methods: Vec<String> = chosen.into_iter().filter(|m| !raw.exclude.contains(m)).collect();
+        if methods.is_empty() {
+            return Err(err("methods", "no methods left to run".into()));
+        }
+
+        // Seeds.
+        let seeds: Vec<u64> = match &raw.seeds {
+            None => (0..3).collect(),
+            Some(toml::Value::Integer(n)) if (1..=1000).contains(n) => (0..*n as u64).collect(),
+            Some(toml::Value::Integer(n)) => return Err(err("seeds", format!("must be in [1, 1000], got {n}"))),
+            Some(toml::Value::Array(a)) if !a.is_empty() => {
+                let mut out = Vec::new();
+                for v in a {
+                    match v.as_integer() {
+                        Some(i) if i >= 0 && !out.contains(&(i as u64)) => out.push(i as u64),
+                        _ => return Err(err("seeds", format!("must hold distinct non-negative integers, got {v}"))),
+                    }
+                }
+                out
+            }
+            Some(_) => return Err(err("seeds", "must be a count (e.g. 3) or a non-empty list of seed indices".into())),
+        };
+
+        // Preset and training options.
+        let preset = preset.map(str::to_string).or(raw.preset.clone()).unwrap_or_else(|| "quick".into());
+        if !suite.presets.contains_key(&preset) {
+            return Err(err("preset", format!("no extraction preset '{preset}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
+        }
+        for k in raw.training.keys() {
+            if !suite.presets.contains_key(k) {
+                return Err(err(&format!("training.{k}"), format!("no extraction preset '{k}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
+            }
+        }
+        let (mut options, mut preset_hparams) = default_training(&preset);
+        if let Some(t) = raw.training.get(&preset) {
+            let f = |k: &str| format!("training.{preset}.{k}");
+            options.max_epochs = t.max_epochs.unwrap_or(options.max_epochs);
+            options.patience = t.patience.unwrap_or(options.patience);
+            options.batch_size = t.batch_size.unwrap_or(options.batch_size);
+            options.val_fraction = t.val_fraction.unwrap_or(options.val_fraction);
+            options.validate().map_err(|e| {
+                let msg = e.to_string();
+                let field = ["max_epochs", "patience", "batch_size", "val_fraction"].into_iter().find(|k| msg.contains(k)).unwrap_or("(table)");
+                err(&f(field), msg.trim_start_matches("invalid option: ").to_string())
+            })?;
+            for (k, v) in toml_to_json(&t.hparams) {
+                if !ALGORITHMS.iter().any(|e| (e.default_hparams)().get(&k).is_some()) {
+                    return Err(err(&f(&format!("hparams.{k}")), "no registered method has this hyperparameter".into()));
+                }
+                preset_hparams.insert(k, v);
+            }
+        }
+        for k in raw.hparams.keys() {
+            known(&format!("hparams.{k}"), k)?;
+        }
+        let mut hparams = BTreeMap::new();
+        for m in &methods {
+            let entry = algorithms::find(m).expect("checked above");
+            let defaults = (entry.default_hparams)();
+            let mut h = serde_json::Map::new();
+            for (k, v) in &preset_hparams {
+                if defaults.get(k).is_some() {
+                    h.insert(k.clone(), v.clone());
+                }
+            }
+            if let Some(t) = raw.hparams.get(m) {
+                for (k, v) in toml_to_json(t) {
+                    if defaults.get(&k).is_none() {
+                        return Err(err(&format!("hparams.{m}.{k}"), format!("'{m}' has no such hyperparameter")));
+                    }
+                    h.insert(k, v);
+                }
+            }
+            // Build once on dummy sizes so that bad values fail here, naming the field.
+            let resolved = entry.resolve_hparams(&h);
+            if let Err(e) = (entry.build)(&algorithms::InputSpec::default(), 2, &resolved, 0) {
+                return Err(err(&format!("hparams.{m}"), e.to_string()));
+            }
+            hparams.insert(m.clone(), h);
+        }
+
+        // Ablations: a base and its registered `base-*` variants that are in the grid.
+        let bases: Vec<String> = match &raw.ablation_base {
+            Some(b) => {
+                known("ablation_base", b)?;
+                vec![b.clone()]
+            }
+            None => methods.iter().filter(|m| methods.iter().any(|v| v.starts_with(&format!("{m}-")))).cloned().collect(),
+        };
+        let ablations: Vec<Ablation> = bases
+            .into_iter()
+            .filter(|b| methods.contains(b))
+            .map(|b| Ablation { variants: methods.iter().filter(|v| v.starts_with(&format!("{b}-"))).cloned().collect(), base: b })
+            .filter(|a| !a.variants.is_empty())
+            .collect();
+
+        // t-SNE.
+        let rt = raw.tsne.clone().unwrap_or_default();
+        let tsne_methods = match rt.methods {
+            Some(ms) => {
+                for m in &ms {
+                    if !methods.contains(m) {
+                        return Err(err("tsne.methods", format!("'{m}' is not among the benchmark's methods ({})", methods.join(", "))));
+                    }
+                }
+                ms
+            }
+            None if !ablations.is_empty() => ablations.iter().map(|a| a.base.clone()).collect(),
+            None => vec![methods[0].clone()],
+        };
+        let tsne_split = match &rt.split {
+            None => 0,
+            Some(toml::Value::Integer(i)) if *i >= 0 && (*i as usize) < splits.len() => *i as usize,
+            Some(toml::Value::String(name)) => splits.iter().position(|s| &s.name == name).ok_or_else(|| {
+                err("tsne.split", format!("no split '{name}' (splits: {})", splits.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join("; ")))
+            })?,
+            Some(v) => return Err(err("tsne.split", format!("must be a split name or an index in [0, {}), got {v}", splits.len()))),
+        };
+        let ppd = rt.points_per_domain.unwrap_or(200);
+        if !(10..=5000).contains(&ppd) {
+            return Err(err("tsne.points_per_domain", format!("must be in [10, 5000], got {ppd}")));
+        }
+        Ok(BenchConfig {
+            splits,
+            methods,
+            seeds,
+            preset,
+            options,
+            hparams,
+            ablations,
+            tsne: TsneSpec { methods: tsne_methods, split: tsne_split, points_per_domain: ppd },
+        })
+    }
+
+    /// Domains any split uses, in suite order.
+    pub fn domains_used<'a>(&self, suite: &'a Suite) -> Vec<&'a crate::scenario::Domain> {
+        suite.domains.iter().filter(|d| self.splits.iter().any(|s| s.source.contains(&d.name) || s.target.contains(&d.name))).collect()
+    }
+}
+
+fn n_choose_k(n: usize, k: usize) -> usize {
+    (0..k).fold(1, |acc, i| acc * (n - i) / (i + 1))
+}
+
+/// For sweep suites: the swept field and, per member domain, its value's label and
+/// number (read from the `[[sweep]]` tables' `name` pattern and `vary`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepInfo {
+    /// Dotted field, e.g. `paths.intersect_angle_deg`.
+    pub vary: String,
+    /// Domain -> (label as in the name, numeric value when it parses).
+    pub members: BTreeMap<String, (String, Option<f64>)>,
+}
+
+/// Reads the first `[[sweep]]` table of `file`, if any, and matches the suite's domains
+/// to its name pattern.
+pub fn sweep_info(suite: &Suite) -> Result<Option<SweepInfo>, ConfigError> {
+    let file = &suite.file;
+    let err = |field: &str, msg: String| ConfigError { file: file.clone(), field: field.to_string(), msg };
+    let text = std::fs::read_to_string(file).map_err(|e| err("file", e.to_string()))?;
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| err("toml", e.message().to_string()))?;
+    let Some(first) = table.get("sweep").and_then(|v| v.as_array()).and_then(|a| a.first()) else { return Ok(None) };
+    let (Some(pattern), Some(vary)) = (first.get("name").and_then(|v| v.as_str()), first.get("vary").and_then(|v| v.as_str())) else {
+        return Ok(None);
+    };
+    let (pre, post) = pattern.split_once("{value}").unwrap_or((pattern, ""));
+    let mut members = BTreeMap::new();
+    for d in &suite.domains {
+        if let Some(label) = d.name.strip_prefix(pre).and_then(|r| r.strip_suffix(post)) {
+            let num = label.trim_end_matches(|c: char| c.is_alphabetic() || c == '/').parse::<f64>().ok();
+            members.insert(d.name.clone(), (label.to_string(), num));
+        }
+    }
+    Ok(Some(SweepInfo { vary: vary.to_string(), members }))
+}

@@ -1,0 +1,96 @@
+//! The datasets a grid reads: every domain a split uses is simulated (nets built
+//! first) unless its dataset directory already holds a run of the same domain
+//! parameters and extraction preset. Each domain's files are fingerprinted; the
+//! fingerprints go into the job keys.
+use super::BenchError;
+use crate::scenario::{Domain, Preset, Suite};
+use crate::simulate::{self, WorkerMsg};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What [`ensure`] found or made.
+#[derive(Debug, Clone, Default)]
+pub struct DataStatus {
+    /// Domain -> SHA-256 of its `interactions.csv` and `windows.csv`.
+    pub fingerprints: BTreeMap<String, String>,
+    /// Domains simulated by this call.
+    pub simulated: Vec<String>,
+    /// Domains whose simulation failed twice, with the error.
+    pub failed: BTreeMap<String, String>,
+}
+
+/// Whether `data_dir/<domain>` holds a dataset of exactly this domain and preset.
+pub fn is_current(data_dir: &Path, suite: &Suite, d: &Domain, preset_name: &str, preset: &Preset) -> bool {
+    let dir = data_dir.join(&d.name);
+    if !dir.join(crate::dataset::INTERACTIONS_CSV).is_file() || !dir.join(crate::dataset::WINDOWS_CSV).is_file() {
+        return false;
+    }
+    match simulate::load_record(&dir) {
+        Ok(r) => r.suite == suite.name && r.domain == *d && r.preset_name == preset_name && r.preset == *preset,
+        Err(_) => false,
+    }
+}
+
+/// SHA-256 of a dataset domain's two CSV files.
+pub fn fingerprint(dir: &Path) -> Result<String, BenchError> {
+    let mut bytes = Vec::new();
+    for f in [crate::dataset::INTERACTIONS_CSV, crate::dataset::WINDOWS_CSV] {
+        let p = dir.join(f);
+        bytes.extend(std::fs::read(&p).map_err(|e| BenchError::Io { path: p.clone(), msg: e.to_string() })?);
+        bytes.push(0);
+    }
+    Ok(crate::util::sha256_hex(&bytes))
+}
+
+/// Makes sure every domain in `domains` has a current dataset in `data_dir`,
+/// simulating the others in up to `workers` processes of `exe` (one retry for a
+/// failed domain). `on_msg` sees the simulation workers' messages.
+#[allow(clippy::too_many_arguments)]
+pub fn ensure(
+    exe: &Path,
+    suite: &Suite,
+    domains: &[&Domain],
+    preset_name: &str,
+    preset: &Preset,
+    data_dir: &Path,
+    nets_root: &Path,
+    workers: usize,
+    mut on_msg: impl FnMut(&str, &WorkerMsg),
+) -> Result<DataStatus, BenchError> {
+    let mut status = DataStatus::default();
+    let stale: Vec<&Domain> = domains.iter().copied().filter(|d| !is_current(data_dir, suite, d, preset_name, preset)).collect();
+    if !stale.is_empty() {
+        let env = crate::pyenv::SumoEnv::discover().map_err(|e| BenchError::Simulation(e.to_string()))?;
+        let jobs = simulate::ensure_nets(&env, nets_root, suite, &stale).map_err(|e| BenchError::Simulation(e.to_string()))?;
+        let mut todo = jobs;
+        for attempt in 1..=2 {
+            let results = simulate::run_pool(exe, &todo, data_dir, preset_name, preset, workers.min(todo.len()).max(1), |i, m| on_msg(&todo[i].domain, m));
+            let mut again = Vec::new();
+            for (j, r) in todo.iter().zip(results) {
+                match r {
+                    Ok(_) => {
+                        status.simulated.push(j.domain.clone());
+                        status.failed.remove(&j.domain);
+                    }
+                    Err(e) => {
+                        status.failed.insert(j.domain.clone(), e.to_string());
+                        if attempt == 1 {
+                            again.push(j.clone());
+                        }
+                    }
+                }
+            }
+            if again.is_empty() || super::stop_requested() {
+                break;
+            }
+            todo = again;
+        }
+    }
+    for d in domains {
+        if status.failed.contains_key(&d.name) {
+            continue;
+        }
+        status.fingerprints.insert(d.name.clone(), fingerprint(&data_dir.join(&d.name))?);
+    }
+    Ok(status)
+}

@@ -1,0 +1,278 @@
+//! Benchmark grids (DomainBed's sweep shape): a suite's `[benchmark]` section names
+//! splits x methods x seeds; every job gets a directory keyed by a hash of its
+//! parameters, runs in a worker process, leaves a `done` marker and one line in
+//! `results.jsonl`; `report::collect` turns those lines into tables and plots.
+//!
+//! Layout of an output directory (`results/<suite>/`):
+//! - `bench.json`: the plan ([`plan::Plan`]): the resolved section and every job;
+//! - `results.jsonl`: one [`job::JobResult`] per line, appended as jobs finish (the
+//!   last line of a key wins);
+//! - `jobs/<key>/`: `job.json`, `attempt-N.log`, `model/`, `result.json`, `done`;
+//! - `README.md`, `tables/`, `plots/`: written by `collect`.
+//!
+//! Resuming: a job whose `done` marker exists is never run again (its result is
+//! re-appended if a kill lost the line); anything else runs. Datasets live outside
+//! (`results/datasets/<suite>-<preset>/` by default) and are re-simulated only when
+//! their `domain.json` records other parameters.
+pub mod config;
+pub mod data;
+pub mod job;
+pub mod plan;
+pub mod runner;
+
+pub use config::{BenchConfig, ConfigError, SplitSpec};
+pub use job::{JobResult, Status};
+pub use plan::{JobKind, JobSpec, Plan};
+
+use plan::{JobFile, PlannedJob, JOB_FILE, PLAN_FILE, RESULTS_FILE};
+use std::collections::{BTreeMap, HashSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    #[error("{path}: {msg}")]
+    Io { path: PathBuf, msg: String },
+    #[error("simulation: {0}")]
+    Simulation(String),
+    #[error(transparent)]
+    Dataset(#[from] crate::dataset::DatasetError),
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    #[error("job: {0}")]
+    Job(String),
+    #[error("interrupted: {done} of {total} jobs are done; run the same command again to resume")]
+    Interrupted { done: usize, total: usize },
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks a running benchmark to stop (from a Ctrl-C handler): no new work starts,
+/// running workers are ended, finished work stays.
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
+
+/// How to run a benchmark.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub scenario: PathBuf,
+    pub out: PathBuf,
+    /// Extraction and training preset (`None`: the section's, else `quick`).
+    pub preset: Option<String>,
+    /// Processes at once, simulation and training alike.
+    pub workers: usize,
+    /// Dataset directory (`None`: `results/datasets/<suite>-<preset>`).
+    pub data_dir: Option<PathBuf>,
+    /// Root of the built SUMO nets.
+    pub nets_root: PathBuf,
+    /// The `ctsdg-sim` binary (for worker processes).
+    pub exe: PathBuf,
+}
+
+/// What a benchmark run reports while it works.
+#[derive(Debug)]
+pub enum BenchEvent<'a> {
+    /// Domains to simulate (the others are current).
+    Simulating { domains: &'a [String] },
+    Sim { domain: &'a str, msg: &'a crate::simulate::WorkerMsg },
+    /// The grid: jobs in total and already done before this run.
+    Planned { total: usize, done: usize },
+    Pool(runner::PoolEvent<'a>),
+}
+
+/// Counts of a finished run.
+#[derive(Debug, Clone, Default)]
+pub struct RunSummary {
+    pub total: usize,
+    /// Done before this run started.
+    pub skipped: usize,
+    pub ran_ok: usize,
+    pub failed: usize,
+    pub wall_s: f64,
+    pub plan: PathBuf,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + '_ {
+    move |e| BenchError::Io { path: path.to_path_buf(), msg: e.to_string() }
+}
+
+/// The append-only results file.
+pub struct ResultsLog {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+impl ResultsLog {
+    /// Opens `path` for appending, first cutting a partial last line a kill may have
+    /// left.
+    pub fn open(path: &Path) -> Result<ResultsLog, BenchError> {
+        if let Ok(bytes) = std::fs::read(path) {
+            if !bytes.is_empty() && *bytes.last().unwrap() != b'\n' {
+                let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+                let f = std::fs::OpenOptions::new().write(true).open(path).map_err(io(path))?;
+                f.set_len(keep as u64).map_err(io(path))?;
+            }
+        }
+        let file = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(io(path))?;
+        Ok(ResultsLog { path: path.to_path_buf(), file })
+    }
+
+    /// Appends one line and syncs it to disk.
+    pub fn append(&mut self, r: &JobResult) -> Result<(), BenchError> {
+        let mut line = serde_json::to_string(r).expect("result serialises");
+        line.push('\n');
+        self.file.write_all(line.as_bytes()).map_err(io(&self.path))?;
+        self.file.sync_data().map_err(io(&self.path))
+    }
+}
+
+/// Every parseable line of a results file, in order (unparseable lines, such as a
+/// line cut by a kill, are skipped).
+pub fn read_results(path: &Path) -> Result<Vec<JobResult>, BenchError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io(path)(e)),
+    };
+    Ok(text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect())
+}
+
+/// The latest line of each key.
+pub fn latest_results(lines: Vec<JobResult>) -> BTreeMap<String, JobResult> {
+    let mut out = BTreeMap::new();
+    for r in lines {
+        out.insert(r.key.clone(), r);
+    }
+    out
+}
+
+/// Reads `bench.json` of an output directory.
+pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
+    let p = out.join(PLAN_FILE);
+    let bytes = std::fs::read(&p).map_err(io(&p))?;
+    serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a benchmark plan: {e}") })
+}
+
+/// Runs (or resumes) a benchmark: datasets, then every job not yet done. Tables are
+/// left to `report::collect`.
+pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<RunSummary, BenchError> {
+    let t0 = std::time::Instant::now();
+    let suite = crate::scenario::load(&opts.scenario)?;
+    let cfg = BenchConfig::load(&suite, opts.preset.as_deref())?;
+    let sweep = config::sweep_info(&suite)?;
+    let preset = suite.preset(&cfg.preset)?.clone();
+    let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
+    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
+
+    // 1. Datasets (simulation workers get all the cores; training waits for them).
+    let domains = cfg.domains_used(&suite);
+    let stale: Vec<String> = domains.iter().filter(|d| !data::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
+    if !stale.is_empty() {
+        on_event(BenchEvent::Simulating { domains: &stale });
+    }
+    let status = data::ensure(&opts.exe, &suite, &domains, &cfg.preset, &preset, &data_dir, &opts.nets_root, opts.workers, |d, m| {
+        on_event(BenchEvent::Sim { domain: d, msg: m })
+    })?;
+    if stop_requested() {
+        return Err(BenchError::Interrupted { done: 0, total: 0 });
+    }
+
+    // 2. The plan.
+    let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &status.fingerprints);
+    let abs_data = std::fs::canonicalize(&data_dir).unwrap_or(data_dir.clone());
+    let the_plan = Plan {
+        crate_version: env!("CARGO_PKG_VERSION").to_string(),
+        suite: suite.name.clone(),
+        scenario: opts.scenario.clone(),
+        preset: cfg.preset.clone(),
+        config: cfg.clone(),
+        sweep,
+        data_dir: abs_data.clone(),
+        jobs: jobs.clone(),
+    };
+    let plan_path = opts.out.join(PLAN_FILE);
+    crate::util::write_atomic(&plan_path, &serde_json::to_vec_pretty(&the_plan).expect("plan serialises")).map_err(io(&plan_path))?;
+
+    // 3. Resume: done jobs are skipped (and their line restored if a kill lost it).
+    let results_path = opts.out.join(RESULTS_FILE);
+    let mut log = ResultsLog::open(&results_path)?;
+    let recorded: HashSet<String> =
+        read_results(&results_path)?.into_iter().filter(|r| r.status == Status::Ok).map(|r| r.key).collect();
+    let mut pending = Vec::new();
+    let mut skipped = 0;
+    let mut failed_now = 0;
+    for PlannedJob { key, spec } in &jobs {
+        let dir = plan::job_dir(&opts.out, key);
+        if job::is_done(&dir) {
+            skipped += 1;
+            if !recorded.contains(key) {
+                log.append(&job::read_result(&dir)?)?;
+            }
+            continue;
+        }
+        // A domain whose simulation failed fails its jobs, recorded like any failure.
+        if let Some((d, e)) = spec.source.iter().chain(&spec.target).find_map(|d| status.failed.get(d).map(|e| (d, e))) {
+            failed_now += 1;
+            log.append(&JobResult {
+                key: key.clone(),
+                kind: spec.kind,
+                split: spec.split.clone(),
+                method: spec.method.clone(),
+                seed_index: spec.seed_index,
+                status: Status::Failed,
+                error: Some(format!("dataset of domain {d} failed: {e}")),
+                attempts: runner::MAX_ATTEMPTS,
+                wall_s: 0.0,
+                offline: None,
+            })?;
+            continue;
+        }
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let jf = JobFile { key: key.clone(), spec: spec.clone(), data_dir: abs_data.clone() };
+        let jp = dir.join(JOB_FILE);
+        crate::util::write_atomic(&jp, &serde_json::to_vec_pretty(&jf).expect("job serialises")).map_err(io(&jp))?;
+        pending.push(runner::Pending { key: key.clone(), dir, label: format!("{} {} seed {}", spec.split, spec.method, spec.seed_index) });
+    }
+    on_event(BenchEvent::Planned { total: jobs.len(), done: skipped });
+
+    // 4. The pool.
+    let mut append_err = None;
+    let sum = runner::run(&opts.exe, &pending, opts.workers, |ev| {
+        if let runner::PoolEvent::Finished { result, .. } = &ev {
+            if let Err(e) = log.append(result) {
+                append_err.get_or_insert(e);
+            }
+        }
+        on_event(BenchEvent::Pool(ev));
+    });
+    if let Some(e) = append_err {
+        return Err(e);
+    }
+    if stop_requested() || sum.unfinished > 0 {
+        return Err(BenchError::Interrupted { done: skipped + sum.ok, total: jobs.len() });
+    }
+    Ok(RunSummary {
+        total: jobs.len(),
+        skipped,
+        ran_ok: sum.ok,
+        failed: sum.failed + failed_now,
+        wall_s: t0.elapsed().as_secs_f64(),
+        plan: plan_path,
+    })
+}
+
+/// The worker side: runs the job in `dir` (see [`job::run`]).
+pub fn run_worker(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
+    crate::model::init_threads();
+    job::run(dir, attempt)
+}

@@ -1,0 +1,139 @@
+//! Jobs of a benchmark grid and the plan file that lists them.
+//!
+//! A job is one training-and-scoring run: one split, one method, one seed. Its
+//! parameters ([`JobSpec`]) are written as canonical JSON (fields in declaration
+//! order, maps sorted); the first 16 hex digits of their SHA-256 are the job's *key*
+//! and the name of its directory `jobs/<key>/`. Changing any parameter (including the
+//! content of the dataset domains it reads) gives a new key, so an old result is never
+//! mistaken for a new one; an unchanged job is never run twice.
+use super::config::{BenchConfig, SplitSpec, SweepInfo, TsneSpec};
+use crate::model::TrainOptions;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What a job does. Each kind has its own worker code path and result fields; the
+/// closed-loop evaluation (a model streamed on the target domain in SUMO) will be
+/// added here as a second kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JobKind {
+    /// Train on the source domains' recorded windows, score the target domains'.
+    Offline,
+}
+
+/// Everything that determines a job's result (hashed into its key).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobSpec {
+    pub kind: JobKind,
+    pub suite: String,
+    /// Split label (`FT-1,FT-2 / FT-3`).
+    pub split: String,
+    pub source: Vec<String>,
+    pub target: Vec<String>,
+    pub method: String,
+    /// Hyperparameter overrides on top of the method's defaults.
+    pub hparams: serde_json::Map<String, serde_json::Value>,
+    /// Position of the seed in the benchmark's seed list (tables average over these).
+    pub seed_index: u64,
+    /// Training seed, derived from the suite seed and `seed_index`.
+    pub seed: u64,
+    pub options: TrainOptions,
+    /// Extraction preset the datasets were made with.
+    pub preset: String,
+    /// SHA-256 of the dataset files of every domain the job reads, by domain.
+    pub data: BTreeMap<String, String>,
+}
+
+impl JobSpec {
+    /// 16 hex digits of the SHA-256 of the canonical JSON.
+    pub fn key(&self) -> String {
+        let json = serde_json::to_vec(self).expect("job spec serialises");
+        crate::util::sha256_hex(&json)[..16].to_string()
+    }
+}
+
+/// `jobs/<key>/job.json`: the spec plus where to find the data (not hashed, so a
+/// moved dataset directory does not invalidate results).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct JobFile {
+    pub key: String,
+    pub spec: JobSpec,
+    pub data_dir: PathBuf,
+}
+
+/// `bench.json`: what the grid is, for `collect` (which needs nothing else).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Plan {
+    pub crate_version: String,
+    pub suite: String,
+    pub scenario: PathBuf,
+    pub preset: String,
+    pub config: BenchConfig,
+    pub sweep: Option<SweepInfo>,
+    /// Dataset directory the jobs read.
+    pub data_dir: PathBuf,
+    pub jobs: Vec<PlannedJob>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlannedJob {
+    pub key: String,
+    pub spec: JobSpec,
+}
+
+impl Plan {
+    pub fn splits(&self) -> &[SplitSpec] {
+        &self.config.splits
+    }
+    pub fn tsne(&self) -> &TsneSpec {
+        &self.config.tsne
+    }
+}
+
+pub const PLAN_FILE: &str = "bench.json";
+pub const RESULTS_FILE: &str = "results.jsonl";
+pub const JOBS_DIR: &str = "jobs";
+pub const JOB_FILE: &str = "job.json";
+pub const RESULT_FILE: &str = "result.json";
+pub const DONE_FILE: &str = "done";
+pub const MODEL_DIR: &str = "model";
+
+pub fn job_dir(out: &Path, key: &str) -> PathBuf {
+    out.join(JOBS_DIR).join(key)
+}
+
+/// Training seed of seed index `i` in a suite.
+pub fn training_seed(suite_seed: u64, i: u64) -> u64 {
+    crate::util::derive_seed(suite_seed, &format!("bench-seed-{i}"))
+}
+
+/// Every job of the grid, split by split, method by method (registry order), seed by
+/// seed. `fingerprints` gives each domain's dataset hash.
+pub fn jobs(suite: &str, suite_seed: u64, cfg: &BenchConfig, fingerprints: &BTreeMap<String, String>) -> Vec<PlannedJob> {
+    let mut out = Vec::new();
+    for s in &cfg.splits {
+        let data: BTreeMap<String, String> =
+            s.source.iter().chain(&s.target).map(|d| (d.clone(), fingerprints.get(d).cloned().unwrap_or_default())).collect();
+        for m in &cfg.methods {
+            for &i in &cfg.seeds {
+                let spec = JobSpec {
+                    kind: JobKind::Offline,
+                    suite: suite.to_string(),
+                    split: s.name.clone(),
+                    source: s.source.clone(),
+                    target: s.target.clone(),
+                    method: m.clone(),
+                    hparams: cfg.hparams.get(m).cloned().unwrap_or_default(),
+                    seed_index: i,
+                    seed: training_seed(suite_seed, i),
+                    options: cfg.options.clone(),
+                    preset: cfg.preset.clone(),
+                    data: data.clone(),
+                };
+                out.push(PlannedJob { key: spec.key(), spec });
+            }
+        }
+    }
+    out
+}

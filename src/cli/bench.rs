@@ -1,0 +1,195 @@
+//! `bench`: runs (or resumes) a benchmark grid of a scenario file's `[benchmark]`
+//! section, with one progress bar, then collects tables and plots. `bench collect`
+//! only collects. `bench-worker` (hidden) is one job's process.
+use anyhow::Context;
+use ctsdg_sim::bench::{self, runner::PoolEvent, BenchEvent};
+use ctsdg_sim::report;
+use ctsdg_sim::simulate::WorkerMsg;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct Args {
+    #[command(subcommand)]
+    pub cmd: Option<BenchCmd>,
+    /// Scenario file (TOML) with an optional [benchmark] section.
+    #[arg(required = true)]
+    pub suite: Option<PathBuf>,
+    /// Output directory (default results/<suite>-<preset>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Processes at once, simulation and training alike (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Size preset: quick, full, or one the scenario defines (default: the section's,
+    /// else quick).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Dataset directory (default results/datasets/<suite>-<preset>).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Root of the built SUMO nets.
+    #[arg(long, default_value = "sumo_nets")]
+    pub nets: PathBuf,
+    /// Do not collect tables and plots at the end.
+    #[arg(long)]
+    pub no_collect: bool,
+}
+
+#[derive(clap::Subcommand)]
+pub enum BenchCmd {
+    /// Write tables (README.md, tables/) and plots (plots/) of a benchmark directory.
+    Collect {
+        /// A directory written by `bench`.
+        dir: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+pub struct WorkerArgs {
+    /// Job directory (holding job.json).
+    pub dir: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    pub attempt: u32,
+    /// Exit when stdin closes (the parent died).
+    #[arg(long)]
+    pub watch_stdin: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    if let Some(BenchCmd::Collect { dir }) = a.cmd {
+        return collect(&dir);
+    }
+    let scenario = a.suite.expect("clap requires the suite");
+    let suite = ctsdg_sim::scenario::load(&scenario)?;
+    let cfg = bench::BenchConfig::load(&suite, a.preset.as_deref())?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/{}-{}", suite.name, cfg.preset)));
+    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    static PRESSES: AtomicUsize = AtomicUsize::new(0);
+    ctrlc::set_handler(|| {
+        if PRESSES.fetch_add(1, Ordering::SeqCst) >= 1 {
+            std::process::exit(130);
+        }
+        bench::request_stop();
+    })
+    .context("installing the Ctrl-C handler")?;
+    let opts = bench::RunOptions {
+        scenario: scenario.clone(),
+        out: out.clone(),
+        preset: Some(cfg.preset.clone()),
+        workers,
+        data_dir: a.data.clone(),
+        nets_root: a.nets.clone(),
+        exe: std::env::current_exe()?,
+    };
+    let sim_bar = ProgressBar::new_spinner();
+    sim_bar.set_style(ProgressStyle::with_template("{spinner} simulating [{elapsed_precise}] {msg}").expect("valid template"));
+    let bar = ProgressBar::hidden();
+    bar.set_style(
+        ProgressStyle::with_template("[{elapsed_precise}] [{bar:30}] {pos}/{len} jobs  {msg}  ETA {eta}").expect("valid template").progress_chars("=> "),
+    );
+    let mut sim_state: std::collections::BTreeMap<String, String> = Default::default();
+    let result = bench::run(&opts, |ev| match ev {
+        BenchEvent::Simulating { domains } => {
+            sim_bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            sim_bar.set_message(format!("{} domain(s): {}", domains.len(), domains.join(", ")));
+        }
+        BenchEvent::Sim { domain, msg } => {
+            let s = match msg {
+                WorkerMsg::Progress(p) => format!("{}/{}", p.kept[0].min(p.kept[1]), p.wanted),
+                WorkerMsg::Done(_) => "done".into(),
+                WorkerMsg::Failed(e) => {
+                    sim_bar.println(format!("simulation of {domain} failed: {e}"));
+                    "FAILED".into()
+                }
+            };
+            sim_state.insert(domain.to_string(), s);
+            sim_bar.set_message(sim_state.iter().map(|(d, s)| format!("{d} {s}")).collect::<Vec<_>>().join("  "));
+        }
+        BenchEvent::Planned { total, done } => {
+            sim_bar.finish_and_clear();
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+            bar.reset_eta();
+            bar.println(format!("{}: {total} jobs, {done} already done, {} workers -> {}", suite.name, workers, out.display()));
+        }
+        BenchEvent::Pool(p) => match p {
+            PoolEvent::Started { .. } => {}
+            PoolEvent::Finished { job, result } => {
+                bar.inc(1);
+                if result.status == bench::Status::Failed {
+                    bar.println(format!("FAILED {}: {}", job.label, result.error.as_deref().unwrap_or("")));
+                }
+            }
+            PoolEvent::Retrying { job, error } => bar.println(format!("retrying {}: {error}", job.label)),
+            PoolEvent::Tick { running, failed, .. } => bar.set_message(format!("running {running}, failed {failed}")),
+        },
+    });
+    bar.finish_and_clear();
+    sim_bar.finish_and_clear();
+    let summary = match result {
+        Ok(s) => s,
+        Err(e @ bench::BenchError::Interrupted { .. }) => {
+            eprintln!("{e}");
+            std::process::exit(130);
+        }
+        Err(e) => return Err(e.into()),
+    };
+    println!(
+        "{} jobs: {} run now, {} already done, {} failed; {:.0} s",
+        summary.total, summary.ran_ok, summary.skipped, summary.failed, summary.wall_s
+    );
+    let record = report::RunRecord {
+        wall_s: summary.wall_s,
+        workers,
+        ran: summary.ran_ok + summary.failed,
+        skipped: summary.skipped,
+        command: std::iter::once("ctsdg-sim".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" "),
+    };
+    let rp = out.join(report::RUN_FILE);
+    ctsdg_sim::util::write_atomic(&rp, &serde_json::to_vec_pretty(&record)?).with_context(|| format!("writing {}", rp.display()))?;
+    if !a.no_collect {
+        collect(&out)?;
+    }
+    if summary.failed > 0 {
+        anyhow::bail!("{} job(s) failed (listed in {}/README.md); run the same command again to retry them", summary.failed, out.display());
+    }
+    Ok(())
+}
+
+fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
+    let c = report::collect(dir).with_context(|| format!("collecting {}", dir.display()))?;
+    for w in &c.warnings {
+        eprintln!("note: {w}");
+    }
+    println!(
+        "{}: {}/{} jobs ok, {} failed, {} not run; {} tables, {} plots",
+        c.readme.display(),
+        c.ok,
+        c.total,
+        c.failed,
+        c.missing,
+        c.tables.len(),
+        c.plots.len()
+    );
+    Ok(())
+}
+
+pub fn worker(a: WorkerArgs) -> anyhow::Result<()> {
+    if a.watch_stdin {
+        std::thread::spawn(|| {
+            let mut sink = Vec::new();
+            let _ = std::io::Read::read_to_end(&mut std::io::stdin(), &mut sink);
+            eprintln!("bench-worker: parent closed stdin; exiting");
+            std::process::exit(3);
+        });
+    }
+    let r = bench::run_worker(&a.dir, a.attempt).with_context(|| format!("job {}", a.dir.display()))?;
+    if let Some(o) = &r.offline {
+        println!("{} {} seed {}: accuracy {:.4} ({} windows), {} epochs, {:.1} s", r.split, r.method, r.seed_index, o.accuracy, o.n, o.epochs_run, o.train_s);
+    }
+    Ok(())
+}

@@ -1,0 +1,212 @@
+//! Figures of a benchmark (plotters, each as SVG and PNG): accuracy bars per split with
+//! error bars per method, and accuracy against the swept factor for sweep suites.
+use super::Summary;
+use crate::bench::Plan;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+type DynErr = Box<dyn std::error::Error>;
+
+/// A colour per series.
+pub fn colour(i: usize) -> RGBColor {
+    const C: [(u8, u8, u8); 12] = [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+        (0, 0, 128),
+        (128, 128, 0),
+    ];
+    let (r, g, b) = C[i % C.len()];
+    if i < C.len() {
+        RGBColor(r, g, b)
+    } else {
+        RGBColor(r / 2, g / 2, b / 2)
+    }
+}
+
+/// Draws `paint` into `<stem>.svg` and `<stem>.png`.
+pub fn both(stem: &Path, size: (u32, u32), paint: impl Fn(&DrawingArea<SVGBackend, Shift>) -> Result<(), DynErr>, paint_png: impl Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<(), DynErr>) -> Result<(), String> {
+    let svg = stem.with_extension("svg");
+    let png = stem.with_extension("png");
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        paint(&root).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        paint_png(&root).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+struct Bars {
+    splits: Vec<String>,
+    methods: Vec<String>,
+    /// [split][method] -> (mean %, std %).
+    values: Vec<Vec<Option<(f64, f64)>>>,
+}
+
+fn bars_data(plan: &Plan, s: &Summary, methods: &[String]) -> Bars {
+    let values = plan
+        .splits()
+        .iter()
+        .map(|sp| methods.iter().map(|m| super::Cell::from_fractions(&s.accuracies(&sp.name, m), 1).map(|c| (c.mean, c.std))).collect())
+        .collect();
+    Bars { splits: plan.splits().iter().map(|s| s.name.clone()).collect(), methods: methods.to_vec(), values }
+}
+
+fn paint_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Result<(), DynErr>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let lo = b.values.iter().flatten().flatten().map(|(m, s)| m - s).fold(100.0f64, f64::min);
+    let y0 = ((lo / 10.0).floor() * 10.0 - 10.0).clamp(0.0, 90.0);
+    let n = b.splits.len() as f64;
+    let mut chart = ChartBuilder::on(root)
+        .caption("Target accuracy per split", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(70)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..n, y0..100.0)?;
+    chart.configure_mesh().disable_x_mesh().disable_x_axis().y_desc("accuracy (%)").draw()?;
+    let m = b.methods.len().max(1) as f64;
+    let w = 0.8 / m;
+    for (j, name) in b.methods.iter().enumerate() {
+        let col = colour(j);
+        let rects: Vec<Rectangle<(f64, f64)>> = b
+            .values
+            .iter()
+            .enumerate()
+            .filter_map(|(i, row)| row[j].map(|(mean, _)| (i, mean)))
+            .map(|(i, mean)| {
+                let x = i as f64 + 0.1 + w * j as f64;
+                Rectangle::new([(x, y0), (x + w * 0.9, mean.max(y0))], col.filled())
+            })
+            .collect();
+        chart.draw_series(rects)?.label(name.clone()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], col.filled()));
+        let errs: Vec<PathElement<(f64, f64)>> = b
+            .values
+            .iter()
+            .enumerate()
+            .filter_map(|(i, row)| row[j].map(|(mean, sd)| (i, mean, sd)))
+            .flat_map(|(i, mean, sd)| {
+                let xc = i as f64 + 0.1 + w * j as f64 + w * 0.45;
+                let (a, z) = ((mean - sd).max(y0), (mean + sd).min(100.0));
+                let cap = w * 0.25;
+                vec![
+                    PathElement::new(vec![(xc, a), (xc, z)], BLACK.stroke_width(1)),
+                    PathElement::new(vec![(xc - cap, a), (xc + cap, a)], BLACK.stroke_width(1)),
+                    PathElement::new(vec![(xc - cap, z), (xc + cap, z)], BLACK.stroke_width(1)),
+                ]
+            })
+            .collect();
+        chart.draw_series(errs)?;
+    }
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    let style = TextStyle::from(("sans-serif", 14).into_font()).color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Center,
+        plotters::style::text_anchor::VPos::Top,
+    ));
+    for (i, name) in b.splits.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, y0));
+        root.draw(&Text::new(name.clone(), (px, py + 8), style.clone()))?;
+    }
+    Ok(())
+}
+
+/// Grouped bars: one group per split, one bar per method, error bars = std over seeds.
+pub fn accuracy_bars(plan: &Plan, s: &Summary, methods: &[String], stem: &Path) -> Result<(), String> {
+    let b = bars_data(plan, s, methods);
+    let width = (160 * b.splits.len() as u32 + 12 * (b.splits.len() * b.methods.len()) as u32).clamp(700, 2400);
+    both(stem, (width, 560), |r| paint_bars(r, &b), |r| paint_bars(r, &b))
+}
+
+struct Lines {
+    vary: String,
+    /// (series label, [(x, mean %, std %)]).
+    series: Vec<(String, Vec<(f64, f64, f64)>)>,
+}
+
+fn paint_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, l: &Lines) -> Result<(), DynErr>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let pts = l.series.iter().flat_map(|(_, p)| p.iter());
+    let (mut x0, mut x1, mut lo) = (f64::MAX, f64::MIN, 100.0f64);
+    for &(x, m, s) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        lo = lo.min(m - s);
+    }
+    let pad = ((x1 - x0) * 0.05).max(1.0);
+    let y0 = ((lo / 10.0).floor() * 10.0 - 10.0).clamp(0.0, 90.0);
+    let mut chart = ChartBuilder::on(root)
+        .caption(format!("Target accuracy against {}", l.vary), ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d((x0 - pad)..(x1 + pad), y0..100.0)?;
+    chart.configure_mesh().x_desc(l.vary.clone()).y_desc("accuracy (%)").draw()?;
+    for (j, (name, p)) in l.series.iter().enumerate() {
+        let col = colour(j);
+        chart.draw_series(LineSeries::new(p.iter().map(|&(x, m, _)| (x, m)), col.stroke_width(2)))?.label(name.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], col.stroke_width(2)));
+        let cap = pad * 0.15;
+        chart.draw_series(p.iter().flat_map(|&(x, m, s)| {
+            let (a, z) = ((m - s).max(y0), (m + s).min(100.0));
+            [
+                PathElement::new(vec![(x, a), (x, z)], col.stroke_width(1)),
+                PathElement::new(vec![(x - cap, a), (x + cap, a)], col.stroke_width(1)),
+                PathElement::new(vec![(x - cap, z), (x + cap, z)], col.stroke_width(1)),
+            ]
+        }))?;
+        chart.draw_series(p.iter().map(|&(x, m, _)| Circle::new((x, m), 3, col.filled())))?;
+    }
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    Ok(())
+}
+
+/// Accuracy on each sweep member (as target) against its swept value, a line per
+/// method (and per source set when splits differ in sources). `Ok(false)`: nothing to
+/// draw (no split has a numeric sweep member as its single target).
+pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String> {
+    let Some(sw) = plan.sweep.as_ref() else { return Ok(false) };
+    let sources: std::collections::BTreeSet<Vec<String>> = plan.splits().iter().map(|x| x.source.clone()).collect();
+    let mut series = Vec::new();
+    for m in &plan.config.methods {
+        for src in &sources {
+            let mut p = Vec::new();
+            for sp in plan.splits().iter().filter(|x| &x.source == src) {
+                if let [t] = sp.target.as_slice() {
+                    if let Some((_, Some(v))) = sw.members.get(t) {
+                        if let Some(c) = super::Cell::from_fractions(&s.domain_accuracies(&sp.name, m, t), 1) {
+                            p.push((*v, c.mean, c.std));
+                        }
+                    }
+                }
+            }
+            p.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+            if !p.is_empty() {
+                let label = if sources.len() > 1 { format!("{m} (from {})", src.join(",")) } else { m.clone() };
+                series.push((label, p));
+            }
+        }
+    }
+    if series.is_empty() {
+        return Ok(false);
+    }
+    let l = Lines { vary: sw.vary.clone(), series };
+    both(stem, (900, 560), |r| paint_lines(r, &l), |r| paint_lines(r, &l))?;
+    Ok(true)
+}
