@@ -1,5 +1,6 @@
 # The two commands of the README:
 #   make run    build, create the pinned Python environment if missing, run the quick paper suite
+#               (nets, datasets, every method x split x seed; tables and plots in results/paper-quick/)
 #   make test   build and run every test (real netconvert, real SUMO, real training)
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -9,7 +10,7 @@ CARGO_NEXTEST := $(shell cargo nextest --version >/dev/null 2>&1 && echo yes)
 
 .PHONY: run test venv build
 run: build
-	$(BIN) nets build scenarios/paper.toml
+	$(BIN) bench scenarios/paper.toml --out results/paper-quick
 
 test: venv
 ifneq ($(CARGO_NEXTEST),yes)
