@@ -28,11 +28,11 @@
 //! # every split table also takes `group = "..."` (rows averaged together)
 //!
 //! [benchmark.training.quick]      # shared training loop options per preset
-//! max_epochs = 30                 # (defaults: the paper's, model::TrainOptions)
-//! patience = 5
+//! max_epochs = 20                 # defaults: `quick` as here, else the paper's
+//! patience = 5                    # loop (model::TrainOptions: 500, 20, 16, 0.2)
 //! batch_size = 32
 //! val_fraction = 0.2
-//! hparams = { phase1_epochs = 5 } # applied to every method that has these keys
+//! hparams = { phase1_epochs = 4 } # applied to every method that has these keys
 //!
 //! [benchmark.hparams.erm]         # per-method overrides, every preset
 //! lr = 0.001
@@ -171,8 +171,8 @@ pub fn default_training(preset: &str) -> (TrainOptions, serde_json::Map<String, 
     match preset {
         "quick" => {
             let mut h = serde_json::Map::new();
-            h.insert("phase1_epochs".into(), serde_json::json!(5));
-            (TrainOptions { max_epochs: 30, patience: 5, batch_size: 32, ..d }, h)
+            h.insert("phase1_epochs".into(), serde_json::json!(4));
+            (TrainOptions { max_epochs: 20, patience: 5, batch_size: 32, ..d }, h)
         }
         _ => (d, serde_json::Map::new()),
     }

@@ -113,10 +113,11 @@ pub fn sweep_table(plan: &Plan, s: &Summary) -> Option<Table> {
     let sw = plan.sweep.as_ref()?;
     let planned = plan.config.seeds.len();
     let mut rows: Vec<(Option<f64>, String, String, String)> = Vec::new(); // value, label, split, domain
+    let repeated = targets_repeat(plan);
     for sp in plan.splits() {
         if let [t] = sp.target.as_slice() {
             if let Some((label, v)) = sw.members.get(t) {
-                let src = if plan.splits().iter().map(|x| &x.source).collect::<std::collections::BTreeSet<_>>().len() > 1 {
+                let src = if repeated {
                     format!("{label} (from {})", sp.source.join(","))
                 } else {
                     label.clone()
@@ -138,6 +139,13 @@ pub fn sweep_table(plan: &Plan, s: &Summary) -> Option<Table> {
     let idx: Vec<usize> = (0..t.rows.len()).collect();
     t.push_average("Average", &idx);
     Some(t)
+}
+
+/// Whether some single target domain is the target of more than one split (then
+/// sweep rows and lines are told apart by their sources).
+pub fn targets_repeat(plan: &Plan) -> bool {
+    let mut seen = std::collections::BTreeSet::new();
+    plan.splits().iter().filter(|sp| sp.target.len() == 1).any(|sp| !seen.insert(sp.target[0].clone()))
 }
 
 /// Every table of a benchmark: main, ablations, sweep.
@@ -193,7 +201,7 @@ pub fn collect(out: &Path) -> Result<Collected, ReportError> {
     std::fs::create_dir_all(&pdir).map_err(io(&pdir))?;
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     let main_methods = main_methods(&plan);
-    match plots::accuracy_bars(&plan, &s, &main_methods, &pdir.join("accuracy")) {
+    match plots::accuracy_bars(&plan, &s, &main_methods, "Target accuracy per split (mean, std over seeds)", &pdir.join("accuracy")) {
         Ok(()) => figures.push(("Target accuracy per split (mean and std over seeds)".into(), PathBuf::from("plots/accuracy.svg"))),
         Err(e) => c.warnings.push(format!("accuracy bars: {e}")),
     }
@@ -201,7 +209,7 @@ pub fn collect(out: &Path) -> Result<Collected, ReportError> {
         let mut cols = a.variants.clone();
         cols.push(a.base.clone());
         let stem = format!("ablation-{}", a.base);
-        match plots::accuracy_bars(&plan, &s, &cols, &pdir.join(&stem)) {
+        match plots::accuracy_bars(&plan, &s, &cols, &format!("Ablation of {}: target accuracy per split", a.base), &pdir.join(&stem)) {
             Ok(()) => figures.push((format!("Ablation of {}", a.base), PathBuf::from(format!("plots/{stem}.svg")))),
             Err(e) => c.warnings.push(format!("ablation bars: {e}")),
         }

@@ -50,6 +50,7 @@ pub fn both(stem: &Path, size: (u32, u32), paint: impl Fn(&DrawingArea<SVGBacken
 }
 
 struct Bars {
+    title: String,
     splits: Vec<String>,
     methods: Vec<String>,
     /// [split][method] -> (mean %, std %).
@@ -62,7 +63,7 @@ fn bars_data(plan: &Plan, s: &Summary, methods: &[String]) -> Bars {
         .iter()
         .map(|sp| methods.iter().map(|m| super::Cell::from_fractions(&s.accuracies(&sp.name, m), 1).map(|c| (c.mean, c.std))).collect())
         .collect();
-    Bars { splits: plan.splits().iter().map(|s| s.name.clone()).collect(), methods: methods.to_vec(), values }
+    Bars { title: String::new(), splits: plan.splits().iter().map(|s| s.name.clone()).collect(), methods: methods.to_vec(), values }
 }
 
 fn paint_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Result<(), DynErr>
@@ -70,11 +71,20 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
+    // The legend gets its own strip on the right, so it never hides a bar.
+    let (w, _) = root.dim_in_pixel();
+    let (root, legend) = root.split_horizontally(w.saturating_sub(170));
+    for (j, name) in b.methods.iter().enumerate() {
+        let y = 60 + 22 * j as i32;
+        legend.draw(&Rectangle::new([(8, y - 6), (22, y + 6)], colour(j).filled()))?;
+        legend.draw(&Text::new(name.clone(), (30, y - 7), ("sans-serif", 14).into_font()))?;
+    }
+    let root = &root;
     let lo = b.values.iter().flatten().flatten().map(|(m, s)| m - s).fold(100.0f64, f64::min);
     let y0 = ((lo / 10.0).floor() * 10.0 - 10.0).clamp(0.0, 90.0);
     let n = b.splits.len() as f64;
     let mut chart = ChartBuilder::on(root)
-        .caption("Target accuracy per split", ("sans-serif", 22))
+        .caption(b.title.clone(), ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(70)
         .y_label_area_size(55)
@@ -94,7 +104,8 @@ where
                 Rectangle::new([(x, y0), (x + w * 0.9, mean.max(y0))], col.filled())
             })
             .collect();
-        chart.draw_series(rects)?.label(name.clone()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], col.filled()));
+        chart.draw_series(rects)?;
+        let _ = name;
         let errs: Vec<PathElement<(f64, f64)>> = b
             .values
             .iter()
@@ -113,7 +124,6 @@ where
             .collect();
         chart.draw_series(errs)?;
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
     let style = TextStyle::from(("sans-serif", 14).into_font()).color(&BLACK).pos(plotters::style::text_anchor::Pos::new(
         plotters::style::text_anchor::HPos::Center,
         plotters::style::text_anchor::VPos::Top,
@@ -126,9 +136,10 @@ where
 }
 
 /// Grouped bars: one group per split, one bar per method, error bars = std over seeds.
-pub fn accuracy_bars(plan: &Plan, s: &Summary, methods: &[String], stem: &Path) -> Result<(), String> {
-    let b = bars_data(plan, s, methods);
-    let width = (160 * b.splits.len() as u32 + 12 * (b.splits.len() * b.methods.len()) as u32).clamp(700, 2400);
+pub fn accuracy_bars(plan: &Plan, s: &Summary, methods: &[String], title: &str, stem: &Path) -> Result<(), String> {
+    let mut b = bars_data(plan, s, methods);
+    b.title = title.to_string();
+    let width = (170 + 160 * b.splits.len() as u32 + 12 * (b.splits.len() * b.methods.len()) as u32).clamp(870, 2600);
     both(stem, (width, 560), |r| paint_bars(r, &b), |r| paint_bars(r, &b))
 }
 
@@ -182,12 +193,15 @@ where
 /// draw (no split has a numeric sweep member as its single target).
 pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String> {
     let Some(sw) = plan.sweep.as_ref() else { return Ok(false) };
-    let sources: std::collections::BTreeSet<Vec<String>> = plan.splits().iter().map(|x| x.source.clone()).collect();
+    // One line per method; per method and source set only when a target repeats.
+    let by_source = super::targets_repeat(plan);
+    let sources: std::collections::BTreeSet<Vec<String>> =
+        if by_source { plan.splits().iter().map(|x| x.source.clone()).collect() } else { [Vec::new()].into_iter().collect() };
     let mut series = Vec::new();
     for m in &plan.config.methods {
         for src in &sources {
             let mut p = Vec::new();
-            for sp in plan.splits().iter().filter(|x| &x.source == src) {
+            for sp in plan.splits().iter().filter(|x| !by_source || &x.source == src) {
                 if let [t] = sp.target.as_slice() {
                     if let Some((_, Some(v))) = sw.members.get(t) {
                         if let Some(c) = super::Cell::from_fractions(&s.domain_accuracies(&sp.name, m, t), 1) {
@@ -198,7 +212,7 @@ pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String
             }
             p.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
             if !p.is_empty() {
-                let label = if sources.len() > 1 { format!("{m} (from {})", src.join(",")) } else { m.clone() };
+                let label = if by_source { format!("{m} (from {})", src.join(",")) } else { m.clone() };
                 series.push((label, p));
             }
         }

@@ -1,0 +1,80 @@
+//! Sweep suites: the swept factor is read from the `[[sweep]]` table, the table by
+//! swept factor has one row per member (in the order of its value) holding the
+//! per-target-domain accuracies of the result lines, and the line plot is drawn.
+use ctsdg_sim::bench::job::{JobResult, OfflineMetrics, Status};
+use ctsdg_sim::bench::{config, plan, BenchConfig, JobKind, Plan};
+use ctsdg_sim::model::store::DomainScore;
+use ctsdg_sim::report::{self, Row};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+#[test]
+fn report_sweep_table_and_plot_follow_the_swept_factor() {
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweep-angle.toml");
+    let suite = ctsdg_sim::scenario::load(&file).unwrap();
+    let cfg = BenchConfig::load(&suite, None).unwrap();
+    let sweep = config::sweep_info(&suite).unwrap().expect("a sweep suite");
+    assert_eq!(sweep.vary, "paths.intersect_angle_deg");
+    let values: Vec<f64> = sweep.members.values().filter_map(|(_, v)| *v).collect();
+    assert_eq!(values.len(), 8);
+    let fp: BTreeMap<String, String> = suite.domains.iter().map(|d| (d.name.clone(), "x".into())).collect();
+    let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &fp);
+    let the_plan = Plan {
+        crate_version: "test".into(),
+        suite: suite.name.clone(),
+        scenario: file.clone(),
+        preset: cfg.preset.clone(),
+        config: cfg.clone(),
+        sweep: Some(sweep.clone()),
+        data_dir: PathBuf::from("/nonexistent"),
+        jobs: jobs.clone(),
+    };
+    // Accuracy on target angle-v: v / 200 + 0.01 * seed index.
+    let acc = |target: &str, seed: u64| sweep.members[target].1.unwrap() / 200.0 + 0.01 * seed as f64;
+    let lines: Vec<JobResult> = jobs
+        .iter()
+        .map(|j| {
+            let t = &j.spec.target[0];
+            let a = acc(t, j.spec.seed_index);
+            JobResult {
+                key: j.key.clone(),
+                kind: JobKind::Offline,
+                split: j.spec.split.clone(),
+                method: j.spec.method.clone(),
+                seed_index: j.spec.seed_index,
+                status: Status::Ok,
+                error: None,
+                attempts: 1,
+                wall_s: 1.0,
+                offline: Some(OfflineMetrics {
+                    accuracy: a,
+                    nll: 0.5,
+                    n: 10,
+                    per_domain: [(t.clone(), DomainScore { n: 10, accuracy: a })].into_iter().collect(),
+                    val_acc: None,
+                    epochs_run: 1,
+                    best_epoch: Some(0),
+                    stopped_early: false,
+                    train_s: 1.0,
+                }),
+            }
+        })
+        .collect();
+    let s = report::Summary::new(&the_plan, lines);
+    let t = report::sweep_table(&the_plan, &s).expect("a sweep table");
+    let labels: Vec<String> = t.rows.iter().filter_map(|r| if let Row::Data { label, .. } = r { Some(label.clone()) } else { None }).collect();
+    assert_eq!(labels, ["10", "30", "50", "70", "90", "110", "130", "150"]);
+    for r in &t.rows {
+        if let Row::Data { label, cells } = r {
+            let v: f64 = label.parse().unwrap();
+            for c in cells {
+                let c = c.expect("every method has results");
+                assert!((c.mean - (v / 2.0 + 1.0)).abs() < 1e-9, "mean over seeds 0, 1, 2 at {v}");
+                assert!((c.std - 1.0).abs() < 1e-9);
+            }
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    assert!(report::plots::sweep_lines(&the_plan, &s, &dir.path().join("sweep")).unwrap());
+    assert!(std::fs::read_to_string(dir.path().join("sweep.svg")).unwrap().contains("<svg"));
+}
