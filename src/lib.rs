@@ -2,22 +2,25 @@
 //! intention prediction.
 //!
 //! Data flow (one module per step; the CLI in `src/cli/` only wires them):
-//! `scenario` (parse + validate) -> `netgen` (SUMO networks per domain, built by
-//! `topology`) -> `sim` (libsumo via pyo3) -> `extract` (streaming two-vehicle
-//! interactions) -> `dataset` (CSV files) -> `model` / `algorithms` (training,
-//! evaluation) -> `bench` / `report` (grids, tables, plots).
+//! `scenario` (parse + validate) -> `topology` + `netgen` (SUMO networks per domain)
+//! -> `sim` (libsumo via pyo3) -> `extract` (streaming two-vehicle interactions) ->
+//! `dataset` (CSV files), run by `simulate` (worker processes) -> `model` /
+//! `algorithms` (training, evaluation) -> `stream` (closed loop) -> `bench` /
+//! `report` (grids, tables, plots). `simbench` measures simulate-and-extract.
 
-pub mod dataset;
-pub mod math;
-pub mod pyenv;
-pub mod scenario;
-pub mod topology;
-pub mod netgen;
-pub mod util;
-pub mod model;
 pub mod algorithms;
-pub mod sim;
+pub mod bench;
+pub mod dataset;
 pub mod extract;
-pub mod simulate;
+pub mod math;
+pub mod model;
+pub mod netgen;
+pub mod pyenv;
+pub mod report;
+pub mod scenario;
+pub mod sim;
 pub mod simbench;
+pub mod simulate;
 pub mod stream;
+pub mod topology;
+pub mod util;

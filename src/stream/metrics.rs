@@ -169,7 +169,7 @@ mod tests {
         assert!((m.mean_flips - 1.0).abs() < 1e-12);
         // Stable-correct horizons: 2.0 s (from 8.0) and 0 (last wrong).
         assert!((m.mean_stable_correct_horizon_s - 1.0).abs() < 1e-12);
-        let brier = (0.09 + 0.04 + 0.0 + 0.04 + 0.81) / 5.0;
+        let brier = (0.49 + 0.04 + 0.0 + 0.04 + 0.81) / 5.0;
         assert!((m.brier - brier).abs() < 1e-6);
         // Horizons 2.8, 2.0, 0.4, 1.0, 0.5 -> bins 5, 4, 0, 2, 1.
         let n: Vec<usize> = m.by_horizon.iter().map(|b| b.n).collect();

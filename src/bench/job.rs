@@ -1,0 +1,253 @@
+//! One job, run in a worker process (`ctsdg-sim bench-worker <job dir>`): read
+//! `job.json`, do the work of its kind, write the model, `result.json` and last the
+//! `done` marker (each atomically), so a killed worker leaves a job that simply runs
+//! again.
+use super::plan::{JobFile, JobKind, DONE_FILE, JOB_FILE, MODEL_DIR, RESULT_FILE};
+use super::BenchError;
+use crate::model::store::DomainScore;
+use crate::model::train::{NoProgress, TrainSpec};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Ok,
+    Failed,
+}
+
+/// Offline scores of a trained model on the split's target domains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OfflineMetrics {
+    /// Accuracy over all target windows (0..1).
+    pub accuracy: f64,
+    /// Mean cross-entropy on the target windows, nats.
+    pub nll: f64,
+    /// Target windows scored.
+    pub n: usize,
+    pub per_domain: BTreeMap<String, DomainScore>,
+    /// Accuracy on the held-out source windows of the kept epoch.
+    pub val_acc: Option<f64>,
+    pub epochs_run: usize,
+    pub best_epoch: Option<usize>,
+    pub stopped_early: bool,
+    /// Wall time of training, seconds.
+    pub train_s: f64,
+}
+
+/// One line of `results.jsonl` (and a job's `result.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobResult {
+    pub key: String,
+    pub kind: JobKind,
+    pub split: String,
+    pub method: String,
+    pub seed_index: u64,
+    pub status: Status,
+    /// Why the job failed (last attempt).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Attempt that produced this line (1 or 2).
+    pub attempts: u32,
+    /// Wall time of the job, seconds.
+    pub wall_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offline: Option<OfflineMetrics>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<ClosedLoopMetrics>,
+}
+
+/// Closed-loop scores of a model streamed on the split's target domains (pooled over
+/// the targets' resolved pairs; see `stream::metrics`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopMetrics {
+    /// Accuracy over every prediction of every resolved pair (0..1).
+    pub accuracy: f64,
+    pub first_prediction_accuracy: f64,
+    pub final_accuracy: f64,
+    pub mean_stable_correct_horizon_s: f64,
+    pub mean_flips: f64,
+    pub brier: f64,
+    pub ece: f64,
+    pub pairs: usize,
+    pub predictions: usize,
+    /// Accuracy per 0.5 s horizon bin (None where no prediction fell).
+    pub by_horizon: Vec<Option<f64>>,
+    /// Reactive run (when enabled): vehicles in collisions and conflicts with TTC < 1.5 s,
+    /// summed over targets, against SUMO's default behaviour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub react: Option<ReactMetrics>,
+    /// Whether the model came from the offline twin job (else it was trained here).
+    pub model_from_twin: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReactMetrics {
+    pub collision_vehicles: usize,
+    pub ttc_below_1_5_s: usize,
+    pub default_collision_vehicles: usize,
+    pub default_ttc_below_1_5_s: usize,
+    pub mean_time_loss_s: Option<f64>,
+    pub default_mean_time_loss_s: Option<f64>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + '_ {
+    move |e| BenchError::Io { path: path.to_path_buf(), msg: e.to_string() }
+}
+
+/// Reads a job directory's `job.json`.
+pub fn read_job(dir: &Path) -> Result<JobFile, BenchError> {
+    let p = dir.join(JOB_FILE);
+    let bytes = std::fs::read(&p).map_err(io(&p))?;
+    serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a job file: {e}") })
+}
+
+/// Reads a finished job's `result.json`.
+pub fn read_result(dir: &Path) -> Result<JobResult, BenchError> {
+    let p = dir.join(RESULT_FILE);
+    let bytes = std::fs::read(&p).map_err(io(&p))?;
+    serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a job result: {e}") })
+}
+
+/// Whether a job directory holds a finished job (its `done` marker).
+pub fn is_done(dir: &Path) -> bool {
+    dir.join(DONE_FILE).is_file() && dir.join(RESULT_FILE).is_file()
+}
+
+/// Runs the job in `dir` in this process and writes its outputs. `attempt` is
+/// recorded in the result.
+pub fn run(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
+    let t0 = Instant::now();
+    let job = read_job(dir)?;
+    let spec = &job.spec;
+    let (offline, closed_loop) = match spec.kind {
+        JobKind::Offline => (Some(offline(dir, &job)?), None),
+        JobKind::ClosedLoop => (None, Some(closed_loop(dir, &job)?)),
+    };
+    let result = JobResult {
+        key: job.key.clone(),
+        kind: spec.kind,
+        split: spec.split.clone(),
+        method: spec.method.clone(),
+        seed_index: spec.seed_index,
+        status: Status::Ok,
+        error: None,
+        attempts: attempt,
+        wall_s: t0.elapsed().as_secs_f64(),
+        offline,
+        closed_loop,
+    };
+    let rp = dir.join(RESULT_FILE);
+    crate::util::write_atomic(&rp, &serde_json::to_vec_pretty(&result).expect("result serialises")).map_err(io(&rp))?;
+    let dp = dir.join(DONE_FILE);
+    crate::util::write_atomic(&dp, format!("{}\n", job.key).as_bytes()).map_err(io(&dp))?;
+    Ok(result)
+}
+
+/// Trains the job's model on its sources.
+fn train_model(job: &JobFile) -> Result<crate::model::TrainedModel, BenchError> {
+    let spec = &job.spec;
+    let source = crate::dataset::read_domains(&job.data_dir, &spec.source)?;
+    let train = TrainSpec {
+        method: spec.method.clone(),
+        hparams: spec.hparams.clone(),
+        seed: spec.seed,
+        source_domains: spec.source.clone(),
+        options: spec.options.clone(),
+    };
+    Ok(crate::model::train(&source, &train, &mut NoProgress)?)
+}
+
+/// Trains on the sources, saves the model to `model/`, scores the targets.
+fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
+    let spec = &job.spec;
+    let target = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
+    let model = train_model(job)?;
+    model.save(&dir.join(MODEL_DIR))?;
+    let report = model.evaluate(&target)?;
+    if !report.accuracy.is_finite() {
+        return Err(BenchError::Job(format!("target accuracy is not finite ({})", report.accuracy)));
+    }
+    let c = &model.config;
+    Ok(OfflineMetrics {
+        accuracy: report.accuracy,
+        nll: report.nll,
+        n: report.n,
+        per_domain: report.per_domain,
+        val_acc: c.best_val_acc,
+        epochs_run: c.epochs_run,
+        best_epoch: c.best_epoch,
+        stopped_early: c.stopped_early,
+        train_s: c.wall_time_s,
+    })
+}
+
+/// Streams the model on each target domain: the offline twin's saved model when that
+/// job is done (training is deterministic, so it is the model this job would train),
+/// else one trained here.
+fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchError> {
+    let spec = &job.spec;
+    let params = spec.closed_loop.clone().ok_or_else(|| BenchError::Job("closed-loop job without closed_loop parameters".into()))?;
+    let (Some(scenario), Some(nets_root)) = (&job.scenario, &job.nets_root) else {
+        return Err(BenchError::Job("closed-loop job file names no scenario or nets root".into()));
+    };
+    let twin = dir.parent().map(|jobs| jobs.join(spec.offline_twin_key()));
+    let from_twin = twin.as_ref().is_some_and(|t| is_done(t));
+    let model = match (&twin, from_twin) {
+        (Some(t), true) => crate::model::TrainedModel::load(&t.join(MODEL_DIR))?,
+        _ => {
+            let m = train_model(job)?;
+            m.save(&dir.join(MODEL_DIR))?;
+            m
+        }
+    };
+    let suite = crate::scenario::load(scenario)?;
+    let preset = suite.preset(&spec.preset)?.clone();
+    let mut predictors: Vec<Box<dyn crate::stream::Predictor>> = vec![Box::new(crate::stream::ModelPredictor { name: spec.method.clone(), model })];
+    let opts = crate::stream::StreamOptions { duration_s: params.duration_s, react: params.react, record_windows: false };
+    let mut records = Vec::new();
+    let mut react: Option<ReactMetrics> = None;
+    for t in &spec.target {
+        let net_dir = crate::netgen::domain_dir(nets_root, &suite.name, t);
+        let out = dir.join("stream").join(t);
+        let s = crate::stream::run(&net_dir, &out, &preset, &mut predictors, &opts).map_err(|e| BenchError::Job(format!("streaming {t}: {e}")))?;
+        let text = std::fs::read_to_string(out.join("pairs.jsonl")).map_err(io(&out))?;
+        for l in text.lines() {
+            records.push(serde_json::from_str::<crate::stream::metrics::PairRecord>(l).map_err(|e| BenchError::Job(format!("{}: {e}", out.display())))?);
+        }
+        if let [d, r] = s.modes.as_slice() {
+            let acc = react.get_or_insert(ReactMetrics {
+                collision_vehicles: 0,
+                ttc_below_1_5_s: 0,
+                default_collision_vehicles: 0,
+                default_ttc_below_1_5_s: 0,
+                mean_time_loss_s: r.mean_time_loss_s,
+                default_mean_time_loss_s: d.mean_time_loss_s,
+            });
+            acc.collision_vehicles += r.collision_vehicles;
+            acc.ttc_below_1_5_s += r.ttc_below_1_5_s;
+            acc.default_collision_vehicles += d.collision_vehicles;
+            acc.default_ttc_below_1_5_s += d.ttc_below_1_5_s;
+        }
+    }
+    let m = crate::stream::metrics::compute(&spec.method, &records);
+    if m.pairs == 0 {
+        return Err(BenchError::Job(format!("no pair resolved on {} in {} s", spec.target.join(","), params.duration_s)));
+    }
+    Ok(ClosedLoopMetrics {
+        accuracy: m.accuracy,
+        first_prediction_accuracy: m.first_prediction_accuracy,
+        final_accuracy: m.final_accuracy,
+        mean_stable_correct_horizon_s: m.mean_stable_correct_horizon_s,
+        mean_flips: m.mean_flips,
+        brier: m.brier,
+        ece: m.ece,
+        pairs: m.pairs,
+        predictions: m.predictions,
+        by_horizon: m.by_horizon.iter().map(|b| b.accuracy).collect(),
+        react,
+        model_from_twin: from_twin,
+    })
+}
