@@ -101,7 +101,7 @@ pub fn accuracy_table(plan: &Plan, s: &Summary, methods: &[String], id: &str, ti
 /// A table of any per-(split, method) cell, rows grouped and averaged as in
 /// [`accuracy_table`].
 pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, cell: impl Fn(&str, &str) -> Option<Cell>) -> Table {
-    let mut t = Table { id: id.into(), title: title.into(), corner: "Source / Target".into(), columns: methods.to_vec(), rows: Vec::new() };
+    let mut t = Table { id: id.into(), title: title.into(), corner: "Source / Target".into(), columns: methods.to_vec(), rows: Vec::new(), highlight: true };
     let mut groups: Vec<String> = Vec::new();
     for sp in plan.splits() {
         if !groups.contains(&sp.group) {
@@ -149,7 +149,7 @@ pub fn sweep_table(plan: &Plan, s: &Summary) -> Option<Table> {
     }
     rows.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal).then(a.1.cmp(&b.1)));
     let methods = plan.config.methods.clone();
-    let mut t = Table { id: "sweep".into(), title: format!("Target accuracy (%) by {}", sw.vary), corner: sw.vary.clone(), columns: methods.clone(), rows: Vec::new() };
+    let mut t = Table { id: "sweep".into(), title: format!("Target accuracy (%) by {}", sw.vary), corner: sw.vary.clone(), columns: methods.clone(), rows: Vec::new(), highlight: true };
     for (_, label, split, dom) in &rows {
         let cells = methods.iter().map(|m| Cell::from_fractions(&s.domain_accuracies(split, m, dom), planned)).collect();
         t.rows.push(Row::Data { label: label.clone(), cells });
@@ -193,9 +193,11 @@ pub fn tables(plan: &Plan, s: &Summary) -> Vec<Table> {
             let mut cols = cl.methods.clone();
             cols.push("SUMO default".into());
             let first = cl.methods[0].clone();
-            out.push(split_table(plan, &cols, "closed-loop-react", "Closed loop, reactive vehicle: vehicles in collisions on the target domains, mean (std) over seeds", |sp, m| {
+            let mut t = split_table(plan, &cols, "closed-loop-react", "Closed loop, reactive vehicle: vehicles in collisions on the target domains, mean (std) over seeds", |sp, m| {
                 if m == "SUMO default" { counts(sp, &first, |r| r.default_collision_vehicles) } else { counts(sp, m, |r| r.collision_vehicles) }
-            }));
+            });
+            t.highlight = false;
+            out.push(t);
         }
     }
     out

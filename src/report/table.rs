@@ -49,6 +49,9 @@ pub struct Table {
     pub corner: String,
     pub columns: Vec<String>,
     pub rows: Vec<Row>,
+    /// Bold the best (largest) value of each row; off for tables where larger is not
+    /// better (e.g. collision counts).
+    pub highlight: bool,
 }
 
 impl Table {
@@ -125,7 +128,7 @@ impl Exporter for Markdown {
                     (format!("**{label}**"), values.iter().zip(complete).map(|(v, &c)| avg_text(v, c)).collect(), Table::best(values))
                 }
             };
-            let texts: Vec<String> = texts.into_iter().enumerate().map(|(i, x)| if Some(i) == best && t.columns.len() > 1 { format!("**{x}**") } else { x }).collect();
+            let texts: Vec<String> = texts.into_iter().enumerate().map(|(i, x)| if Some(i) == best && t.highlight && t.columns.len() > 1 { format!("**{x}**") } else { x }).collect();
             s += &format!("| {} | {} |\n", esc(&label), texts.join(" | "));
         }
         s
@@ -200,7 +203,7 @@ impl Exporter for Latex {
             let texts: Vec<String> = texts
                 .into_iter()
                 .enumerate()
-                .map(|(i, x)| if Some(i) == best && t.columns.len() > 1 { format!("\\textbf{{{}}}", tex_escape(&x)) } else { tex_escape(&x) })
+                .map(|(i, x)| if Some(i) == best && t.highlight && t.columns.len() > 1 { format!("\\textbf{{{}}}", tex_escape(&x)) } else { tex_escape(&x) })
                 .collect();
             s += &format!("{} & {} \\\\\n", tex_escape(&label), texts.join(" & "));
             if avg {
