@@ -53,7 +53,7 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
     for d in domains {
         pb.set_message(d.name.clone());
         let dir = netgen::build_domain(&env, &a.out, &suite.name, d)?;
-        pb.println(format!("  built {}", dir.display()));
+        pb.suspend(|| eprintln!("  built {}", dir.display()));
         pb.inc(1);
     }
     pb.finish_with_message("done");

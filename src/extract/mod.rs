@@ -222,12 +222,6 @@ struct Pending {
     cross_b: Option<f64>,
 }
 
-/// A resolved, accepted interaction (before class balancing).
-#[derive(Debug, Clone)]
-pub struct Interaction {
-    pub sample: Sample,
-}
-
 /// The streaming extractor of one domain.
 pub struct Extractor {
     zone: Zone,
