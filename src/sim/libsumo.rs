@@ -25,6 +25,34 @@ struct Funcs {
     min_expected: Py<PyAny>,
 }
 
+/// Runs `f` with the process's stdout (fd 1) sent to /dev/null: libsumo prints SUMO's
+/// loading and end-of-run messages there, which would mix with our own output (and
+/// with the JSON lines a worker process writes).
+fn quiet_stdout<T>(f: impl FnOnce() -> T) -> T {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    // SAFETY: plain POSIX fd calls on fds this process owns; fd 1 is restored below.
+    unsafe {
+        let saved = libc::dup(1);
+        let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
+        if saved < 0 || null < 0 {
+            if saved >= 0 {
+                libc::close(saved);
+            }
+            if null >= 0 {
+                libc::close(null);
+            }
+            return f();
+        }
+        libc::dup2(null, 1);
+        libc::close(null);
+        let out = f();
+        libc::dup2(saved, 1);
+        libc::close(saved);
+        out
+    }
+}
+
 /// One libsumo simulation (libsumo allows one per process).
 #[derive(Default)]
 pub struct Libsumo {
@@ -88,7 +116,7 @@ impl Simulator for Libsumo {
             let mut args: Vec<String> = vec!["sumo".into(), "-c".into(), cfg.display().to_string()];
             args.extend(["--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true", "--duration-log.statistics", "false"].map(String::from));
             args.extend(extra.iter().cloned());
-            f.lib.bind(py).call_method1("start", (args,)).map_err(|e| py_err("libsumo.start", py, e))?;
+            quiet_stdout(|| f.lib.bind(py).call_method1("start", (args,))).map_err(|e| py_err("libsumo.start", py, e))?;
             Ok(())
         })
     }
@@ -157,7 +185,7 @@ impl Simulator for Libsumo {
     fn close(&mut self) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| {
-            f.lib.bind(py).call_method0("close").map_err(|e| py_err("libsumo.close", py, e))?;
+            quiet_stdout(|| f.lib.bind(py).call_method0("close")).map_err(|e| py_err("libsumo.close", py, e))?;
             Ok(())
         })
     }
