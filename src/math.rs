@@ -23,17 +23,6 @@ pub fn dir_deg(deg: Real) -> Vec2 {
     Vec2::new(r.cos(), r.sin())
 }
 
-/// Points of a circular arc around `c` with radius `r`, from angle `a0` to `a1`
-/// (degrees, counter-clockwise if `a1 > a0`), `n` segments, endpoints included.
-pub fn arc(c: Vec2, r: Real, a0_deg: Real, a1_deg: Real, n: usize) -> Polyline {
-    (0..=n)
-        .map(|i| {
-            let a = a0_deg + (a1_deg - a0_deg) * i as Real / n as Real;
-            c + r * dir_deg(a)
-        })
-        .collect()
-}
-
 /// Intersection of segments p1-p2 and q1-q2: returns (t, u) parameters in [0,1].
 pub fn segment_intersection(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> Option<(Real, Real)> {
     let r = p2 - p1;
@@ -64,13 +53,12 @@ pub fn cumulative_lengths(p: &[Vec2]) -> Vec<Real> {
     out
 }
 
-/// First crossing of two polylines: (point, arc length along `a`, arc length along `b`,
-/// direction of `a` there, direction of `b` there). Ignores crossings closer than
-/// `skip_m` to the start of either polyline (shared start points of merges).
-pub fn first_crossing(a: &[Vec2], b: &[Vec2]) -> Option<(Vec2, Real, Real, Vec2, Vec2)> {
+/// First crossing (along `a`) of two polylines: (point, arc length along `a`, arc length
+/// along `b`).
+pub fn first_crossing(a: &[Vec2], b: &[Vec2]) -> Option<(Vec2, Real, Real)> {
     let ca = cumulative_lengths(a);
     let cb = cumulative_lengths(b);
-    let mut best: Option<(Vec2, Real, Real, Vec2, Vec2)> = None;
+    let mut best: Option<(Vec2, Real, Real)> = None;
     for i in 0..a.len().saturating_sub(1) {
         for j in 0..b.len().saturating_sub(1) {
             if let Some((t, u)) = segment_intersection(a[i], a[i + 1], b[j], b[j + 1]) {
@@ -78,7 +66,7 @@ pub fn first_crossing(a: &[Vec2], b: &[Vec2]) -> Option<(Vec2, Real, Real, Vec2,
                 let sb = cb[j] + u * (cb[j + 1] - cb[j]);
                 if best.as_ref().is_none_or(|bst| sa < bst.1) {
                     let pt = a[i] + t * (a[i + 1] - a[i]);
-                    best = Some((pt, sa, sb, a[i + 1] - a[i], b[j + 1] - b[j]));
+                    best = Some((pt, sa, sb));
                 }
             }
         }

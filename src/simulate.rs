@@ -96,7 +96,7 @@ pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) 
     std::fs::write(dir.join(&rec.files.routes), routes_xml).map_err(|e| io(&dir.join(&rec.files.routes), e))?;
     let seed = netgen::sumo_seed(d);
     let cfg = dir.join(netgen::CFG_FILE);
-    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, end_s, seed, "")).map_err(|e| io(&cfg, e))?;
+    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, end_s, seed)).map_err(|e| io(&cfg, e))?;
     let routes = read_routes(&dir.join(&rec.files.routes))?;
     let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&preset.extract_config(), d.speed_limit_mps));
     Ok(RunDir { rec, cfg, seed, zone })
@@ -149,7 +149,7 @@ pub fn run_domain(
     progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
     let (samples, counts) = ex.into_samples();
     // The replay config ends where the run stopped.
-    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed, "")).map_err(|e| io(&cfg, e))?;
+    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
     dataset::write_domain(dir, &samples)?;
     let out = DatasetRecord {
         suite: rec.suite.clone(),

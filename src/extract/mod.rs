@@ -106,6 +106,7 @@ enum PathId {
 }
 
 /// One path of the zone.
+#[derive(Clone)]
 struct ZonePath {
     frenet: FrenetPath,
     /// Lanes of the path: (lane id, arc-length range from the path's start).
@@ -115,6 +116,7 @@ struct ZonePath {
 }
 
 /// What a step reads: the union of both paths' lanes, and which path each is on.
+#[derive(Clone)]
 pub struct Zone {
     /// Lanes read each step, with the lane position (m) below which vehicles are
     /// farther than [`Zone::observe_m`] upstream of the conflict point and are skipped.
@@ -261,11 +263,6 @@ impl Extractor {
     /// Whether both classes have their wanted number of samples.
     pub fn done(&self) -> bool {
         self.counts.kept.iter().all(|&k| k as usize >= self.wanted_per_class)
-    }
-
-    /// Kept samples so far, in the order they resolved.
-    pub fn samples(&self) -> &[Sample] {
-        &self.samples
     }
 
     pub fn into_samples(self) -> (Vec<Sample>, Counts) {

@@ -162,7 +162,7 @@ pub fn sumo_seed(d: &Domain) -> u32 {
 }
 
 /// A sumocfg for `net` and `routes` (paths relative to the config's directory).
-pub fn xml_sumocfg(net: &str, routes: &str, end_s: f64, seed: u32, extra: &str) -> String {
+pub fn xml_sumocfg(net: &str, routes: &str, end_s: f64, seed: u32) -> String {
     format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <configuration>
@@ -187,7 +187,7 @@ pub fn xml_sumocfg(net: &str, routes: &str, end_s: f64, seed: u32, extra: &str) 
         <no-step-log value="true"/>
         <duration-log.statistics value="true"/>
     </report>
-{extra}</configuration>
+</configuration>
 "#
     )
 }
@@ -224,7 +224,7 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
     }
     strip_generated_header(&dir.join(NET_FILE)).map_err(|e| io(&dir.join(NET_FILE), e))?;
     write(ROUTES_FILE, &xml_routes(d, &plain))?;
-    write(CFG_FILE, &xml_sumocfg(NET_FILE, ROUTES_FILE, d.duration_s, sumo_seed(d), ""))?;
+    write(CFG_FILE, &xml_sumocfg(NET_FILE, ROUTES_FILE, d.duration_s, sumo_seed(d)))?;
     let net = netxml::Net::load(&dir.join(NET_FILE)).map_err(|source| NetgenError::Net { domain: d.name.clone(), source })?;
     let geometry = net
         .geometry(&plain.conflict_node, &plain.path_a, &plain.path_b)

@@ -287,7 +287,7 @@ impl Net {
             }
             (found.0, found.1, found.2, true)
         } else {
-            let (p, sa_, sb_, _, _) = first_crossing(&pa, &pb)
+            let (p, sa_, sb_) = first_crossing(&pa, &pb)
                 .ok_or_else(|| self.bad(format!("reference paths {edges_a:?} and {edges_b:?} neither cross nor merge")))?;
             (p, sa_, sb_, false)
         };

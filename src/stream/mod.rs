@@ -160,8 +160,7 @@ fn run_mode(
 ) -> Result<ModeRun, StreamError> {
     let d = &rd.rec.domain;
     let mode = if reactive { "react" } else { "default" };
-    let zone = crate::extract::Zone::new(&rd.rec.geometry, &crate::simulate::read_routes(&dir.join(&rd.rec.files.routes))?, crate::extract::observe_distance_m(&preset.extract_config(), d.speed_limit_mps));
-    let mut ex = Extractor::new(zone, preset.extract_config(), &d.name, usize::MAX);
+    let mut ex = Extractor::new(rd.zone.clone(), preset.extract_config(), &d.name, usize::MAX);
     let mut sim = Libsumo::new();
     let mut extra: Vec<String> = Vec::new();
     if opts.react {
