@@ -1,7 +1,9 @@
 //! The README's Markdown table holds exactly the numbers recomputed from the JSON
 //! lines (mean and sample std over seeds per cell, mean of cell means per average), and
 //! a job that fails (CTSDG on a single source domain) is tried twice, recorded as
-//! failed, shown as missing, and does not stop the others.
+//! failed, shown as missing, and does not stop the others. The in-domain ceiling
+//! (issue 10 part 2) trains ERM on a held-out split of each target that never shares a
+//! sample with its scored part, and shows CTSDG as needing several sources.
 mod bench_support;
 use bench_support::*;
 
@@ -22,6 +24,9 @@ max_epochs = 3
 patience = 2
 batch_size = 16
 hparams = { phase1_epochs = 1 }
+[benchmark.in_domain]
+methods = ["ctsdg", "erm"]
+train_fraction = 0.7
 [benchmark.tsne]
 methods = ["erm"]
 points_per_domain = 10
@@ -46,7 +51,10 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
         assert_eq!(f["attempts"], 2, "retried once");
         assert!(f["error"].as_str().unwrap().contains("at least 2 source domains"), "{f}");
     }
-    assert_eq!(lines.iter().filter(|l| l["status"] == "ok").count(), 4 * 2 * 3 - 3);
+    assert_eq!(lines.iter().filter(|l| l["status"] == "ok").count(), 4 * 2 * 3 - 3 + 3 * 3, "plus ERM in-domain on A, B, C");
+    for l in lines.iter().filter(|l| l["status"] == "ok") {
+        assert!(l["offline"]["converged"].is_boolean() && l["offline"]["degenerate"].is_boolean(), "{l}");
+    }
 
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     let (header, rows) = markdown_table(&readme, "Target accuracy");
@@ -64,12 +72,12 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
     let mut checked = 0;
     for row in &rows {
         let label = row[0].as_str();
-        if label.starts_with("Average") {
+        if label.starts_with("Average") || label.starts_with("in-domain") || label.starts_with("gap") {
             continue;
         }
         for (c, method) in ["ctsdg", "erm"].iter().enumerate() {
             let xs = acc(label, method);
-            let cell = row[c + 1].trim_end_matches('†');
+            let cell = unmarked(&row[c + 1]);
             if xs.is_empty() {
                 assert_eq!(cell, "–", "{label} {method}");
             } else {
@@ -91,4 +99,33 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
     }
     // The failure is listed.
     assert!(readme.contains("## Failed jobs") && readme.contains("| A / C | ctsdg |"));
+
+    // In-domain: one row per target; ERM's cell holds its in-domain lines, CTSDG's says
+    // why it has none (no job was planned for it).
+    let in_domain: Vec<&serde_json::Value> = lines.iter().filter(|l| l["kind"] == "in_domain").collect();
+    assert_eq!(in_domain.len(), 9);
+    assert!(in_domain.iter().all(|l| l["method"] == "erm" && l["status"] == "ok"));
+    let plan: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("bench.json")).unwrap()).unwrap();
+    for target in ["A", "B", "C"] {
+        let label = format!("in-domain {target}");
+        let row = rows.iter().find(|r| r[0] == label).unwrap_or_else(|| panic!("no row {label}"));
+        assert_eq!(row[1], "needs >= 2 sources");
+        assert_eq!(unmarked(&row[2]), mean_std_text(&acc(&label, "erm")), "{label}");
+        assert!(rows.iter().any(|r| r[0] == format!("gap {target} (in-domain − LODO)")));
+        // The held-out split of every seed: disjoint parts that cover the domain.
+        let all: std::collections::BTreeSet<String> =
+            ctsdg_sim::dataset::read_domains(&tmp.path().join("data"), &[target.to_string()]).unwrap().into_iter().map(|s| s.sample_id).collect();
+        let mut tests = Vec::new();
+        for j in plan["jobs"].as_array().unwrap().iter().filter(|j| j["spec"]["kind"] == "in_domain" && j["spec"]["target"][0] == target) {
+            let h: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("jobs").join(j["key"].as_str().unwrap()).join("holdout.json")).unwrap()).unwrap();
+            let ids = |k: &str| -> std::collections::BTreeSet<String> { h[k].as_array().unwrap().iter().map(|x| x.as_str().unwrap().to_string()).collect() };
+            let (train, test) = (ids("train"), ids("test"));
+            assert!(train.is_disjoint(&test), "{target}: a sample is in both parts");
+            assert_eq!(train.union(&test).cloned().collect::<std::collections::BTreeSet<_>>(), all, "{target}: the parts cover the domain");
+            assert_eq!(test.len(), in_domain.iter().find(|l| l["key"] == j["key"]).unwrap()["offline"]["n"].as_u64().unwrap() as usize, "only the held-out part is scored");
+            tests.push(test);
+        }
+        assert_eq!(tests.len(), 3);
+        assert_ne!(tests[0], tests[1], "each seed holds out other windows");
+    }
 }

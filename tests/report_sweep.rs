@@ -56,6 +56,8 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
                     best_epoch: Some(0),
                     stopped_early: false,
                     train_s: 1.0,
+                    converged: Some(false),
+                    degenerate: Some(false),
                 }),
                 closed_loop: None,
             }
@@ -66,12 +68,13 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
     let labels: Vec<String> = t.rows.iter().filter_map(|r| if let Row::Data { label, .. } = r { Some(label.clone()) } else { None }).collect();
     assert_eq!(labels, ["10", "30", "50", "70", "90", "110", "130", "150"]);
     for r in &t.rows {
-        if let Row::Data { label, cells } = r {
+        if let Row::Data { label, cells, .. } = r {
             let v: f64 = label.parse().unwrap();
             for c in cells {
                 let c = c.expect("every method has results");
                 assert!((c.mean - (v / 2.0 + 1.0)).abs() < 1e-9, "mean over seeds 0, 1, 2 at {v}");
                 assert!((c.std - 1.0).abs() < 1e-9);
+                assert_eq!((c.n, c.not_converged, c.degenerate), (3, 3, 0), "every run is flagged as not converged");
             }
         }
     }

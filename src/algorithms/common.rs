@@ -40,10 +40,10 @@ pub fn start<H: Hparams>(algorithm: &'static str, spec: &InputSpec, hp: &serde_j
     Ok((typed_hparams(algorithm, hp)?, rng_for(seed, "init"), Params::new()))
 }
 
-/// `Err(Unsupported)` for domain-adversarial methods trained on fewer than two domains.
+/// `Err(TooFewDomains)` for domain-adversarial methods trained on fewer than two domains.
 pub fn require_domains(algorithm: &'static str, n_domains: usize) -> Result<(), AlgorithmError> {
     if n_domains < 2 {
-        return Err(AlgorithmError::Unsupported { algorithm, msg: format!("needs at least 2 source domains to tell apart, got {n_domains}") });
+        return Err(AlgorithmError::TooFewDomains { algorithm, needed: 2, got: n_domains, why: "to tell apart" });
     }
     Ok(())
 }

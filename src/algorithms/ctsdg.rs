@@ -149,10 +149,7 @@ impl Ctsdg {
             return Err(AlgorithmError::Unsupported { algorithm: name, msg: format!("built for {:?} inputs, got {spec:?}", InputSpec::default()) });
         }
         if n_domains < 2 {
-            return Err(AlgorithmError::Unsupported {
-                algorithm: name,
-                msg: format!("needs at least 2 source domains to match windows across domains, got {n_domains}"),
-            });
+            return Err(AlgorithmError::TooFewDomains { algorithm: name, needed: 2, got: n_domains, why: "to match windows across domains" });
         }
         let mut init = rng_for(seed, "init");
         let mut params = Params::new();

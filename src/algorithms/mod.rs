@@ -63,6 +63,11 @@ pub enum AlgorithmError {
     BadHparams { algorithm: &'static str, msg: String },
     #[error("{algorithm}: {msg}")]
     Unsupported { algorithm: &'static str, msg: String },
+    /// The method cannot train on this few source domains (CTSDG matches windows
+    /// across domains; the domain-adversarial methods tell domains apart). Typed so
+    /// that the benchmark can show "needs >= 2 sources" instead of a failed job.
+    #[error("{algorithm}: needs at least {needed} source domains {why}, got {got}")]
+    TooFewDomains { algorithm: &'static str, needed: usize, got: usize, why: &'static str },
     #[error("tensor operation failed: {0}")]
     Candle(#[from] candle_core::Error),
     #[error("{0}")]

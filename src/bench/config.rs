@@ -42,6 +42,12 @@
 //! split = "FT-1,FT-2 / FT-3"      # a split's name or index (default: the first)
 //! points_per_domain = 200         # default 200
 //!
+//! [benchmark.in_domain]           # optional: the in-domain ceiling of each target
+//! methods = ["erm"]               # or "all" (the benchmark's methods); a method that
+//!                                 # needs several source domains is shown as such
+//! train_fraction = 0.7            # share of each class trained on (default 0.7)
+//! targets = ["FT-1"]              # default: every single target of the splits
+//!
 //! [benchmark.closed_loop]         # optional: also stream the trained models in SUMO
 //! methods = ["ctsdg", "erm"]      # which methods (default: the ablation bases and erm)
 //! duration_s = 600                # simulated seconds on each target domain
@@ -84,6 +90,31 @@ struct RawBench {
     hparams: BTreeMap<String, toml::Table>,
     tsne: Option<RawTsne>,
     closed_loop: Option<RawClosedLoop>,
+    in_domain: Option<RawInDomain>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInDomain {
+    methods: Option<toml::Value>,
+    train_fraction: Option<f64>,
+    targets: Option<Vec<String>>,
+}
+
+/// The in-domain ceiling: each listed method trained on a seeded, class-stratified
+/// share `train_fraction` of one target domain (per seed) and scored on the rest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InDomainSpec {
+    /// Methods that can train on one domain (registry order); each gets jobs.
+    pub methods: Vec<String>,
+    /// Methods listed that cannot train on a single domain, with the number of source
+    /// domains they need (from the registry's typed `TooFewDomains`); no jobs, the
+    /// tables say so.
+    pub needs_sources: BTreeMap<String, usize>,
+    /// Share of each class of the domain trained on, in (0, 1).
+    pub train_fraction: f64,
+    /// Target domains, suite order.
+    pub targets: Vec<String>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -186,6 +217,12 @@ pub struct BenchConfig {
     pub tsne: TsneSpec,
     #[serde(default)]
     pub closed_loop: Option<ClosedLoopSpec>,
+    #[serde(default)]
+    pub in_domain: Option<InDomainSpec>,
+    /// Methods of the grid that are reference predictors (registry `reference`), in
+    /// grid order: labelled as references in every table and plot.
+    #[serde(default)]
+    pub references: Vec<String>,
 }
 
 /// The preset's training options when the file does not give them: the paper's loop
@@ -520,6 +557,11 @@ impl BenchConfig {
                 Some(ClosedLoopSpec { methods: ms, duration_s: d, react: c.react.unwrap_or(true) })
             }
         };
+        let in_domain = match &raw.in_domain {
+            None => None,
+            Some(r) => Some(resolve_in_domain(r, &splits, &methods, &hparams, suite, &err)?),
+        };
+        let references = methods.iter().filter(|m| algorithms::find(m).is_ok_and(|e| e.reference)).cloned().collect();
         Ok(BenchConfig {
             splits,
             methods,
@@ -530,13 +572,92 @@ impl BenchConfig {
             ablations,
             tsne: TsneSpec { methods: tsne_methods, split: tsne_split, points_per_domain: ppd },
             closed_loop,
+            in_domain,
+            references,
         })
     }
 
-    /// Domains any split uses, in suite order.
+    /// Domains any split (or the in-domain ceiling) uses, in suite order.
     pub fn domains_used<'a>(&self, suite: &'a Suite) -> Vec<&'a crate::scenario::Domain> {
-        suite.domains.iter().filter(|d| self.splits.iter().any(|s| s.source.contains(&d.name) || s.target.contains(&d.name))).collect()
+        let in_domain = |d: &String| self.in_domain.as_ref().is_some_and(|i| i.targets.contains(d));
+        suite.domains.iter().filter(|d| in_domain(&d.name) || self.splits.iter().any(|s| s.source.contains(&d.name) || s.target.contains(&d.name))).collect()
     }
+
+    /// Whether `method` is a reference predictor.
+    pub fn is_reference(&self, method: &str) -> bool {
+        self.references.iter().any(|r| r == method)
+    }
+}
+
+/// Validates `[benchmark.in_domain]`: methods among the grid's, each probed on one
+/// source domain (a typed `TooFewDomains` moves it to `needs_sources`), the fraction,
+/// and the targets (default: every single target of the splits, in suite order).
+fn resolve_in_domain(
+    r: &RawInDomain,
+    splits: &[SplitSpec],
+    methods: &[String],
+    hparams: &BTreeMap<String, serde_json::Map<String, serde_json::Value>>,
+    suite: &Suite,
+    err: &dyn Fn(&str, String) -> ConfigError,
+) -> Result<InDomainSpec, ConfigError> {
+    let listed: Vec<String> = match &r.methods {
+        None => vec!["erm".to_string()],
+        Some(toml::Value::String(s)) if s == "all" => methods.to_vec(),
+        Some(toml::Value::Array(a)) => {
+            let mut out: Vec<String> = Vec::new();
+            for v in a {
+                let m = v.as_str().ok_or_else(|| err("in_domain.methods", "must be \"all\" or a list of method names".into()))?;
+                if !methods.iter().any(|x| x == m) {
+                    return Err(err("in_domain.methods", format!("'{m}' is not among the benchmark's methods ({})", methods.join(", "))));
+                }
+                if out.iter().any(|x| x == m) {
+                    return Err(err("in_domain.methods", format!("'{m}' is listed twice")));
+                }
+                out.push(m.to_string());
+            }
+            out
+        }
+        Some(_) => return Err(err("in_domain.methods", "must be \"all\" or a list of method names".into())),
+    };
+    if !methods.iter().any(|m| listed.contains(m)) {
+        return Err(err("in_domain.methods", format!("none of the listed methods is in the grid ({})", methods.join(", "))));
+    }
+    let mut trainable = Vec::new();
+    let mut needs_sources = BTreeMap::new();
+    for m in methods.iter().filter(|m| listed.contains(m)) {
+        let entry = algorithms::find(m).expect("grid methods are registered");
+        let resolved = entry.resolve_hparams(hparams.get(m).unwrap_or(&serde_json::Map::new()));
+        match (entry.build)(&algorithms::InputSpec::default(), 1, &resolved, 0) {
+            Err(algorithms::AlgorithmError::TooFewDomains { needed, .. }) => {
+                needs_sources.insert(m.clone(), needed);
+            }
+            Ok(_) => trainable.push(m.clone()),
+            Err(e) => return Err(err(&format!("in_domain.methods.{m}"), e.to_string())),
+        }
+    }
+    let train_fraction = r.train_fraction.unwrap_or(0.7);
+    if !(train_fraction > 0.0 && train_fraction < 1.0) {
+        return Err(err("in_domain.train_fraction", format!("must be in (0, 1), got {train_fraction}")));
+    }
+    let names: Vec<&str> = suite.domains.iter().map(|d| d.name.as_str()).collect();
+    let targets: Vec<String> = match &r.targets {
+        Some(ts) => {
+            if ts.is_empty() {
+                return Err(err("in_domain.targets", "is empty".into()));
+            }
+            for t in ts {
+                if !names.contains(&t.as_str()) {
+                    return Err(err("in_domain.targets", format!("no domain '{t}' in the suite (domains: {})", names.join(", "))));
+                }
+            }
+            names.iter().filter(|d| ts.iter().any(|t| t == *d)).map(|d| d.to_string()).collect()
+        }
+        None => names.iter().filter(|d| splits.iter().any(|s| s.target.len() == 1 && s.target[0] == **d)).map(|d| d.to_string()).collect(),
+    };
+    if targets.is_empty() {
+        return Err(err("in_domain.targets", "no split has a single target domain; list the targets".into()));
+    }
+    Ok(InDomainSpec { methods: trainable, needs_sources, train_fraction, targets })
 }
 
 fn n_choose_k(n: usize, k: usize) -> usize {

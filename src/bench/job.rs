@@ -35,6 +35,30 @@ pub struct OfflineMetrics {
     pub stopped_early: bool,
     /// Wall time of training, seconds.
     pub train_s: f64,
+    /// Training stopped early, before the epoch cap (`None` in lines written before
+    /// the field existed).
+    #[serde(default)]
+    pub converged: Option<bool>,
+    /// The kept epoch's source-validation accuracy is within
+    /// [`DEGENERATE_MARGIN`] of the source class prior (the share of the majority
+    /// class): the model learned no more than the prior.
+    #[serde(default)]
+    pub degenerate: Option<bool>,
+}
+
+/// How close (as a fraction, 5 points) to the class prior a validation accuracy must
+/// be for the run to count as degenerate.
+pub const DEGENERATE_MARGIN: f64 = 0.05;
+
+/// Whether `val_acc` is within [`DEGENERATE_MARGIN`] of the majority-class share of
+/// `samples` (`None` without a validation accuracy or samples).
+pub fn is_degenerate(val_acc: Option<f64>, samples: &[crate::dataset::Sample]) -> Option<bool> {
+    let acc = val_acc?;
+    if samples.is_empty() {
+        return None;
+    }
+    let pass = samples.iter().filter(|s| s.label.class() == 1).count() as f64 / samples.len() as f64;
+    Some((acc - pass.max(1.0 - pass)).abs() <= DEGENERATE_MARGIN)
 }
 
 /// One line of `results.jsonl` (and a job's `result.json`).
@@ -124,6 +148,7 @@ pub fn run(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
     let spec = &job.spec;
     let (offline, closed_loop) = match spec.kind {
         JobKind::Offline => (Some(offline(dir, &job)?), None),
+        JobKind::InDomain => (Some(in_domain(dir, &job)?), None),
         JobKind::ClosedLoop => (None, Some(closed_loop(dir, &job)?)),
     };
     let result = JobResult {
@@ -148,8 +173,13 @@ pub fn run(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
 
 /// Trains the job's model on its sources.
 fn train_model(job: &JobFile) -> Result<crate::model::TrainedModel, BenchError> {
+    let source = crate::dataset::read_domains(&job.data_dir, &job.spec.source)?;
+    train_on(job, &source)
+}
+
+/// Trains the job's method on `source` (samples of the spec's source domains).
+fn train_on(job: &JobFile, source: &[crate::dataset::Sample]) -> Result<crate::model::TrainedModel, BenchError> {
     let spec = &job.spec;
-    let source = crate::dataset::read_domains(&job.data_dir, &spec.source)?;
     let train = TrainSpec {
         method: spec.method.clone(),
         hparams: spec.hparams.clone(),
@@ -157,16 +187,54 @@ fn train_model(job: &JobFile) -> Result<crate::model::TrainedModel, BenchError> 
         source_domains: spec.source.clone(),
         options: spec.options.clone(),
     };
-    Ok(crate::model::train(&source, &train, &mut NoProgress)?)
+    Ok(crate::model::train(source, &train, &mut NoProgress)?)
 }
 
 /// Trains on the sources, saves the model to `model/`, scores the targets.
 fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let spec = &job.spec;
+    let source = crate::dataset::read_domains(&job.data_dir, &spec.source)?;
     let target = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
-    let model = train_model(job)?;
+    score(dir, train_on(job, &source)?, &source, &target)
+}
+
+/// `jobs/<key>/holdout.json` of an in-domain job: the sample ids trained on and scored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HoldoutFile {
+    pub domain: String,
+    pub train_fraction: f64,
+    pub train: Vec<String>,
+    pub test: Vec<String>,
+}
+
+pub const HOLDOUT_FILE: &str = "holdout.json";
+
+/// The in-domain ceiling: a class-stratified split of the one target domain, seeded by
+/// the job's seed (so each seed holds out other windows); trains on one part, scores
+/// the other, and records both parts' sample ids in `holdout.json`.
+fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
+    let spec = &job.spec;
+    let params = spec.in_domain.clone().ok_or_else(|| BenchError::Job("in-domain job without in_domain parameters".into()))?;
+    let all = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
+    let h = crate::model::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split"))?;
+    let pick = |idx: &[usize]| -> Vec<crate::dataset::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
+    let (train, test) = (pick(&h.train), pick(&h.test));
+    let record = HoldoutFile {
+        domain: spec.target.join(","),
+        train_fraction: params.train_fraction,
+        train: train.iter().map(|s| s.sample_id.clone()).collect(),
+        test: test.iter().map(|s| s.sample_id.clone()).collect(),
+    };
+    let hp = dir.join(HOLDOUT_FILE);
+    crate::util::write_atomic(&hp, &serde_json::to_vec_pretty(&record).expect("holdout serialises")).map_err(io(&hp))?;
+    score(dir, train_on(job, &train)?, &train, &test)
+}
+
+/// Saves `model` to `model/` and scores it on `target`; `source` (what it was trained
+/// on) gives the class prior of the degenerate flag.
+fn score(dir: &Path, model: crate::model::TrainedModel, source: &[crate::dataset::Sample], target: &[crate::dataset::Sample]) -> Result<OfflineMetrics, BenchError> {
     model.save(&dir.join(MODEL_DIR))?;
-    let report = model.evaluate(&target)?;
+    let report = model.evaluate(target)?;
     if !report.accuracy.is_finite() {
         return Err(BenchError::Job(format!("target accuracy is not finite ({})", report.accuracy)));
     }
@@ -181,6 +249,8 @@ fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
         best_epoch: c.best_epoch,
         stopped_early: c.stopped_early,
         train_s: c.wall_time_s,
+        converged: Some(c.stopped_early),
+        degenerate: is_degenerate(c.best_val_acc, source),
     })
 }
 

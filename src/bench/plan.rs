@@ -4,9 +4,11 @@
 //! parameters ([`JobSpec`]) are written as canonical JSON (fields in declaration
 //! order, maps sorted); the first 16 hex digits of their SHA-256 are the job's *key*
 //! and the name of its directory `jobs/<key>/`. Changing any parameter (including the
-//! content of the dataset domains it reads) gives a new key, so an old result is never
+//! content of the dataset domains it reads, a default hyperparameter of the method or
+//! the method's registry `version`) gives a new key, so an old result is never
 //! mistaken for a new one; an unchanged job is never run twice.
 use super::config::{BenchConfig, SplitSpec, SweepInfo, TsneSpec};
+use crate::algorithms::{self, AlgorithmEntry};
 use crate::model::TrainOptions;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -21,6 +23,16 @@ pub enum JobKind {
     /// The same model (the offline twin's, or trained identically), streamed on each
     /// target domain in SUMO with the predictor in the loop.
     ClosedLoop,
+    /// The in-domain ceiling: train on a seeded held-out split of the one target
+    /// domain, score the rest (`source == target`, see [`InDomainParams`]).
+    InDomain,
+}
+
+/// Parameters of an in-domain job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InDomainParams {
+    /// Share of each class of the domain trained on; the rest is scored.
+    pub train_fraction: f64,
 }
 
 /// Parameters of a closed-loop job.
@@ -40,8 +52,11 @@ pub struct JobSpec {
     pub source: Vec<String>,
     pub target: Vec<String>,
     pub method: String,
-    /// Hyperparameter overrides on top of the method's defaults.
+    /// The method's resolved hyperparameters: its registry defaults with the
+    /// benchmark's overrides applied (so a changed default changes the key).
     pub hparams: serde_json::Map<String, serde_json::Value>,
+    /// The method's registry `version` (bumped when its results can change).
+    pub algorithm_version: String,
     /// Position of the seed in the benchmark's seed list (tables average over these).
     pub seed_index: u64,
     /// Training seed, derived from the suite seed and `seed_index`.
@@ -54,6 +69,20 @@ pub struct JobSpec {
     /// Closed-loop jobs only (absent from offline specs, so their keys are unchanged).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub closed_loop: Option<ClosedLoopParams>,
+    /// In-domain jobs only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub in_domain: Option<InDomainParams>,
+}
+
+/// What identifies a method's implementation in a job key: its defaults with
+/// `overrides` applied, and its registry version.
+pub fn method_identity(entry: &AlgorithmEntry, overrides: &serde_json::Map<String, serde_json::Value>) -> (serde_json::Map<String, serde_json::Value>, String) {
+    let resolved = match entry.resolve_hparams(overrides) {
+        serde_json::Value::Object(m) => m,
+        // Defaults that are not a table (none are): keep the overrides.
+        _ => overrides.clone(),
+    };
+    (resolved, entry.version.to_string())
 }
 
 impl JobSpec {
@@ -130,38 +159,59 @@ pub fn training_seed(suite_seed: u64, i: u64) -> u64 {
     crate::util::derive_seed(suite_seed, &format!("bench-seed-{i}"))
 }
 
+/// Split label of the in-domain jobs of `target`.
+pub fn in_domain_label(target: &str) -> String {
+    format!("in-domain {target}")
+}
+
 /// Every job of the grid, split by split, method by method (registry order), seed by
-/// seed. `fingerprints` gives each domain's dataset hash.
+/// seed; then the in-domain jobs, target by target; then the closed-loop jobs.
+/// `fingerprints` gives each domain's dataset hash.
 pub fn jobs(suite: &str, suite_seed: u64, cfg: &BenchConfig, fingerprints: &BTreeMap<String, String>) -> Vec<PlannedJob> {
+    let identity = |m: &str| method_identity(algorithms::find(m).expect("benchmark methods are registered"), cfg.hparams.get(m).unwrap_or(&serde_json::Map::new()));
+    let fingerprint = |ds: &[&String]| -> BTreeMap<String, String> { ds.iter().map(|d| (d.to_string(), fingerprints.get(*d).cloned().unwrap_or_default())).collect() };
     let mut out = Vec::new();
+    let mut push = |split: String, source: &[String], target: &[String], m: &str, in_domain: Option<InDomainParams>| {
+        let (hparams, version) = identity(m);
+        let data = fingerprint(&source.iter().chain(target).collect::<Vec<_>>());
+        for &i in &cfg.seeds {
+            let spec = JobSpec {
+                kind: if in_domain.is_some() { JobKind::InDomain } else { JobKind::Offline },
+                suite: suite.to_string(),
+                split: split.clone(),
+                source: source.to_vec(),
+                target: target.to_vec(),
+                method: m.to_string(),
+                hparams: hparams.clone(),
+                algorithm_version: version.clone(),
+                seed_index: i,
+                seed: training_seed(suite_seed, i),
+                options: cfg.options.clone(),
+                preset: cfg.preset.clone(),
+                data: data.clone(),
+                closed_loop: None,
+                in_domain: in_domain.clone(),
+            };
+            out.push(PlannedJob { key: spec.key(), spec });
+        }
+    };
     for s in &cfg.splits {
-        let data: BTreeMap<String, String> =
-            s.source.iter().chain(&s.target).map(|d| (d.clone(), fingerprints.get(d).cloned().unwrap_or_default())).collect();
         for m in &cfg.methods {
-            for &i in &cfg.seeds {
-                let spec = JobSpec {
-                    kind: JobKind::Offline,
-                    suite: suite.to_string(),
-                    split: s.name.clone(),
-                    source: s.source.clone(),
-                    target: s.target.clone(),
-                    method: m.clone(),
-                    hparams: cfg.hparams.get(m).cloned().unwrap_or_default(),
-                    seed_index: i,
-                    seed: training_seed(suite_seed, i),
-                    options: cfg.options.clone(),
-                    preset: cfg.preset.clone(),
-                    data: data.clone(),
-                    closed_loop: None,
-                };
-                out.push(PlannedJob { key: spec.key(), spec });
+            push(s.name.clone(), &s.source, &s.target, m, None);
+        }
+    }
+    if let Some(d) = &cfg.in_domain {
+        for t in &d.targets {
+            for m in &d.methods {
+                let one = [t.clone()];
+                push(in_domain_label(t), &one, &one, m, Some(InDomainParams { train_fraction: d.train_fraction }));
             }
         }
     }
     // Closed-loop jobs last, so that their offline twins usually finish first and
     // lend them their models.
     if let Some(cl) = &cfg.closed_loop {
-        let offline: Vec<PlannedJob> = out.iter().filter(|j| cl.methods.contains(&j.spec.method)).cloned().collect();
+        let offline: Vec<PlannedJob> = out.iter().filter(|j| j.spec.kind == JobKind::Offline && cl.methods.contains(&j.spec.method)).cloned().collect();
         for j in offline {
             let spec = JobSpec { kind: JobKind::ClosedLoop, closed_loop: Some(ClosedLoopParams { duration_s: cl.duration_s, react: cl.react }), ..j.spec };
             out.push(PlannedJob { key: spec.key(), spec });

@@ -101,3 +101,38 @@ impl TrainData {
         Ok(TrainData { train: make(train_idx)?, val: make(val_idx)?, normalizer: normalizer.clone(), domains: domains.to_vec() })
     }
 }
+
+/// A held-out split of one domain's samples (the in-domain ceiling): indices into the
+/// samples, each in exactly one part, both in ascending order.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Holdout {
+    pub train: Vec<usize>,
+    pub test: Vec<usize>,
+}
+
+/// Splits `samples` at random into a training part holding `train_fraction` of each
+/// class (rounded, at least one sample of a class in each part when the class has two
+/// or more) and a test part holding the rest, so both parts keep the domain's class
+/// balance. The same `rng` state gives the same split.
+pub fn holdout_split(samples: &[Sample], train_fraction: f64, rng: &mut StdRng) -> Result<Holdout, ModelError> {
+    if !(train_fraction > 0.0 && train_fraction < 1.0) {
+        return Err(ModelError::Config(format!("train_fraction must be in (0, 1), got {train_fraction}")));
+    }
+    if samples.len() < 2 {
+        return Err(ModelError::Data(format!("need at least 2 samples to hold some out, got {}", samples.len())));
+    }
+    let (mut train, mut test) = (Vec::new(), Vec::new());
+    for class in [0usize, 1] {
+        let mut idx: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].label.class() == class).collect();
+        idx.shuffle(rng);
+        let n_train = if idx.len() < 2 { idx.len() } else { ((idx.len() as f64 * train_fraction).round() as usize).clamp(1, idx.len() - 1) };
+        train.extend_from_slice(&idx[..n_train]);
+        test.extend_from_slice(&idx[n_train..]);
+    }
+    if test.is_empty() {
+        return Err(ModelError::Data("the held-out part is empty (too few samples per class)".into()));
+    }
+    train.sort_unstable();
+    test.sort_unstable();
+    Ok(Holdout { train, test })
+}

@@ -3,13 +3,15 @@
 //! and plots (`plots/*.{svg,png}`). Reads nothing else but the trained models needed
 //! for the t-SNE figure; never trains or simulates.
 pub mod plots;
+pub mod stats;
 pub mod table;
 pub mod tsne;
 
-use crate::bench::{self, JobResult, Plan, Status};
+use crate::bench::{self, JobKind, JobResult, Plan, Status};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+pub use stats::Run;
 pub use table::{Cell, Exporter, Row, Table};
 
 #[derive(Debug, thiserror::Error)]
@@ -27,6 +29,8 @@ pub struct Summary {
     pub cells: BTreeMap<(String, String), Vec<(u64, JobResult)>>,
     /// The same for closed-loop jobs.
     pub closed: BTreeMap<(String, String), Vec<(u64, JobResult)>>,
+    /// (target, method) -> [(seed index, result)] of in-domain jobs.
+    pub in_domain: BTreeMap<(String, String), Vec<(u64, JobResult)>>,
     /// Jobs whose latest line is a failure.
     pub failed: Vec<JobResult>,
     /// Jobs with no line yet.
@@ -41,6 +45,9 @@ impl Summary {
         let mut s = Summary { total: plan.jobs.len(), ..Default::default() };
         for j in &plan.jobs {
             match latest.get(&j.key) {
+                Some(r) if r.status == Status::Ok && r.offline.is_some() && j.spec.kind == JobKind::InDomain => {
+                    s.in_domain.entry((j.spec.target.join(","), j.spec.method.clone())).or_default().push((j.spec.seed_index, r.clone()));
+                }
                 Some(r) if r.status == Status::Ok && r.offline.is_some() => {
                     s.cells.entry((j.spec.split.clone(), j.spec.method.clone())).or_default().push((j.spec.seed_index, r.clone()));
                 }
@@ -51,17 +58,22 @@ impl Summary {
                 None => s.missing += 1,
             }
         }
-        for v in s.cells.values_mut().chain(s.closed.values_mut()) {
+        for v in s.cells.values_mut().chain(s.closed.values_mut()).chain(s.in_domain.values_mut()) {
             v.sort_by_key(|(i, _)| *i);
         }
         s
     }
 
-    /// One closed-loop metric of a cell, by seed.
-    pub fn closed_values(&self, split: &str, method: &str, f: impl Fn(&bench::job::ClosedLoopMetrics) -> Option<f64>) -> Vec<f64> {
+    /// One closed-loop metric of a cell as runs (no training flags: the model is the
+    /// offline twin's, whose flags the offline tables show).
+    pub fn closed_runs(&self, split: &str, method: &str, f: impl Fn(&bench::job::ClosedLoopMetrics) -> Option<f64>) -> Vec<Run> {
         self.closed
             .get(&(split.to_string(), method.to_string()))
-            .map(|v| v.iter().filter_map(|(_, r)| r.closed_loop.as_ref().and_then(&f)).collect())
+            .map(|v| {
+                v.iter()
+                    .filter_map(|(i, r)| Some(Run { split: r.split.clone(), seed: *i, value: f(r.closed_loop.as_ref()?)?, converged: None, degenerate: None }))
+                    .collect()
+            })
             .unwrap_or_default()
     }
 
@@ -82,7 +94,70 @@ impl Summary {
     }
 
     pub fn ok(&self) -> usize {
-        self.cells.values().chain(self.closed.values()).map(Vec::len).sum()
+        self.cells.values().chain(self.closed.values()).chain(self.in_domain.values()).map(Vec::len).sum()
+    }
+
+    /// Offline runs of a cell: target accuracy (all targets, or `domain` only).
+    pub fn runs(&self, split: &str, method: &str, domain: Option<&str>) -> Vec<Run> {
+        offline_runs(self.cells.get(&(split.to_string(), method.to_string())), |o| match domain {
+            None => Some(o.accuracy),
+            Some(d) => o.per_domain.get(d).map(|x| x.accuracy),
+        })
+    }
+
+    /// In-domain runs of a method on `target` (held-out accuracy).
+    pub fn in_domain_runs(&self, target: &str, method: &str) -> Vec<Run> {
+        offline_runs(self.in_domain.get(&(target.to_string(), method.to_string())), |o| Some(o.accuracy))
+    }
+
+    /// Every offline and in-domain run: (runs with a `converged` flag, of which not
+    /// converged, runs with a `degenerate` flag, of which degenerate).
+    pub fn flag_counts(&self) -> FlagCounts {
+        let mut c = FlagCounts::default();
+        for (_, r) in self.cells.values().chain(self.in_domain.values()).flatten() {
+            let Some(o) = &r.offline else { continue };
+            c.runs += 1;
+            if let Some(conv) = o.converged {
+                c.with_converged += 1;
+                c.not_converged += usize::from(!conv);
+            }
+            if let Some(d) = o.degenerate {
+                c.with_degenerate += 1;
+                c.degenerate += usize::from(d);
+            }
+        }
+        c
+    }
+}
+
+/// Counts of flagged offline runs (see [`Summary::flag_counts`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FlagCounts {
+    pub runs: usize,
+    pub with_converged: usize,
+    pub not_converged: usize,
+    pub with_degenerate: usize,
+    pub degenerate: usize,
+}
+
+fn offline_runs(v: Option<&Vec<(u64, JobResult)>>, value: impl Fn(&bench::job::OfflineMetrics) -> Option<f64>) -> Vec<Run> {
+    v.map(|v| {
+        v.iter()
+            .filter_map(|(i, r)| {
+                let o = r.offline.as_ref()?;
+                Some(Run { split: r.split.clone(), seed: *i, value: value(o)?, converged: o.converged, degenerate: o.degenerate })
+            })
+            .collect()
+    })
+    .unwrap_or_default()
+}
+
+/// A method's column header: references are labelled as such.
+pub fn column_label(plan: &Plan, method: &str) -> String {
+    if plan.config.is_reference(method) {
+        format!("{method} (reference)")
+    } else {
+        method.to_string()
     }
 }
 
@@ -93,15 +168,53 @@ pub fn main_methods(plan: &Plan) -> Vec<String> {
 }
 
 /// The main table: rows = splits (grouped, with an average per group and overall when
-/// there are several groups), columns = methods.
+/// there are several groups), columns = methods; then, with an in-domain ceiling, an
+/// `in-domain` row and a gap row per target.
 pub fn accuracy_table(plan: &Plan, s: &Summary, methods: &[String], id: &str, title: &str) -> Table {
-    split_table(plan, methods, id, title, |sp, m| Cell::from_fractions(&s.accuracies(sp, m), plan.config.seeds.len()))
+    let mut t = split_table(plan, methods, id, title, 100.0, |sp, m| s.runs(sp, m, None));
+    add_in_domain_rows(&mut t, plan, s, methods);
+    t
 }
 
-/// A table of any per-(split, method) cell, rows grouped and averaged as in
-/// [`accuracy_table`].
-pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, cell: impl Fn(&str, &str) -> Option<Cell>) -> Table {
-    let mut t = Table { id: id.into(), title: title.into(), corner: "Source / Target".into(), columns: methods.to_vec(), rows: Vec::new(), highlight: true };
+/// Mean over every split whose targets include `target` of `method`'s accuracy on
+/// `target`, pooled over (split, seed) runs.
+fn lodo_runs(plan: &Plan, s: &Summary, method: &str, target: &str) -> Vec<Run> {
+    plan.splits().iter().filter(|sp| sp.target.iter().any(|t| t == target)).flat_map(|sp| s.runs(&sp.name, method, Some(target))).collect()
+}
+
+/// Per in-domain target: `in-domain T` (methods that cannot train on one domain say
+/// so) and `gap T` = in-domain minus the leave-one-domain-out mean on T.
+fn add_in_domain_rows(t: &mut Table, plan: &Plan, s: &Summary, methods: &[String]) {
+    let Some(d) = &plan.config.in_domain else { return };
+    let planned = plan.config.seeds.len();
+    for target in &d.targets {
+        let label = bench::plan::in_domain_label(target);
+        let runs: Vec<Vec<Run>> = methods.iter().map(|m| s.in_domain_runs(target, m)).collect();
+        let cells: Vec<Option<Cell>> = runs.iter().map(|r| Cell::from_runs(r, planned, 100.0)).collect();
+        let notes = methods.iter().enumerate().filter_map(|(i, m)| d.needs_sources.get(m).map(|n| (i, format!("needs >= {n} sources")))).collect();
+        let means: Vec<Option<f64>> = cells.iter().map(|c| c.map(|c| c.mean)).collect();
+        let best = stats::significant_best(&means, &runs, &format!("{}/{label}", t.id));
+        let gaps = methods
+            .iter()
+            .zip(&cells)
+            .map(|(m, c)| {
+                let lodo = lodo_runs(plan, s, m, target);
+                c.filter(|_| !lodo.is_empty()).map(|c| c.mean - 100.0 * stats::mean(&lodo.iter().map(|r| r.value).collect::<Vec<_>>()))
+            })
+            .collect();
+        t.rows.push(Row::Data { label, cells, notes, best });
+        t.rows.push(Row::Gap { label: format!("gap {target} (in-domain − LODO)"), values: gaps });
+    }
+}
+
+/// A table of any per-(split, method) runs, rows grouped and averaged as in
+/// [`accuracy_table`]; values times `scale` (100 for accuracies). The best mark goes to
+/// the highest mean only where its paired bootstrap interval against the runner-up
+/// excludes 0 (average rows: pairs pooled over the group's splits).
+pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, scale: f64, runs: impl Fn(&str, &str) -> Vec<Run>) -> Table {
+    let planned = plan.config.seeds.len();
+    let columns = methods.iter().map(|m| column_label(plan, m)).collect();
+    let mut t = Table { id: id.into(), title: title.into(), corner: "Source / Target".into(), columns, rows: Vec::new(), highlight: true };
     let mut groups: Vec<String> = Vec::new();
     for sp in plan.splits() {
         if !groups.contains(&sp.group) {
@@ -109,20 +222,179 @@ pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, cell:
         }
     }
     let mut all = Vec::new();
+    let mut all_runs: Vec<Vec<Run>> = vec![Vec::new(); methods.len()];
+    let set_best = |t: &mut Table, row: usize, pooled: &[Vec<Run>]| {
+        let (means, label): (Vec<Option<f64>>, String) = match &t.rows[row] {
+            Row::Data { cells, label, .. } => (cells.iter().map(|c| c.map(|c| c.mean)).collect(), label.clone()),
+            Row::Average { values, label, .. } => (values.clone(), label.clone()),
+            Row::Gap { .. } => return,
+        };
+        let b = stats::significant_best(&means, pooled, &format!("{id}/{label}"));
+        match &mut t.rows[row] {
+            Row::Data { best, .. } | Row::Average { best, .. } => *best = b,
+            Row::Gap { .. } => {}
+        }
+    };
     for g in &groups {
         let mut idx = Vec::new();
+        let mut group_runs: Vec<Vec<Run>> = vec![Vec::new(); methods.len()];
         for sp in plan.splits().iter().filter(|sp| &sp.group == g) {
             idx.push(t.rows.len());
-            let cells = methods.iter().map(|m| cell(&sp.name, m)).collect();
-            t.rows.push(Row::Data { label: sp.name.clone(), cells });
+            let rs: Vec<Vec<Run>> = methods.iter().map(|m| runs(&sp.name, m)).collect();
+            let cells = rs.iter().map(|r| Cell::from_runs(r, planned, scale)).collect();
+            t.rows.push(Row::data(sp.name.clone(), cells));
+            set_best(&mut t, idx[idx.len() - 1], &rs);
+            for (acc, r) in group_runs.iter_mut().zip(rs) {
+                acc.extend(r);
+            }
         }
         all.extend(idx.iter().copied());
-        t.push_average(&if groups.len() > 1 { format!("Average ({g})") } else { "Average".to_string() }, &idx);
+        let row = t.push_average(&if groups.len() > 1 { format!("Average ({g})") } else { "Average".to_string() }, &idx);
+        set_best(&mut t, row, &group_runs);
+        for (acc, r) in all_runs.iter_mut().zip(group_runs) {
+            acc.extend(r);
+        }
     }
     if groups.len() > 1 {
-        t.push_average("Average (all)", &all);
+        let row = t.push_average("Average (all)", &all);
+        set_best(&mut t, row, &all_runs);
     }
     t
+}
+
+/// Every method against ERM on the same (split, seed) pairs: mean difference of target
+/// accuracy in points with a 95% bootstrap interval (seeded by
+/// `paired-erm/<row>/<method>`), per split and pooled per group (`None` without ERM in
+/// the grid).
+pub fn paired_table(plan: &Plan, s: &Summary) -> Option<Table> {
+    let base = "erm";
+    if !plan.config.methods.iter().any(|m| m == base) {
+        return None;
+    }
+    let others: Vec<String> = plan.config.methods.iter().filter(|m| *m != base).cloned().collect();
+    if others.is_empty() {
+        return None;
+    }
+    let id = "paired-erm";
+    let mut t = Table {
+        id: id.into(),
+        title: "Paired difference to ERM: target accuracy minus ERM's on the same (split, seed) pairs (points), mean [95% bootstrap interval] n".into(),
+        corner: "Source / Target".into(),
+        columns: others.iter().map(|m| column_label(plan, m)).collect(),
+        rows: Vec::new(),
+        highlight: false,
+    };
+    let planned = plan.config.seeds.len();
+    let cell = |label: &str, m: &str, a: &[Run], b: &[Run], planned: usize| -> Option<Cell> {
+        let d: Vec<f64> = stats::paired(a, b).into_iter().map(|x| x * 100.0).collect();
+        Cell::from_values(&d, planned).map(|c| Cell { ci: stats::bootstrap_ci(&d, stats::seed_for(&format!("{id}/{label}/{m}"))), ..c })
+    };
+    let mut groups: Vec<String> = Vec::new();
+    for sp in plan.splits() {
+        if !groups.contains(&sp.group) {
+            groups.push(sp.group.clone());
+        }
+    }
+    for g in &groups {
+        let splits: Vec<&bench::SplitSpec> = plan.splits().iter().filter(|sp| &sp.group == g).collect();
+        for sp in &splits {
+            let b = s.runs(&sp.name, base, None);
+            let cells = others.iter().map(|m| cell(&sp.name, m, &s.runs(&sp.name, m, None), &b, planned)).collect();
+            t.rows.push(Row::data(sp.name.clone(), cells));
+        }
+        if splits.len() > 1 {
+            let label = format!("pooled ({g})");
+            let b: Vec<Run> = splits.iter().flat_map(|sp| s.runs(&sp.name, base, None)).collect();
+            let cells = others
+                .iter()
+                .map(|m| {
+                    let a: Vec<Run> = splits.iter().flat_map(|sp| s.runs(&sp.name, m, None)).collect();
+                    cell(&label, m, &a, &b, planned * splits.len())
+                })
+                .collect();
+            t.rows.push(Row::data(label, cells));
+        }
+    }
+    Some(t)
+}
+
+/// Targets of the splits with a single target, in suite-file order of first use.
+fn single_targets(plan: &Plan) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for sp in plan.splits() {
+        if let [t] = sp.target.as_slice() {
+            if !out.contains(t) {
+                out.push(t.clone());
+            }
+        }
+    }
+    out
+}
+
+/// How far every method is from each reference predictor and from the in-domain
+/// ceiling, per target: rows = methods, columns = (target, reference or ceiling). A
+/// reference column holds the paired difference (method minus reference, points) over
+/// the (split, seed) runs of every split with that target, with its bootstrap
+/// interval; the ceiling column holds the method's mean minus the best in-domain mean
+/// on that target. `None` when the grid has neither references nor a ceiling.
+pub fn reference_table(plan: &Plan, s: &Summary) -> Option<Table> {
+    let refs = &plan.config.references;
+    let in_domain = plan.config.in_domain.as_ref();
+    if refs.is_empty() && in_domain.is_none() {
+        return None;
+    }
+    let id = "references";
+    let targets = single_targets(plan);
+    let mut columns = Vec::new();
+    let mut kinds: Vec<(String, Option<String>)> = Vec::new(); // (target, Some(reference) | None = ceiling)
+    for t in &targets {
+        for r in refs {
+            columns.push(format!("{t}: − {r}"));
+            kinds.push((t.clone(), Some(r.clone())));
+        }
+        if in_domain.is_some_and(|d| d.targets.contains(t)) {
+            columns.push(format!("{t}: − in-domain"));
+            kinds.push((t.clone(), None));
+        }
+    }
+    if columns.is_empty() {
+        return None;
+    }
+    let ceiling = |t: &str| -> Option<f64> {
+        let d = in_domain?;
+        d.methods.iter().map(|m| s.in_domain_runs(t, m)).filter(|r| !r.is_empty()).map(|r| 100.0 * stats::mean(&r.iter().map(|x| x.value).collect::<Vec<_>>())).fold(None, |b: Option<f64>, v| Some(b.map_or(v, |b| b.max(v))))
+    };
+    let mut t = Table {
+        id: id.into(),
+        title: "Distance to the references and to the in-domain ceiling (points): method minus reference on the same (split, seed) pairs, mean [95% bootstrap interval] n; method minus the best in-domain mean, mean (std) n".into(),
+        corner: "Method".into(),
+        columns,
+        rows: Vec::new(),
+        highlight: false,
+    };
+    let planned = plan.config.seeds.len();
+    for m in &plan.config.methods {
+        let cells = kinds
+            .iter()
+            .map(|(target, r)| {
+                let mine = lodo_runs(plan, s, m, target);
+                let n_splits = plan.splits().iter().filter(|sp| sp.target.iter().any(|x| x == target)).count();
+                match r {
+                    Some(r) if r == m => None,
+                    Some(r) => {
+                        let d: Vec<f64> = stats::paired(&mine, &lodo_runs(plan, s, r, target)).into_iter().map(|x| x * 100.0).collect();
+                        Cell::from_values(&d, planned * n_splits).map(|c| Cell { ci: stats::bootstrap_ci(&d, stats::seed_for(&format!("{id}/{m}/{target}/{r}"))), ..c })
+                    }
+                    None => {
+                        let c = ceiling(target)?;
+                        Cell::from_values(&mine.iter().map(|x| x.value * 100.0 - c).collect::<Vec<_>>(), planned * n_splits)
+                    }
+                }
+            })
+            .collect();
+        t.rows.push(Row::data(column_label(plan, m), cells));
+    }
+    Some(t)
 }
 
 /// For sweep suites: rows = swept value of the target domain (splits with one target
@@ -149,10 +421,19 @@ pub fn sweep_table(plan: &Plan, s: &Summary) -> Option<Table> {
     }
     rows.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal).then(a.1.cmp(&b.1)));
     let methods = plan.config.methods.clone();
-    let mut t = Table { id: "sweep".into(), title: format!("Target accuracy (%) by {}", sw.vary), corner: sw.vary.clone(), columns: methods.clone(), rows: Vec::new(), highlight: true };
+    let in_domain: Vec<String> = plan.config.in_domain.as_ref().map(|d| d.methods.clone()).unwrap_or_default();
+    let mut columns: Vec<String> = methods.iter().map(|m| column_label(plan, m)).collect();
+    columns.extend(in_domain.iter().map(|m| format!("{m} (in-domain)")));
+    let mut t = Table { id: "sweep".into(), title: format!("Target accuracy (%) by {}", sw.vary), corner: sw.vary.clone(), columns, rows: Vec::new(), highlight: true };
     for (_, label, split, dom) in &rows {
-        let cells = methods.iter().map(|m| Cell::from_fractions(&s.domain_accuracies(split, m, dom), planned)).collect();
-        t.rows.push(Row::Data { label: label.clone(), cells });
+        let mut runs: Vec<Vec<Run>> = methods.iter().map(|m| s.runs(split, m, Some(dom))).collect();
+        runs.extend(in_domain.iter().map(|m| s.in_domain_runs(dom, m)));
+        let cells: Vec<Option<Cell>> = runs.iter().map(|r| Cell::from_runs(r, planned, 100.0)).collect();
+        // The best mark compares the leave-one-domain-out columns only (in-domain runs
+        // see the target and pair with nothing).
+        let means: Vec<Option<f64>> = cells.iter().take(methods.len()).map(|c| c.map(|c| c.mean)).collect();
+        let best = stats::significant_best(&means, &runs[..methods.len()], &format!("sweep/{label}"));
+        t.rows.push(Row::Data { label: label.clone(), cells, notes: BTreeMap::new(), best });
     }
     let idx: Vec<usize> = (0..t.rows.len()).collect();
     t.push_average("Average", &idx);
@@ -168,32 +449,30 @@ pub fn targets_repeat(plan: &Plan) -> bool {
 
 /// Every table of a benchmark: main, ablations, sweep.
 pub fn tables(plan: &Plan, s: &Summary) -> Vec<Table> {
-    let mut out = vec![accuracy_table(plan, s, &main_methods(plan), "accuracy", "Target accuracy (%), mean (std) over seeds")];
+    let mut out = vec![accuracy_table(plan, s, &main_methods(plan), "accuracy", "Target accuracy (%), mean (std) n over seeds")];
+    out.extend(paired_table(plan, s));
+    out.extend(reference_table(plan, s));
     for a in &plan.config.ablations {
         let mut cols = a.variants.clone();
         cols.push(a.base.clone());
         let id = if plan.config.ablations.len() == 1 { "ablation".to_string() } else { format!("ablation-{}", a.base) };
-        out.push(accuracy_table(plan, s, &cols, &id, &format!("Ablation of {}: target accuracy (%), mean (std) over seeds", a.base)));
+        out.push(accuracy_table(plan, s, &cols, &id, &format!("Ablation of {}: target accuracy (%), mean (std) n over seeds", a.base)));
     }
     if let Some(t) = sweep_table(plan, s) {
         out.push(t);
     }
     if let Some(cl) = &plan.config.closed_loop {
-        let planned = plan.config.seeds.len();
-        let frac = |f: fn(&bench::job::ClosedLoopMetrics) -> Option<f64>| move |sp: &str, m: &str| Cell::from_fractions(&s.closed_values(sp, m, f), planned);
-        out.push(split_table(plan, &cl.methods, "closed-loop", "Closed loop: accuracy of every online prediction on the target domains (%), mean (std) over seeds", frac(|c| Some(c.accuracy))));
-        out.push(split_table(plan, &cl.methods, "closed-loop-first", "Closed loop: accuracy of each pair's first prediction (%), mean (std) over seeds", frac(|c| Some(c.first_prediction_accuracy))));
+        let frac = |f: fn(&bench::job::ClosedLoopMetrics) -> Option<f64>| move |sp: &str, m: &str| s.closed_runs(sp, m, f);
+        out.push(split_table(plan, &cl.methods, "closed-loop", "Closed loop: accuracy of every online prediction on the target domains (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.accuracy))));
+        out.push(split_table(plan, &cl.methods, "closed-loop-first", "Closed loop: accuracy of each pair's first prediction (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.first_prediction_accuracy))));
         if cl.react {
             // Counts, not percentages: vehicles in collisions with the model driving path A,
             // and in the same demand under SUMO's own right-of-way logic.
-            let counts = |sp: &str, m: &str, f: fn(&bench::job::ReactMetrics) -> usize| {
-                let xs = s.closed_values(sp, m, |c| c.react.as_ref().map(|r| f(r) as f64));
-                Cell::from_fractions(&xs, planned).map(|c| Cell { mean: c.mean / 100.0, std: c.std / 100.0, ..c })
-            };
+            let counts = |sp: &str, m: &str, f: fn(&bench::job::ReactMetrics) -> usize| s.closed_runs(sp, m, |c| c.react.as_ref().map(|r| f(r) as f64));
             let mut cols = cl.methods.clone();
             cols.push("SUMO default".into());
             let first = cl.methods[0].clone();
-            let mut t = split_table(plan, &cols, "closed-loop-react", "Closed loop, reactive vehicle: vehicles in collisions on the target domains, mean (std) over seeds", |sp, m| {
+            let mut t = split_table(plan, &cols, "closed-loop-react", "Closed loop, reactive vehicle: vehicles in collisions on the target domains, mean (std) n over seeds", 1.0, |sp, m| {
                 if m == "SUMO default" { counts(sp, &first, |r| r.default_collision_vehicles) } else { counts(sp, m, |r| r.collision_vehicles) }
             });
             t.highlight = false;
@@ -312,12 +591,46 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
         cfg.options.batch_size,
         cfg.options.val_fraction
     );
+    if let Some(d) = &cfg.in_domain {
+        let _ = writeln!(
+            r,
+            "In-domain ceiling: {} trained on a seeded {:.0}% of each class of the target domain itself (per seed) and scored on the rest, for {}{}.\n",
+            d.methods.join(", "),
+            d.train_fraction * 100.0,
+            d.targets.join(", "),
+            if d.needs_sources.is_empty() { String::new() } else { format!("; {} need several source domains", d.needs_sources.keys().cloned().collect::<Vec<_>>().join(", ")) }
+        );
+    }
     if let Ok(text) = std::fs::read_to_string(out.join(RUN_FILE)) {
         if let Ok(run) = serde_json::from_str::<RunRecord>(&text) {
             let _ = writeln!(r, "Last run: `{}`: {:.0} s wall time with {} workers ({} jobs run, {} already done).\n", run.command, run.wall_s, run.workers, run.ran, run.skipped);
         }
     }
-    let _ = writeln!(r, "Cells: target accuracy in %, mean (sample std) over seeds; bold: best in the row; {} : fewer seeds than planned.\n", table::PARTIAL);
+    let _ = writeln!(
+        r,
+        "Cells: target accuracy in %, mean (sample std) n=runs over seeds; paired tables: mean difference [95% bootstrap interval, {} resamples] n=pairs. \
+         Bold: the best in the row, only where the 95% bootstrap interval of its paired difference to the runner-up (same splits and seeds) excludes 0. \
+         Marks: {} fewer seeds than planned; {} a run hit the epoch cap (did not converge); {} a run is degenerate (source-validation accuracy within {:.0} points of the class prior).{}\n",
+        stats::BOOTSTRAP_RESAMPLES,
+        table::PARTIAL,
+        table::NOT_CONVERGED,
+        table::DEGENERATE,
+        bench::job::DEGENERATE_MARGIN * 100.0,
+        if cfg.references.is_empty() { String::new() } else { format!(" References (not learned): {}.", cfg.references.join(", ")) }
+    );
+    let f = s.flag_counts();
+    if f.runs > 0 {
+        let pct = |k: usize, of: usize| if of == 0 { 0.0 } else { 100.0 * k as f64 / of as f64 };
+        let _ = writeln!(
+            r,
+            "Flagged runs: {} of {} offline runs with a convergence record did not converge ({:.1}% converged); {} of {} are degenerate.\n",
+            f.not_converged,
+            f.with_converged,
+            100.0 - pct(f.not_converged, f.with_converged),
+            f.degenerate,
+            f.with_degenerate
+        );
+    }
     for t in tabs {
         let _ = writeln!(r, "## {}\n", t.title);
         r += &table::Markdown.render(t);

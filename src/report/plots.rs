@@ -1,6 +1,7 @@
 //! Figures of a benchmark (plotters, each as SVG and PNG): accuracy bars per split with
-//! error bars per method, and accuracy against the swept factor for sweep suites.
-use super::Summary;
+//! error bars per method, and accuracy against the swept factor for sweep suites (with
+//! the references and the in-domain ceiling on the same axes).
+use super::{Cell, Summary};
 use crate::bench::Plan;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -63,7 +64,7 @@ fn bars_data(plan: &Plan, s: &Summary, methods: &[String]) -> Bars {
         .iter()
         .map(|sp| methods.iter().map(|m| super::Cell::from_fractions(&s.accuracies(&sp.name, m), 1).map(|c| (c.mean, c.std))).collect())
         .collect();
-    Bars { title: String::new(), splits: plan.splits().iter().map(|s| s.name.clone()).collect(), methods: methods.to_vec(), values }
+    Bars { title: String::new(), splits: plan.splits().iter().map(|s| s.name.clone()).collect(), methods: methods.iter().map(|m| super::column_label(plan, m)).collect(), values }
 }
 
 fn paint_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Result<(), DynErr>
@@ -189,7 +190,8 @@ where
 }
 
 /// Accuracy on each sweep member (as target) against its swept value, a line per
-/// method (and per source set when splits differ in sources). `Ok(false)`: nothing to
+/// method (and per source set when splits differ in sources; references labelled as
+/// such), plus a line per in-domain method (its ceiling on each member). `Ok(false)`: nothing to
 /// draw (no split has a numeric sweep member as its single target).
 pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String> {
     let Some(sw) = plan.sweep.as_ref() else { return Ok(false) };
@@ -212,9 +214,23 @@ pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String
             }
             p.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
             if !p.is_empty() {
-                let label = if by_source { format!("{m} (from {})", src.join(",")) } else { m.clone() };
+                let name = super::column_label(plan, m);
+                let label = if by_source { format!("{name} (from {})", src.join(",")) } else { name };
                 series.push((label, p));
             }
+        }
+    }
+    // The in-domain ceiling of each member, on the same axes.
+    for m in plan.config.in_domain.iter().flat_map(|d| &d.methods) {
+        let mut p: Vec<(f64, f64, f64)> = sw
+            .members
+            .iter()
+            .filter_map(|(dom, (_, v))| Some((v.as_ref()?, Cell::from_runs(&s.in_domain_runs(dom, m), 1, 100.0)?)))
+            .map(|(v, c)| (*v, c.mean, c.std))
+            .collect();
+        p.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        if !p.is_empty() {
+            series.push((format!("{m} (in-domain)"), p));
         }
     }
     if series.is_empty() {

@@ -92,10 +92,90 @@ pub fn markdown_table(readme: &str, heading: &str) -> (Vec<String>, Vec<Vec<Stri
     (header, lines[2..].iter().map(|l| cells(l)).collect())
 }
 
-/// Mean and sample std in percent, formatted as the tables do: `mean (std)`.
+/// Mean and sample std in percent and the count, formatted as the tables do:
+/// `mean (std) n=k`.
 pub fn mean_std_text(xs: &[f64]) -> String {
     let n = xs.len() as f64;
     let m = xs.iter().sum::<f64>() / n * 100.0;
     let sd = if xs.len() > 1 { (xs.iter().map(|x| (x * 100.0 - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
-    format!("{m:.2} ({sd:.2})")
+    format!("{m:.2} ({sd:.2}) n={}", xs.len())
+}
+
+/// A cell's text without its marks (partial, not converged, degenerate).
+pub fn unmarked(cell: &str) -> &str {
+    cell.trim_end_matches(['†', '°', '‡'])
+}
+
+/// The plan of `suite` (a scenario file with a `[benchmark]` section) as `bench` would
+/// write it, with made-up dataset fingerprints (nothing is simulated).
+pub fn plan_of(suite: &Path) -> ctsdg_sim::bench::Plan {
+    use ctsdg_sim::bench::{config, plan, BenchConfig, Plan};
+    let s = ctsdg_sim::scenario::load(suite).unwrap();
+    let cfg = BenchConfig::load(&s, None).unwrap();
+    let fp = s.domains.iter().map(|d| (d.name.clone(), format!("hash-{}", d.name))).collect();
+    let jobs = plan::jobs(&s.name, s.seed, &cfg, &fp);
+    Plan {
+        crate_version: "test".into(),
+        suite: s.name.clone(),
+        scenario: suite.to_path_buf(),
+        preset: cfg.preset.clone(),
+        config: cfg,
+        sweep: config::sweep_info(&s).unwrap(),
+        data_dir: PathBuf::from("/nonexistent"),
+        jobs,
+    }
+}
+
+/// One ok result line per planned offline or in-domain job: `f(spec)` gives the
+/// target accuracy and the converged and degenerate flags.
+pub fn synthetic_results(plan: &ctsdg_sim::bench::Plan, f: impl Fn(&ctsdg_sim::bench::JobSpec) -> (f64, Option<bool>, Option<bool>)) -> Vec<ctsdg_sim::bench::JobResult> {
+    use ctsdg_sim::bench::job::{JobResult, OfflineMetrics, Status};
+    plan.jobs
+        .iter()
+        .filter(|j| j.spec.kind != ctsdg_sim::bench::JobKind::ClosedLoop)
+        .map(|j| {
+            let (a, converged, degenerate) = f(&j.spec);
+            let per_domain = j.spec.target.iter().map(|t| (t.clone(), ctsdg_sim::model::store::DomainScore { n: 10, accuracy: a })).collect();
+            JobResult {
+                key: j.key.clone(),
+                kind: j.spec.kind,
+                split: j.spec.split.clone(),
+                method: j.spec.method.clone(),
+                seed_index: j.spec.seed_index,
+                status: Status::Ok,
+                error: None,
+                attempts: 1,
+                wall_s: 1.0,
+                offline: Some(OfflineMetrics {
+                    accuracy: a,
+                    nll: 0.5,
+                    n: 10,
+                    per_domain,
+                    val_acc: Some(0.9),
+                    epochs_run: 10,
+                    best_epoch: Some(5),
+                    stopped_early: converged.unwrap_or(false),
+                    train_s: 1.0,
+                    converged,
+                    degenerate,
+                }),
+                closed_loop: None,
+            }
+        })
+        .collect()
+}
+
+/// Writes `bench.json` and `results.jsonl` of `plan` and `lines` into `out`.
+pub fn write_bench_dir(out: &Path, plan: &ctsdg_sim::bench::Plan, lines: &[ctsdg_sim::bench::JobResult]) {
+    std::fs::create_dir_all(out).unwrap();
+    std::fs::write(out.join("bench.json"), serde_json::to_vec_pretty(plan).unwrap()).unwrap();
+    let text: String = lines.iter().map(|l| serde_json::to_string(l).unwrap() + "\n").collect();
+    std::fs::write(out.join("results.jsonl"), text).unwrap();
+}
+
+/// A CSV table of a benchmark directory as header + records.
+pub fn csv_table(out: &Path, id: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(out.join("tables").join(format!("{id}.csv"))).unwrap();
+    let header = r.headers().unwrap().iter().map(str::to_string).collect();
+    (header, r.records().map(|x| x.unwrap().iter().map(str::to_string).collect()).collect())
 }
