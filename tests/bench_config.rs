@@ -90,7 +90,12 @@ fn bench_job_keys_change_with_every_result_parameter_and_only_then() {
     // Offline jobs for every method, closed-loop jobs for CTSDG and ERM.
     let cl = cfg.closed_loop.as_ref().expect("the paper suite streams models");
     assert_eq!(cl.methods, ["ctsdg", "erm"]);
-    assert_eq!(jobs.len(), 7 * ALGORITHMS.len() * 3 + 7 * cl.methods.len() * 3);
+    // In-domain jobs for every method that can train on one domain, on each target.
+    let d = cfg.in_domain.as_ref().expect("the paper suite has an in-domain ceiling");
+    assert_eq!(d.targets, ["FT-1", "FT-2", "FT-3", "ZS"]);
+    assert!(d.methods.contains(&"erm".to_string()) && d.needs_sources.contains_key("ctsdg"));
+    assert_eq!(d.methods.len() + d.needs_sources.len(), ALGORITHMS.len());
+    assert_eq!(jobs.len(), 7 * ALGORITHMS.len() * 3 + 4 * d.methods.len() * 3 + 7 * cl.methods.len() * 3);
     let offline: Vec<&str> = jobs.iter().filter(|j| j.spec.kind == plan::JobKind::Offline).map(|j| j.key.as_str()).collect();
     for j in jobs.iter().filter(|j| j.spec.kind == plan::JobKind::ClosedLoop) {
         assert!(offline.contains(&j.spec.offline_twin_key().as_str()), "closed-loop job without an offline twin");
