@@ -111,7 +111,7 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
         let row = rows.iter().find(|r| r[0] == label).unwrap_or_else(|| panic!("no row {label}"));
         assert_eq!(row[1], "needs >= 2 sources");
         assert_eq!(unmarked(&row[2]), mean_std_text(&acc(&label, "erm")), "{label}");
-        assert!(rows.iter().any(|r| r[0] == format!("gap {target} (in-domain − LODO)")));
+        assert!(rows.iter().any(|r| r[0] == format!("gap {target} (in-domain - LODO)")));
         // The held-out split of every seed: disjoint parts that cover the domain.
         let all: std::collections::BTreeSet<String> =
             ctsdg_sim::dataset::read_domains(&tmp.path().join("data"), &[target.to_string()]).unwrap().into_iter().map(|s| s.sample_id).collect();

@@ -130,7 +130,7 @@ fn report_paired_table_best_marks_and_flags_equal_a_recomputation_from_results_j
     assert_eq!(ind[1], "needs >= 2 sources");
     assert_eq!(unmarked(&ind[2]).trim_matches('*'), mean_std_text(&[0.90, 0.91, 0.92, 0.93]));
     let lodo_a: f64 = acc(&json, "B,C / A", "erm").iter().map(|x| x.1).sum::<f64>() / 4.0 * 100.0;
-    let gap = cells("**gap A (in-domain − LODO)**");
+    let gap = cells("**gap A (in-domain - LODO)**");
     assert_eq!(gap[2], format!("{:+.2}", 91.5 - lodo_a));
     assert_eq!(gap[1], "–");
 
@@ -138,10 +138,10 @@ fn report_paired_table_best_marks_and_flags_equal_a_recomputation_from_results_j
     let (h, r) = csv_table(&out, "references");
     let c = |name: &str| h.iter().position(|x| x == name).unwrap_or_else(|| panic!("no column {name} in {h:?}"));
     let erm = r.iter().find(|x| x[0] == "erm").unwrap();
-    assert_eq!(erm[c("A: − irm mean")], "-10.0000");
-    assert_eq!(erm[c("A: − in-domain mean")], format!("{:.4}", lodo_a - 91.5));
+    assert_eq!(erm[c("A: - irm mean")], "-10.0000");
+    assert_eq!(erm[c("A: - in-domain mean")], format!("{:.4}", lodo_a - 91.5));
     let irm = r.iter().find(|x| x[0] == "irm (reference)").unwrap();
-    assert_eq!(irm[c("A: − irm n")], "0", "a reference is not compared with itself");
+    assert_eq!(irm[c("A: - irm n")], "0", "a reference is not compared with itself");
 
     // 6. Same inputs, same bytes.
     let before: Vec<String> = ["accuracy.csv", "paired-erm.csv", "references.md"].iter().map(|f| std::fs::read_to_string(out.join("tables").join(f)).unwrap()).collect();

@@ -55,7 +55,9 @@ pub struct JobSpec {
     /// The method's resolved hyperparameters: its registry defaults with the
     /// benchmark's overrides applied (so a changed default changes the key).
     pub hparams: serde_json::Map<String, serde_json::Value>,
-    /// The method's registry `version` (bumped when its results can change).
+    /// The method's registry `version` (bumped when its results can change; empty in
+    /// plans written before it existed).
+    #[serde(default)]
     pub algorithm_version: String,
     /// Position of the seed in the benchmark's seed list (tables average over these).
     pub seed_index: u64,

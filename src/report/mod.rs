@@ -117,7 +117,7 @@ impl Summary {
         for (_, r) in self.cells.values().chain(self.in_domain.values()).flatten() {
             let Some(o) = &r.offline else { continue };
             c.runs += 1;
-            if let Some(conv) = o.converged {
+            if let Some(conv) = converged(o) {
                 c.with_converged += 1;
                 c.not_converged += usize::from(!conv);
             }
@@ -140,12 +140,18 @@ pub struct FlagCounts {
     pub degenerate: usize,
 }
 
+/// A run's `converged` flag; lines written before the field existed fall back to
+/// `stopped_early` (the same condition: early stopping ended it before the cap).
+fn converged(o: &bench::job::OfflineMetrics) -> Option<bool> {
+    o.converged.or(Some(o.stopped_early))
+}
+
 fn offline_runs(v: Option<&Vec<(u64, JobResult)>>, value: impl Fn(&bench::job::OfflineMetrics) -> Option<f64>) -> Vec<Run> {
     v.map(|v| {
         v.iter()
             .filter_map(|(i, r)| {
                 let o = r.offline.as_ref()?;
-                Some(Run { split: r.split.clone(), seed: *i, value: value(o)?, converged: o.converged, degenerate: o.degenerate })
+                Some(Run { split: r.split.clone(), seed: *i, value: value(o)?, converged: converged(o), degenerate: o.degenerate })
             })
             .collect()
     })
@@ -203,7 +209,7 @@ fn add_in_domain_rows(t: &mut Table, plan: &Plan, s: &Summary, methods: &[String
             })
             .collect();
         t.rows.push(Row::Data { label, cells, notes, best });
-        t.rows.push(Row::Gap { label: format!("gap {target} (in-domain − LODO)"), values: gaps });
+        t.rows.push(Row::Gap { label: format!("gap {target} (in-domain - LODO)"), values: gaps });
     }
 }
 
@@ -349,11 +355,11 @@ pub fn reference_table(plan: &Plan, s: &Summary) -> Option<Table> {
     let mut kinds: Vec<(String, Option<String>)> = Vec::new(); // (target, Some(reference) | None = ceiling)
     for t in &targets {
         for r in refs {
-            columns.push(format!("{t}: − {r}"));
+            columns.push(format!("{t}: - {r}"));
             kinds.push((t.clone(), Some(r.clone())));
         }
         if in_domain.is_some_and(|d| d.targets.contains(t)) {
-            columns.push(format!("{t}: − in-domain"));
+            columns.push(format!("{t}: - in-domain"));
             kinds.push((t.clone(), None));
         }
     }
@@ -623,12 +629,11 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
         let pct = |k: usize, of: usize| if of == 0 { 0.0 } else { 100.0 * k as f64 / of as f64 };
         let _ = writeln!(
             r,
-            "Flagged runs: {} of {} offline runs with a convergence record did not converge ({:.1}% converged); {} of {} are degenerate.\n",
+            "Flagged runs: {} of {} offline runs with a convergence record did not converge ({:.1}% converged); {}.\n",
             f.not_converged,
             f.with_converged,
             100.0 - pct(f.not_converged, f.with_converged),
-            f.degenerate,
-            f.with_degenerate
+            if f.with_degenerate == 0 { "degenerate runs not recorded".to_string() } else { format!("{} of {} are degenerate", f.degenerate, f.with_degenerate) }
         );
     }
     for t in tabs {
