@@ -1,8 +1,10 @@
 //! Sweep suites: the swept factor is read from the `[[sweep]]` table, the table by
 //! swept factor has one row per member (in the order of its value) holding the
-//! per-target-domain accuracies of the result lines, and the line plot is drawn.
+//! per-target-domain accuracies of the result lines (and the in-domain ceiling of each
+//! member as extra columns), and the line plot is drawn with the ceiling on the same
+//! axes.
 use ctsdg_sim::bench::job::{JobResult, OfflineMetrics, Status};
-use ctsdg_sim::bench::{config, plan, BenchConfig, JobKind, Plan};
+use ctsdg_sim::bench::{config, plan, BenchConfig, Plan};
 use ctsdg_sim::model::store::DomainScore;
 use ctsdg_sim::report::{self, Row};
 use std::collections::BTreeMap;
@@ -10,7 +12,14 @@ use std::path::PathBuf;
 
 #[test]
 fn report_sweep_table_and_plot_follow_the_swept_factor() {
-    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweep-angle.toml");
+    let shipped = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweep-angle.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("sweep-angle.toml");
+    let mut text = std::fs::read_to_string(&shipped).unwrap();
+    if !text.contains("[benchmark.in_domain]") {
+        text += "\n[benchmark.in_domain]\nmethods = [\"erm\"]\n";
+    }
+    std::fs::write(&file, text).unwrap();
     let suite = ctsdg_sim::scenario::load(&file).unwrap();
     let cfg = BenchConfig::load(&suite, None).unwrap();
     let sweep = config::sweep_info(&suite).unwrap().expect("a sweep suite");
@@ -38,7 +47,7 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
             let a = acc(t, j.spec.seed_index);
             JobResult {
                 key: j.key.clone(),
-                kind: JobKind::Offline,
+                kind: j.spec.kind,
                 split: j.spec.split.clone(),
                 method: j.spec.method.clone(),
                 seed_index: j.spec.seed_index,
@@ -78,7 +87,9 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
             }
         }
     }
+    assert!(t.columns.iter().any(|c| c == "erm (in-domain)"), "{:?}", t.columns);
     let dir = tempfile::tempdir().unwrap();
     assert!(report::plots::sweep_lines(&the_plan, &s, &dir.path().join("sweep")).unwrap());
-    assert!(std::fs::read_to_string(dir.path().join("sweep.svg")).unwrap().contains("<svg"));
+    let svg = std::fs::read_to_string(dir.path().join("sweep.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("erm (in-domain)"), "the ceiling is drawn on the same axes");
 }

@@ -582,12 +582,21 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
     let _ = writeln!(r, "# Benchmark: {} (preset {})\n", plan.suite, plan.preset);
     let _ = writeln!(
         r,
-        "Scenario `{}`; {} splits x {} methods x {} seeds = {} jobs: {} done, {} failed, {} not run yet. \
+        "Scenario `{}`; {} splits x {} methods x {} seeds{} = {} jobs: {} done, {} failed, {} not run yet. \
          Training: at most {} epochs, patience {}, batch {}, validation share {}.\n",
         plan.scenario.display(),
         cfg.splits.len(),
         cfg.methods.len(),
         cfg.seeds.len(),
+        {
+            let count = |k: JobKind| plan.jobs.iter().filter(|j| j.spec.kind == k).count();
+            let extra: Vec<String> = [(JobKind::InDomain, "in-domain"), (JobKind::ClosedLoop, "closed-loop")]
+                .into_iter()
+                .filter(|(k, _)| count(*k) > 0)
+                .map(|(k, name)| format!("{} {name}", count(k)))
+                .collect();
+            if extra.is_empty() { String::new() } else { format!(" (offline) + {} jobs", extra.join(" + ")) }
+        },
         s.total,
         s.ok(),
         s.failed.len(),
