@@ -182,8 +182,8 @@ pub fn accuracy_table(plan: &Plan, s: &Summary, methods: &[String], id: &str, ti
     t
 }
 
-/// Mean over every split whose targets include `target` of `method`'s accuracy on
-/// `target`, pooled over (split, seed) runs.
+/// `method`'s runs on `target` (its accuracy on that domain) over every split whose
+/// targets include it: the leave-one-domain-out runs pooled over (split, seed).
 fn lodo_runs(plan: &Plan, s: &Summary, method: &str, target: &str) -> Vec<Run> {
     plan.splits().iter().filter(|sp| sp.target.iter().any(|t| t == target)).flat_map(|sp| s.runs(&sp.name, method, Some(target))).collect()
 }
@@ -221,12 +221,7 @@ pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, scale
     let planned = plan.config.seeds.len();
     let columns = methods.iter().map(|m| column_label(plan, m)).collect();
     let mut t = Table { id: id.into(), title: title.into(), corner: "Source / Target".into(), columns, rows: Vec::new(), highlight: true };
-    let mut groups: Vec<String> = Vec::new();
-    for sp in plan.splits() {
-        if !groups.contains(&sp.group) {
-            groups.push(sp.group.clone());
-        }
-    }
+    let groups = groups(plan);
     let mut all = Vec::new();
     let mut all_runs: Vec<Vec<Run>> = vec![Vec::new(); methods.len()];
     let set_best = |t: &mut Table, row: usize, pooled: &[Vec<Run>]| {
@@ -295,12 +290,7 @@ pub fn paired_table(plan: &Plan, s: &Summary) -> Option<Table> {
         let d: Vec<f64> = stats::paired(a, b).into_iter().map(|x| x * 100.0).collect();
         Cell::from_values(&d, planned).map(|c| Cell { ci: stats::bootstrap_ci(&d, stats::seed_for(&format!("{id}/{label}/{m}"))), ..c })
     };
-    let mut groups: Vec<String> = Vec::new();
-    for sp in plan.splits() {
-        if !groups.contains(&sp.group) {
-            groups.push(sp.group.clone());
-        }
-    }
+    let groups = groups(plan);
     for g in &groups {
         let splits: Vec<&bench::SplitSpec> = plan.splits().iter().filter(|sp| &sp.group == g).collect();
         for sp in &splits {
@@ -322,6 +312,17 @@ pub fn paired_table(plan: &Plan, s: &Summary) -> Option<Table> {
         }
     }
     Some(t)
+}
+
+/// The splits' groups, in order of first use.
+fn groups(plan: &Plan) -> Vec<String> {
+    let mut groups: Vec<String> = Vec::new();
+    for sp in plan.splits() {
+        if !groups.contains(&sp.group) {
+            groups.push(sp.group.clone());
+        }
+    }
+    groups
 }
 
 /// Targets of the splits with a single target, in suite-file order of first use.
