@@ -1,7 +1,9 @@
 //! One job, run in a worker process (`ctsdg-sim bench-worker <job dir>`): read
-//! `job.json`, do the work of its kind, write the model, `result.json` and last the
-//! `done` marker (each atomically), so a killed worker leaves a job that simply runs
-//! again.
+//! `job.json`, do the work of its kind (offline: train on the sources, score the
+//! targets; in-domain: train and score on the two parts of a held-out split of one
+//! domain; closed loop: stream the model in SUMO), write the model, `result.json` and
+//! last the `done` marker (each atomically), so a killed worker leaves a job that
+//! simply runs again.
 use super::plan::{JobFile, JobKind, DONE_FILE, JOB_FILE, MODEL_DIR, RESULT_FILE};
 use super::BenchError;
 use crate::model::store::DomainScore;
