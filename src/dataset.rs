@@ -15,10 +15,10 @@ pub const N_FEATURES: usize = 4;
 
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
-    #[error("{path}: {source}")]
-    Csv { path: PathBuf, source: csv::Error },
+    #[error("{path}: {cause}")]
+    Io { path: PathBuf, cause: std::io::Error },
+    #[error("{path}: {cause}")]
+    Csv { path: PathBuf, cause: csv::Error },
     #[error("{path}: sample {sample}: {msg}")]
     Bad { path: PathBuf, sample: String, msg: String },
     #[error("dataset {dir}: no domain '{domain}' (available: {available})")]
@@ -80,6 +80,40 @@ pub struct Sample {
     pub label: Label,
     /// `WINDOW_STEPS` steps, oldest first.
     pub window: Vec<WindowStep>,
+}
+
+impl WindowStep {
+    /// The first field that is not a finite number (NaN or infinite) and its value, if
+    /// any: one such value would poison the normaliser and every window after it.
+    pub fn non_finite_field(&self) -> Option<(&'static str, f64)> {
+        [
+            ("t_s", self.t_s),
+            ("s_a_m", self.s_a_m),
+            ("d_a_m", self.d_a_m),
+            ("s_b_m", self.s_b_m),
+            ("d_b_m", self.d_b_m),
+            ("v_a_mps", self.v_a_mps),
+            ("v_b_mps", self.v_b_mps),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+    }
+}
+
+impl InteractionRow {
+    /// The first numeric field that is not finite, with its value.
+    fn non_finite_field(&self) -> Option<(&'static str, f64)> {
+        [
+            ("conflict_x_m", self.conflict_x_m),
+            ("conflict_y_m", self.conflict_y_m),
+            ("window_end_s", self.window_end_s),
+            ("window_end_tta_s", self.window_end_tta_s),
+            ("t_cross_a_s", self.t_cross_a_s),
+            ("t_cross_b_s", self.t_cross_b_s),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+    }
 }
 
 impl Sample {
@@ -168,13 +202,13 @@ pub fn write_domain(dir: &Path, samples: &[Sample]) -> Result<(), DatasetError> 
         t_cross_b_s: s.t_cross_b_s,
         label: s.label,
     }))
-    .map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
+    .map_err(|cause| DatasetError::Csv { path: ip.clone(), cause })?;
     let win = csv_bytes(samples.iter().flat_map(|s| {
         s.window.iter().enumerate().map(|(i, w)| WindowRow::new(&s.sample_id, i, w))
     }))
-    .map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
-    crate::util::write_atomic(&wp, &win).map_err(|source| DatasetError::Io { path: wp, source })?;
-    crate::util::write_atomic(&ip, &inter).map_err(|source| DatasetError::Io { path: ip, source })?;
+    .map_err(|cause| DatasetError::Csv { path: wp.clone(), cause })?;
+    crate::util::write_atomic(&wp, &win).map_err(|cause| DatasetError::Io { path: wp, cause })?;
+    crate::util::write_atomic(&ip, &inter).map_err(|cause| DatasetError::Io { path: ip, cause })?;
     Ok(())
 }
 
@@ -182,11 +216,17 @@ pub fn write_domain(dir: &Path, samples: &[Sample]) -> Result<(), DatasetError> 
 pub fn read_domain(dir: &Path) -> Result<Vec<Sample>, DatasetError> {
     let ip = dir.join(INTERACTIONS_CSV);
     let wp = dir.join(WINDOWS_CSV);
-    let mut rd = csv::Reader::from_path(&ip).map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
+    let mut rd = csv::Reader::from_path(&ip).map_err(|cause| DatasetError::Csv { path: ip.clone(), cause })?;
     let mut samples = Vec::new();
     let mut index = std::collections::HashMap::new();
     for r in rd.deserialize::<InteractionRow>() {
-        let r = r.map_err(|source| DatasetError::Csv { path: ip.clone(), source })?;
+        let r = r.map_err(|cause| DatasetError::Csv { path: ip.clone(), cause })?;
+        if let Some((field, v)) = r.non_finite_field() {
+            return Err(DatasetError::Bad { path: ip, sample: r.sample_id, msg: format!("field {field} is {v}, not a finite number") });
+        }
+        if index.contains_key(&r.sample_id) {
+            return Err(DatasetError::Bad { path: ip, sample: r.sample_id, msg: "appears twice".into() });
+        }
         index.insert(r.sample_id.clone(), samples.len());
         samples.push(Sample {
             sample_id: r.sample_id,
@@ -203,16 +243,20 @@ pub fn read_domain(dir: &Path) -> Result<Vec<Sample>, DatasetError> {
             window: Vec::with_capacity(WINDOW_STEPS),
         });
     }
-    let mut rd = csv::Reader::from_path(&wp).map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
+    let mut rd = csv::Reader::from_path(&wp).map_err(|cause| DatasetError::Csv { path: wp.clone(), cause })?;
     for r in rd.deserialize::<WindowRow>() {
-        let r = r.map_err(|source| DatasetError::Csv { path: wp.clone(), source })?;
+        let r = r.map_err(|cause| DatasetError::Csv { path: wp.clone(), cause })?;
         let Some(&i) = index.get(&r.sample_id) else {
             return Err(DatasetError::Bad { path: wp, sample: r.sample_id, msg: "not in interactions.csv".into() });
         };
         if r.step != samples[i].window.len() {
             return Err(DatasetError::Bad { path: wp, sample: r.sample_id, msg: format!("step {} out of order", r.step) });
         }
-        samples[i].window.push(r.step());
+        let step = r.step();
+        if let Some((field, v)) = step.non_finite_field() {
+            return Err(DatasetError::Bad { path: wp, sample: r.sample_id, msg: format!("step {}: field {field} is {v}, not a finite number", r.step) });
+        }
+        samples[i].window.push(step);
     }
     for s in &samples {
         if s.window.len() != WINDOW_STEPS {
@@ -228,7 +272,7 @@ pub fn read_domain(dir: &Path) -> Result<Vec<Sample>, DatasetError> {
 
 /// Domains (sub-directories with an `interactions.csv`) of a dataset directory, sorted.
 pub fn list_domains(dir: &Path) -> Result<Vec<String>, DatasetError> {
-    let rd = std::fs::read_dir(dir).map_err(|source| DatasetError::Io { path: dir.to_path_buf(), source })?;
+    let rd = std::fs::read_dir(dir).map_err(|cause| DatasetError::Io { path: dir.to_path_buf(), cause })?;
     let mut out: Vec<String> = rd
         .filter_map(|e| e.ok())
         .filter(|e| e.path().join(INTERACTIONS_CSV).is_file())

@@ -39,6 +39,18 @@ impl SumoEnv {
         }
     }
 
+    /// Exports `SUMO_HOME` for this process (libsumo's C++ code reads it with
+    /// `getenv`). The binary calls this first thing in `main`, before any thread starts,
+    /// because `set_var` is unsound while another thread may read the environment;
+    /// later calls (and [`crate::sim::libsumo`]'s import) find it set and change nothing.
+    pub fn export_sumo_home(&self) {
+        if std::env::var_os("SUMO_HOME").as_deref() != Some(self.sumo_home.as_os_str()) {
+            // SAFETY: see above; only reached before threads start in the binary, or
+            // in a library user that did not export it itself.
+            unsafe { std::env::set_var("SUMO_HOME", &self.sumo_home) };
+        }
+    }
+
     fn find() -> Result<SumoEnv, EnvError> {
         let venv = if let Some(v) = std::env::var_os("CTSDG_VENV") {
             PathBuf::from(v)

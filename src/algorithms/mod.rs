@@ -64,9 +64,17 @@ pub enum AlgorithmError {
     #[error("{algorithm}: {msg}")]
     Unsupported { algorithm: &'static str, msg: String },
     #[error("tensor operation failed: {0}")]
-    Candle(#[from] candle_core::Error),
+    Candle(candle_core::Error),
     #[error("{0}")]
     Model(Box<ModelError>),
+}
+
+// By hand rather than `#[from]`: the message already shows the cause, and a `#[from]`
+// source would make `{:#}` print it a second time.
+impl From<candle_core::Error> for AlgorithmError {
+    fn from(e: candle_core::Error) -> Self {
+        AlgorithmError::Candle(e)
+    }
 }
 
 impl From<ModelError> for AlgorithmError {

@@ -54,6 +54,12 @@ pub fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_env("CTSDG_LOG"))
         .with_writer(std::io::stderr)
         .init();
+    // Environment variables are set here, before any thread exists (set_var is unsound
+    // while another thread may read the environment): one candle/rayon thread, SUMO_HOME.
+    ctsdg_sim::model::init_threads();
+    if let Ok(env) = ctsdg_sim::pyenv::SumoEnv::discover() {
+        env.export_sumo_home();
+    }
     let cli = Cli::parse();
     let r = match cli.cmd {
         Cmd::Nets(c) => nets::run(c),
@@ -76,8 +82,26 @@ pub fn main() -> ExitCode {
                     return ExitCode::SUCCESS;
                 }
             }
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", chain_text(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes joined with `: ` (anyhow's `{:#}`), each cause once: a cause
+/// whose text an outer message already shows (a library message that quotes its
+/// source) is not printed again.
+fn chain_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if out.contains(&c) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&c);
+    }
+    out
 }

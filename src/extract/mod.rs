@@ -311,7 +311,7 @@ impl Extractor {
             .filter(|(_, tr)| tr.path == Some(PathId::A))
             .filter_map(|(id, tr)| tr.hist.back().map(|o| (id.clone(), o.s, o.v)))
             .collect();
-        v.sort_by(|x, y| y.1.partial_cmp(&x.1).unwrap().then(x.0.cmp(&y.0)));
+        v.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
         v
     }
 

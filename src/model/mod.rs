@@ -37,9 +37,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
     #[error("tensor operation failed: {0}")]
-    Candle(#[from] candle_core::Error),
-    #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Candle(candle_core::Error),
+    #[error("{path}: {cause}")]
+    Io { path: PathBuf, cause: std::io::Error },
     #[error("{path}: {msg}")]
     BadFile { path: PathBuf, msg: String },
     #[error("model directory {dir} is missing {file}")]
@@ -54,6 +54,14 @@ pub enum ModelError {
     Dataset(#[from] crate::dataset::DatasetError),
 }
 
+// By hand rather than `#[from]`: the message already shows the cause, and a `#[from]`
+// source would make `{:#}` print it a second time.
+impl From<candle_core::Error> for ModelError {
+    fn from(e: candle_core::Error) -> Self {
+        ModelError::Candle(e)
+    }
+}
+
 /// The device every model runs on (CPU).
 pub const DEVICE: candle_core::Device = candle_core::Device::Cpu;
 
@@ -61,7 +69,9 @@ pub const DEVICE: candle_core::Device = candle_core::Device::Cpu;
 ///
 /// candle reads these once, when its thread pools are first used, so this must run
 /// before the first tensor operation of the process; training, evaluation and the
-/// benchmark call it on entry. A later call is harmless. Set `CTSDG_KEEP_THREADS=1`
+/// benchmark call it on entry, and the binary calls it first thing in `main`, before any
+/// thread starts (`set_var` is unsound while another thread may read the environment),
+/// so that the later calls are no-ops. Set `CTSDG_KEEP_THREADS=1`
 /// to keep whatever the environment says instead.
 pub fn init_threads() {
     static ONCE: std::sync::Once = std::sync::Once::new();

@@ -75,7 +75,7 @@ pub struct TrainedModel {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ModelError + '_ {
-    move |source| ModelError::Io { path: path.to_path_buf(), source }
+    move |cause| ModelError::Io { path: path.to_path_buf(), cause }
 }
 
 impl TrainedModel {

@@ -28,12 +28,12 @@ pub const STEP_S: f64 = 0.1;
 pub enum NetgenError {
     #[error(transparent)]
     Env(#[from] EnvError),
-    #[error("domain {domain}: {path}: {source}")]
-    Io { domain: String, path: PathBuf, source: std::io::Error },
+    #[error("domain {domain}: {path}: {cause}")]
+    Io { domain: String, path: PathBuf, cause: std::io::Error },
     #[error("domain {domain}: netconvert failed: {msg}")]
     Netconvert { domain: String, msg: String },
-    #[error("domain {domain}: {source}")]
-    Net { domain: String, source: netxml::NetError },
+    #[error("domain {domain}: {cause}")]
+    Net { domain: String, cause: netxml::NetError },
     #[error("domain {domain}: drawing the map: {msg}")]
     Map { domain: String, msg: String },
     #[error("{path}: {msg}")]
@@ -194,7 +194,7 @@ pub fn xml_sumocfg(net: &str, routes: &str, end_s: f64, seed: u32) -> String {
 
 /// Builds one domain's directory under `root/<suite>/<name>`. Returns its path.
 pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Result<PathBuf, NetgenError> {
-    let io = |path: &Path, source| NetgenError::Io { domain: d.name.clone(), path: path.to_path_buf(), source };
+    let io = |path: &Path, cause| NetgenError::Io { domain: d.name.clone(), path: path.to_path_buf(), cause };
     let final_dir = domain_dir(root, suite, &d.name);
     let parent = final_dir.parent().unwrap().to_path_buf();
     std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
@@ -225,10 +225,10 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
     strip_generated_header(&dir.join(NET_FILE)).map_err(|e| io(&dir.join(NET_FILE), e))?;
     write(ROUTES_FILE, &xml_routes(d, &plain))?;
     write(CFG_FILE, &xml_sumocfg(NET_FILE, ROUTES_FILE, d.duration_s, sumo_seed(d)))?;
-    let net = netxml::Net::load(&dir.join(NET_FILE)).map_err(|source| NetgenError::Net { domain: d.name.clone(), source })?;
+    let net = netxml::Net::load(&dir.join(NET_FILE)).map_err(|cause| NetgenError::Net { domain: d.name.clone(), cause })?;
     let geometry = net
         .geometry(&plain.conflict_node, &plain.path_a, &plain.path_b)
-        .map_err(|source| NetgenError::Net { domain: d.name.clone(), source })?;
+        .map_err(|cause| NetgenError::Net { domain: d.name.clone(), cause })?;
     map::draw(&net, &geometry, d, &dir.join("map.svg"), &dir.join("map.png"))
         .map_err(|msg| NetgenError::Map { domain: d.name.clone(), msg })?;
     let rec = DomainRecord {

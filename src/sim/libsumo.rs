@@ -28,7 +28,7 @@ struct Funcs {
 /// Runs `f` with the process's stdout (fd 1) sent to /dev/null: libsumo prints SUMO's
 /// loading and end-of-run messages there, which would mix with our own output (and
 /// with the JSON lines a worker process writes).
-fn quiet_stdout<T>(f: impl FnOnce() -> T) -> T {
+fn quiet_stdout<T>(f: impl FnOnce() -> T) -> Result<T, SimError> {
     use std::io::Write;
     let _ = std::io::stdout().flush();
     // SAFETY: plain POSIX fd calls on fds this process owns; fd 1 is restored below.
@@ -42,14 +42,20 @@ fn quiet_stdout<T>(f: impl FnOnce() -> T) -> T {
             if null >= 0 {
                 libc::close(null);
             }
-            return f();
+            return Ok(f());
         }
-        libc::dup2(null, 1);
+        // A failed dup2 leaves fd 1 as it was: run `f` unsilenced rather than lose stdout.
+        let silenced = libc::dup2(null, 1) >= 0;
         libc::close(null);
         let out = f();
-        libc::dup2(saved, 1);
+        if silenced && libc::dup2(saved, 1) < 0 {
+            // fd 1 still points at /dev/null: every later line of ours would be lost.
+            let e = std::io::Error::last_os_error();
+            libc::close(saved);
+            return Err(SimError::Python { call: "dup2 (restoring stdout)".into(), msg: e.to_string() });
+        }
         libc::close(saved);
-        out
+        Ok(out)
     }
 }
 
@@ -67,8 +73,8 @@ fn py_err(call: &str, py: Python<'_>, e: PyErr) -> SimError {
 
 /// Imports libsumo into the embedded interpreter (venv on `sys.path`, `SUMO_HOME` set).
 fn import(env: &SumoEnv) -> Result<Funcs, SimError> {
-    // SAFETY: set before any SUMO code runs in this process; no other thread reads it.
-    unsafe { std::env::set_var("SUMO_HOME", &env.sumo_home) };
+    // A no-op in the binary, which exported it before starting any thread.
+    env.export_sumo_home();
     Python::attach(|py| {
         let sys = py.import("sys").map_err(|e| py_err("import sys", py, e))?;
         let path = sys.getattr("path").map_err(|e| py_err("sys.path", py, e))?;
@@ -116,7 +122,7 @@ impl Simulator for Libsumo {
             let mut args: Vec<String> = vec!["sumo".into(), "-c".into(), cfg.display().to_string()];
             args.extend(["--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true", "--duration-log.statistics", "false"].map(String::from));
             args.extend(extra.iter().cloned());
-            quiet_stdout(|| f.lib.bind(py).call_method1("start", (args,))).map_err(|e| py_err("libsumo.start", py, e))?;
+            quiet_stdout(|| f.lib.bind(py).call_method1("start", (args,)))?.map_err(|e| py_err("libsumo.start", py, e))?;
             Ok(())
         })
     }
@@ -185,7 +191,7 @@ impl Simulator for Libsumo {
     fn close(&mut self) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| {
-            quiet_stdout(|| f.lib.bind(py).call_method0("close")).map_err(|e| py_err("libsumo.close", py, e))?;
+            quiet_stdout(|| f.lib.bind(py).call_method0("close"))?.map_err(|e| py_err("libsumo.close", py, e))?;
             Ok(())
         })
     }

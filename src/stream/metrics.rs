@@ -135,7 +135,7 @@ pub fn percentile(v: &[f64], q: f64) -> f64 {
         return 0.0;
     }
     let mut s = v.to_vec();
-    s.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    s.sort_by(|a, b| a.total_cmp(b));
     let k = ((q / 100.0) * s.len() as f64).ceil().max(1.0) as usize - 1;
     s[k.min(s.len() - 1)]
 }

@@ -10,6 +10,11 @@
 //! resolved pair; `pairs-react.jsonl` for the reactive run), `summary.json`,
 //! `summary.md`, `accuracy-horizon.svg/.png`, and with `record_windows` also
 //! `live_windows.csv` (every predicted window, in the dataset's windows.csv columns).
+//!
+//! A live window holding a non-finite value (NaN or infinite, e.g. a vehicle with a
+//! broken position) is not predicted (nor recorded): the pair's finite windows still
+//! are, a pair with none is never scored, and the first such window of each pair
+//! gets a warning naming the pair, the step and the field.
 pub mod metrics;
 pub mod plot;
 pub mod react;
@@ -183,12 +188,20 @@ fn run_mode(
     let mut seen_a: HashSet<String> = HashSet::new();
     let mut collided: HashSet<String> = HashSet::new();
     let mut n_pairs_total = 0usize;
+    let mut non_finite: HashSet<(String, String)> = HashSet::new();
     let t_loop = Instant::now();
     loop {
         let t = sim.step()?;
         ex.step(t, &mut sim)?;
         timing.steps += 1;
-        let pairs = ex.live_pairs(t);
+        let mut pairs = ex.live_pairs(t);
+        pairs.retain(|p| {
+            let Some((i, (field, v))) = p.window.iter().enumerate().find_map(|(i, w)| w.non_finite_field().map(|f| (i, f))) else { return true };
+            if non_finite.insert((p.a.clone(), p.b.clone())) {
+                tracing::warn!("{} t {t:.1} s: pair {}|{} not predicted: window step {i}: field {field} is {v}, not a finite number", d.name, p.a, p.b);
+            }
+            false
+        });
         let mut p0: Vec<f32> = Vec::new();
         if !pairs.is_empty() {
             let xs: Vec<Window> = pairs.iter().map(|p| window_features(&p.window)).collect();

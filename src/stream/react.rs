@@ -65,7 +65,7 @@ impl Reactor {
             .iter()
             .zip(p_pass)
             .filter(|(p, _)| p.a == a)
-            .max_by(|x, y| x.0.window.last().unwrap().s_b_m.partial_cmp(&y.0.window.last().unwrap().s_b_m).unwrap());
+            .max_by(|x, y| x.0.window.last().unwrap().s_b_m.total_cmp(&y.0.window.last().unwrap().s_b_m));
         let Some((_, &p)) = best else { return self.release(sim, ex) };
         if self.controlled.is_none() {
             sim.set_speed_mode(&a, SPEED_MODE_REACT)?;

@@ -42,7 +42,7 @@ impl RoundaboutSpec {
     fn sorted_legs(&self) -> (Vec<f64>, usize) {
         let conflict = self.legs_deg[self.conflict_leg].rem_euclid(360.0);
         let mut legs: Vec<f64> = self.legs_deg.iter().map(|a| a.rem_euclid(360.0)).collect();
-        legs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        legs.sort_by(|a, b| a.total_cmp(b));
         let c = legs.iter().position(|&a| a == conflict).unwrap();
         (legs, c)
     }
