@@ -38,3 +38,41 @@ pub fn median(v: &[f64]) -> f64 {
     let n = s.len();
     if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) / 2.0 }
 }
+
+/// `target` as a path relative to the directory `base` (`../datasets/x`), both resolved
+/// through the file system first; `None` when either does not exist. Committed outputs
+/// store such paths, never the absolute path of the machine that made them.
+pub fn relative_path(target: &Path, base: &Path) -> Option<std::path::PathBuf> {
+    let (t, b) = (std::fs::canonicalize(target).ok()?, std::fs::canonicalize(base).ok()?);
+    let common = t.components().zip(b.components()).take_while(|(x, y)| x == y).count();
+    let mut out = std::path::PathBuf::new();
+    for _ in b.components().skip(common) {
+        out.push("..");
+    }
+    for c in t.components().skip(common) {
+        out.push(c);
+    }
+    if out.as_os_str().is_empty() {
+        out.push(".");
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod relative_path_tests {
+    use super::relative_path;
+    use std::path::Path;
+
+    #[test]
+    fn relative_path_walks_up_then_down() {
+        let t = tempfile::tempdir().unwrap();
+        for d in ["results/paper-quick", "results/datasets/paper-quick"] {
+            std::fs::create_dir_all(t.path().join(d)).unwrap();
+        }
+        let r = |a: &str, b: &str| relative_path(&t.path().join(a), &t.path().join(b)).unwrap();
+        assert_eq!(r("results/datasets/paper-quick", "results/paper-quick"), Path::new("../datasets/paper-quick"));
+        assert_eq!(r("results/paper-quick", "results"), Path::new("paper-quick"));
+        assert_eq!(r("results", "results"), Path::new("."));
+        assert!(relative_path(&t.path().join("missing"), t.path()).is_none());
+    }
+}

@@ -9,7 +9,8 @@
 //! seeds = 3                       # or a list of seed indices, e.g. [0, 1, 2] (default 3)
 //! methods = "all"                 # or a list of registry names (default: every one)
 //! exclude = []                    # registry names to leave out of "all"
-//! preset = "quick"                # extraction + training preset (CLI --preset wins)
+//! preset = "quick"                # extraction + training preset (CLI --preset sets both,
+//!                                 # --data-preset / --train-preset one each)
 //! ablation_base = "ctsdg"         # optional; default: every method M with
 //!                                 # registered variants named "M-..."
 //!
@@ -176,8 +177,13 @@ pub struct BenchConfig {
     pub methods: Vec<String>,
     /// Seed indices; each job's training seed is derived from the suite seed and this.
     pub seeds: Vec<u64>,
+    /// Extraction preset of the datasets.
     pub preset: String,
-    /// Training options for the chosen preset.
+    /// Training preset: whose `[benchmark.training.*]` table (or built-in loop) gives
+    /// `options` (an extraction preset's name; by default the same as `preset`).
+    #[serde(default)]
+    pub train_preset: String,
+    /// Training options for the chosen training preset.
     pub options: TrainOptions,
     /// Hyperparameter overrides per method (preset-wide keys merged in, for methods
     /// that have them).
@@ -228,11 +234,17 @@ impl BenchConfig {
     /// Reads and validates the `[benchmark]` section of `suite.file` for `preset`
     /// (`None`: the section's `preset`, else `quick`).
     pub fn load(suite: &Suite, preset: Option<&str>) -> Result<BenchConfig, ConfigError> {
-        let raw = read_raw(&suite.file)?.unwrap_or_default();
-        Self::resolve(raw, suite, preset)
+        Self::load_presets(suite, preset, preset)
     }
 
-    fn resolve(raw: RawBench, suite: &Suite, preset: Option<&str>) -> Result<BenchConfig, ConfigError> {
+    /// Like [`Self::load`], with the extraction (`data`) and training (`train`) presets
+    /// chosen apart; each defaults to the section's `preset`, else `quick`.
+    pub fn load_presets(suite: &Suite, data: Option<&str>, train: Option<&str>) -> Result<BenchConfig, ConfigError> {
+        let raw = read_raw(&suite.file)?.unwrap_or_default();
+        Self::resolve(raw, suite, data, train)
+    }
+
+    fn resolve(raw: RawBench, suite: &Suite, preset: Option<&str>, train: Option<&str>) -> Result<BenchConfig, ConfigError> {
         let file = &suite.file;
         let err = |field: &str, msg: String| ConfigError { file: file.clone(), field: format!("benchmark.{field}"), msg };
         let names: Vec<&str> = suite.domains.iter().map(|d| d.name.as_str()).collect();
@@ -398,17 +410,20 @@ impl BenchConfig {
 
         // Preset and training options.
         let preset = preset.map(str::to_string).or(raw.preset.clone()).unwrap_or_else(|| "quick".into());
-        if !suite.presets.contains_key(&preset) {
-            return Err(err("preset", format!("no extraction preset '{preset}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
+        let train_preset = train.map(str::to_string).or(raw.preset.clone()).unwrap_or_else(|| "quick".into());
+        for p in [&preset, &train_preset] {
+            if !suite.presets.contains_key(p) {
+                return Err(err("preset", format!("no extraction preset '{p}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
+            }
         }
         for k in raw.training.keys() {
             if !suite.presets.contains_key(k) {
                 return Err(err(&format!("training.{k}"), format!("no extraction preset '{k}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
             }
         }
-        let (mut options, mut preset_hparams) = default_training(&preset);
-        if let Some(t) = raw.training.get(&preset) {
-            let f = |k: &str| format!("training.{preset}.{k}");
+        let (mut options, mut preset_hparams) = default_training(&train_preset);
+        if let Some(t) = raw.training.get(&train_preset) {
+            let f = |k: &str| format!("training.{train_preset}.{k}");
             options.max_epochs = t.max_epochs.unwrap_or(options.max_epochs);
             options.patience = t.patience.unwrap_or(options.patience);
             options.batch_size = t.batch_size.unwrap_or(options.batch_size);
@@ -525,6 +540,7 @@ impl BenchConfig {
             methods,
             seeds,
             preset,
+            train_preset,
             options,
             hparams,
             ablations,

@@ -31,6 +31,49 @@ pub fn is_current(data_dir: &Path, suite: &Suite, d: &Domain, preset_name: &str,
     }
 }
 
+/// Domains of `domains` whose directory in `data_dir` already holds a dataset made
+/// with another extraction preset or by another suite, with what it holds
+/// (`preset 'full' of suite 'paper'`). Simulating them would overwrite that data.
+pub fn foreign_datasets(data_dir: &Path, suite: &str, domains: &[&str], preset_name: &str) -> Vec<(String, String)> {
+    domains
+        .iter()
+        .filter_map(|d| {
+            let r = simulate::load_record(&data_dir.join(d)).ok()?;
+            (r.preset_name != preset_name || r.suite != suite).then(|| (d.to_string(), format!("preset '{}' of suite '{}'", r.preset_name, r.suite)))
+        })
+        .collect()
+}
+
+/// Refuses (unless `force`) to simulate into a dataset directory that holds another
+/// preset's or suite's data for any of `domains`.
+pub fn check_not_foreign(data_dir: &Path, suite: &str, domains: &[&str], preset_name: &str, force: bool) -> Result<(), BenchError> {
+    let foreign = foreign_datasets(data_dir, suite, domains, preset_name);
+    if force || foreign.is_empty() {
+        return Ok(());
+    }
+    Err(BenchError::ForeignData {
+        dir: data_dir.to_path_buf(),
+        wanted: format!("preset '{preset_name}' of suite '{suite}'"),
+        found: foreign.iter().map(|(d, what)| format!("{d}: {what}")).collect::<Vec<_>>().join(", "),
+    })
+}
+
+/// Simulated seconds per wall-clock second of one simulation worker, measured on the
+/// quick paper datasets (4 domains, 129 400 s simulated in about 35 s on 2 cores).
+pub const SIM_S_PER_WALL_S: f64 = 1800.0;
+/// Simulated seconds per balanced sample (per class) on the paper's domains (FT-1 needed
+/// 41 300 s for 250, FT-2 45 800).
+pub const SIM_S_PER_SAMPLE: f64 = 180.0;
+
+/// Rough wall time of simulating `n` domains with `workers` processes, seconds: the
+/// typical case (samples found at the paper domains' rate) and the worst (every domain
+/// runs to its time limit).
+pub fn estimate_wall_s(n: usize, workers: usize, preset: &Preset) -> (f64, f64) {
+    let rounds = n.div_ceil(workers.max(1)) as f64;
+    let typical = (preset.samples_per_class as f64 * SIM_S_PER_SAMPLE).min(preset.time_limit_s);
+    (rounds * typical / SIM_S_PER_WALL_S, rounds * preset.time_limit_s / SIM_S_PER_WALL_S)
+}
+
 /// SHA-256 of a dataset domain's two CSV files.
 pub fn fingerprint(dir: &Path) -> Result<String, BenchError> {
     let mut bytes = Vec::new();

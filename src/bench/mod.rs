@@ -6,7 +6,8 @@
 //! Layout of an output directory (`results/<suite>/`):
 //! - `bench.json`: the plan ([`plan::Plan`]): the resolved section and every job;
 //! - `results.jsonl`: one [`job::JobResult`] per line, appended as jobs finish (the
-//!   last line of a key wins);
+//!   last line of a key wins), and rewritten at the end of a run as one line per key,
+//!   sorted by key, so that a rerun of a finished grid leaves it byte-identical;
 //! - `jobs/<key>/`: `job.json`, `attempt-N.log`, `model/`, `result.json`, `done`;
 //! - `README.md`, `tables/`, `plots/`: written by `collect`.
 //!
@@ -46,6 +47,8 @@ pub enum BenchError {
     Model(#[from] crate::model::ModelError),
     #[error("job: {0}")]
     Job(String),
+    #[error("{dir} holds data of another preset or suite ({found}), not {wanted}: give another --data directory, choose that preset with --data-preset, or pass --force to overwrite it")]
+    ForeignData { dir: PathBuf, wanted: String, found: String },
     #[error("interrupted: {done} of {total} jobs are done; run the same command again to resume")]
     Interrupted { done: usize, total: usize },
 }
@@ -67,8 +70,12 @@ pub fn stop_requested() -> bool {
 pub struct RunOptions {
     pub scenario: PathBuf,
     pub out: PathBuf,
-    /// Extraction and training preset (`None`: the section's, else `quick`).
+    /// Extraction preset (`None`: the section's, else `quick`).
     pub preset: Option<String>,
+    /// Training preset (`None`: the section's, else `quick`).
+    pub train_preset: Option<String>,
+    /// Simulate into `data_dir` even when it holds another preset's data.
+    pub force: bool,
     /// Processes at once, simulation and training alike.
     pub workers: usize,
     /// Dataset directory (`None`: `results/datasets/<suite>-<preset>`).
@@ -82,8 +89,8 @@ pub struct RunOptions {
 /// What a benchmark run reports while it works.
 #[derive(Debug)]
 pub enum BenchEvent<'a> {
-    /// Domains to simulate (the others are current).
-    Simulating { domains: &'a [String] },
+    /// Domains to simulate (the others are current), with what and where.
+    Simulating { domains: &'a [String], preset: &'a str, spec: &'a crate::scenario::Preset, data_dir: &'a Path },
     Sim { domain: &'a str, msg: &'a crate::simulate::WorkerMsg },
     /// The grid: jobs in total and already done before this run.
     Planned { total: usize, done: usize },
@@ -156,11 +163,28 @@ pub fn latest_results(lines: Vec<JobResult>) -> BTreeMap<String, JobResult> {
     out
 }
 
-/// Reads `bench.json` of an output directory.
+/// Rewrites a results file as its latest line per key, sorted by key (atomically).
+pub fn compact_results(path: &Path) -> Result<(), BenchError> {
+    let latest = latest_results(read_results(path)?);
+    let mut text = String::new();
+    for r in latest.values() {
+        text += &serde_json::to_string(r).expect("result serialises");
+        text.push('\n');
+    }
+    if std::fs::read(path).ok().as_deref() == Some(text.as_bytes()) {
+        return Ok(());
+    }
+    crate::util::write_atomic(path, text.as_bytes()).map_err(io(path))
+}
+
+/// Reads `bench.json` of an output directory. Its `data_dir` is stored relative to the
+/// output directory; the plan returned holds it resolved (`out/../datasets/x`).
 pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
     let p = out.join(PLAN_FILE);
     let bytes = std::fs::read(&p).map_err(io(&p))?;
-    serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a benchmark plan: {e}") })
+    let mut plan: Plan = serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a benchmark plan: {e}") })?;
+    plan.data_dir = out.join(&plan.data_dir);
+    Ok(plan)
 }
 
 /// Runs (or resumes) a benchmark: datasets, then every job not yet done. Tables are
@@ -168,7 +192,7 @@ pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
 pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<RunSummary, BenchError> {
     let t0 = std::time::Instant::now();
     let suite = crate::scenario::load(&opts.scenario)?;
-    let cfg = BenchConfig::load(&suite, opts.preset.as_deref())?;
+    let cfg = BenchConfig::load_presets(&suite, opts.preset.as_deref(), opts.train_preset.as_deref())?;
     let sweep = config::sweep_info(&suite)?;
     let preset = suite.preset(&cfg.preset)?.clone();
     let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
@@ -178,7 +202,9 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     let domains = cfg.domains_used(&suite);
     let stale: Vec<String> = domains.iter().filter(|d| !data::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
     if !stale.is_empty() {
-        on_event(BenchEvent::Simulating { domains: &stale });
+        let names: Vec<&str> = stale.iter().map(String::as_str).collect();
+        data::check_not_foreign(&data_dir, &suite.name, &names, &cfg.preset, opts.force)?;
+        on_event(BenchEvent::Simulating { domains: &stale, preset: &cfg.preset, spec: &preset, data_dir: &data_dir });
     }
     let status = data::ensure(&opts.exe, &suite, &domains, &cfg.preset, &preset, &data_dir, &opts.nets_root, opts.workers, |d, m| {
         on_event(BenchEvent::Sim { domain: d, msg: m })
@@ -190,14 +216,20 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     // 2. The plan.
     let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &status.fingerprints);
     let abs_data = std::fs::canonicalize(&data_dir).unwrap_or(data_dir.clone());
+    // bench.json is committed: no absolute path of this machine in it.
+    let rel_data = crate::util::relative_path(&data_dir, &opts.out).unwrap_or(abs_data.clone());
+    let scenario = match opts.scenario.is_absolute() {
+        true => std::env::current_dir().ok().and_then(|cwd| crate::util::relative_path(&opts.scenario, &cwd)).filter(|p| !p.starts_with("..")).unwrap_or(opts.scenario.clone()),
+        false => opts.scenario.clone(),
+    };
     let the_plan = Plan {
         crate_version: env!("CARGO_PKG_VERSION").to_string(),
         suite: suite.name.clone(),
-        scenario: opts.scenario.clone(),
+        scenario,
         preset: cfg.preset.clone(),
         config: cfg.clone(),
         sweep,
-        data_dir: abs_data.clone(),
+        data_dir: rel_data,
         jobs: jobs.clone(),
     };
     let plan_path = opts.out.join(PLAN_FILE);
@@ -265,6 +297,7 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     if let Some(e) = append_err {
         return Err(e);
     }
+    compact_results(&results_path)?;
     if stop_requested() || sum.unfinished > 0 {
         return Err(BenchError::Interrupted { done: skipped + sum.ok, total: jobs.len() });
     }

@@ -93,7 +93,8 @@ pub struct Plan {
     pub preset: String,
     pub config: BenchConfig,
     pub sweep: Option<SweepInfo>,
-    /// Dataset directory the jobs read.
+    /// Dataset directory the jobs read (in `bench.json`: relative to the output
+    /// directory; [`crate::bench::read_plan`] resolves it).
     pub data_dir: PathBuf,
     pub jobs: Vec<PlannedJob>,
 }

@@ -5,6 +5,7 @@ use anyhow::Context;
 use ctsdg_sim::bench::{self, runner::PoolEvent, BenchEvent};
 use ctsdg_sim::report;
 use ctsdg_sim::simulate::WorkerMsg;
+use super::progress::{println_above, sim_plan_line, Progress, SimProgress};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -23,13 +24,24 @@ pub struct Args {
     /// Processes at once, simulation and training alike (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Size preset: quick, full, or one the scenario defines (default: the section's,
-    /// else quick).
-    #[arg(long)]
+    /// Shorthand for `--data-preset P --train-preset P`.
+    #[arg(long, conflicts_with_all = ["data_preset", "train_preset"])]
     pub preset: Option<String>,
-    /// Dataset directory (default results/datasets/<suite>-<preset>).
+    /// Extraction preset of the datasets (how many samples, how long to simulate):
+    /// quick, full, or one the scenario defines (default: the section's, else quick).
+    #[arg(long)]
+    pub data_preset: Option<String>,
+    /// Training preset: whose training loop (epochs, patience, batch size) the jobs use
+    /// (default: the section's, else quick).
+    #[arg(long)]
+    pub train_preset: Option<String>,
+    /// Dataset directory (default results/datasets/<suite>-<data preset>).
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// Simulate into --data even when it holds another preset's or suite's datasets
+    /// (they are overwritten).
+    #[arg(long)]
+    pub force: bool,
     /// Root of the built SUMO nets.
     #[arg(long, default_value = "sumo_nets")]
     pub nets: PathBuf,
@@ -64,8 +76,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let scenario = a.suite.expect("clap requires the suite");
     let suite = ctsdg_sim::scenario::load(&scenario)?;
-    let cfg = bench::BenchConfig::load(&suite, a.preset.as_deref())?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/{}-{}", suite.name, cfg.preset)));
+    let data_preset = a.preset.clone().or(a.data_preset.clone());
+    let train_preset = a.preset.clone().or(a.train_preset.clone());
+    let cfg = bench::BenchConfig::load_presets(&suite, data_preset.as_deref(), train_preset.as_deref())?;
+    let out = a.out.unwrap_or_else(|| match cfg.train_preset == cfg.preset {
+        true => PathBuf::from(format!("results/{}-{}", suite.name, cfg.preset)),
+        false => PathBuf::from(format!("results/{}-{}-train-{}", suite.name, cfg.preset, cfg.train_preset)),
+    });
     let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
     static PRESSES: AtomicUsize = AtomicUsize::new(0);
     ctrlc::set_handler(|| {
@@ -79,6 +96,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         scenario: scenario.clone(),
         out: out.clone(),
         preset: Some(cfg.preset.clone()),
+        train_preset: Some(cfg.train_preset.clone()),
+        force: a.force,
         workers,
         data_dir: a.data.clone(),
         nets_root: a.nets.clone(),
@@ -86,35 +105,34 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let sim_bar = ProgressBar::new_spinner();
     sim_bar.set_style(ProgressStyle::with_template("{spinner} simulating [{elapsed_precise}] {msg}").expect("valid template"));
-    let bar = ProgressBar::hidden();
-    bar.set_style(
-        ProgressStyle::with_template("[{elapsed_precise}] [{bar:30}] {pos}/{len} jobs  {msg}  ETA {eta}").expect("valid template").progress_chars("=> "),
-    );
-    let mut sim_state: std::collections::BTreeMap<String, String> = Default::default();
+    let mut bar = Progress::new("bench", "jobs", "[{elapsed_precise}] [{bar:30}] {pos}/{len} jobs  {msg}  ETA {eta}");
+    bar.bar().set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    let mut sims: Option<SimProgress> = None;
     let result = bench::run(&opts, |ev| match ev {
-        BenchEvent::Simulating { domains } => {
+        BenchEvent::Simulating { domains, preset, spec, data_dir } => {
+            let names: Vec<&str> = domains.iter().map(String::as_str).collect();
+            println_above(&sim_bar, sim_plan_line(&names, data_dir, preset, spec, workers));
             sim_bar.enable_steady_tick(std::time::Duration::from_millis(200));
             sim_bar.set_message(format!("{} domain(s): {}", domains.len(), domains.join(", ")));
+            sims = Some(SimProgress::new("bench datasets", domains.to_vec()));
         }
         BenchEvent::Sim { domain, msg } => {
-            let s = match msg {
-                WorkerMsg::Progress(p) => format!("{}/{}", p.kept[0].min(p.kept[1]), p.wanted),
-                WorkerMsg::Done(_) => "done".into(),
-                WorkerMsg::Failed(e) => {
-                    sim_bar.println(format!("simulation of {domain} failed: {e}"));
-                    "FAILED".into()
-                }
-            };
-            sim_state.insert(domain.to_string(), s);
-            sim_bar.set_message(sim_state.iter().map(|(d, s)| format!("{d} {s}")).collect::<Vec<_>>().join("  "));
+            if let WorkerMsg::Failed(e) = msg {
+                println_above(&sim_bar, format!("simulation of {domain} failed: {e}"));
+            }
+            if let Some(sp) = sims.as_mut() {
+                sp.on_domain_msg(domain, msg);
+                sim_bar.set_message(sp.summary());
+            }
         }
         BenchEvent::Planned { total, done } => {
             sim_bar.finish_and_clear();
-            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-            bar.reset_eta();
+            if let Some(mut sp) = sims.take() {
+                sp.finish();
+            }
+            bar.bar().set_draw_target(indicatif::ProgressDrawTarget::stderr());
             bar.println(format!("{}: {total} jobs, {done} already done, {} workers -> {}", suite.name, workers, out.display()));
+            bar.start(total as u64, done as u64);
         }
         BenchEvent::Pool(p) => match p {
             PoolEvent::Started { .. } => {}
@@ -128,7 +146,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             PoolEvent::Tick { running, failed, .. } => bar.set_message(format!("running {running}, failed {failed}")),
         },
     });
-    bar.finish_and_clear();
+    bar.finish();
     sim_bar.finish_and_clear();
     let summary = match result {
         Ok(s) => s,
@@ -150,7 +168,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         command: std::iter::once("ctsdg-sim".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" "),
     };
     let rp = out.join(report::RUN_FILE);
-    ctsdg_sim::util::write_atomic(&rp, &serde_json::to_vec_pretty(&record)?).with_context(|| format!("writing {}", rp.display()))?;
+    // run.json records the last run that did work: a rerun that ran nothing keeps it,
+    // so that the committed outputs stay byte-identical.
+    if record.ran > 0 || !rp.is_file() {
+        ctsdg_sim::util::write_atomic(&rp, &serde_json::to_vec_pretty(&record)?).with_context(|| format!("writing {}", rp.display()))?;
+    }
     if !a.no_collect {
         collect(&out)?;
     }

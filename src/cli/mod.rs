@@ -7,6 +7,7 @@ mod bench;
 mod bench_train;
 mod evaluate;
 mod nets;
+mod progress;
 mod simulate;
 mod stream;
 mod bench_stream;

@@ -6,6 +6,8 @@ use ctsdg_sim::scenario::{self, Preset};
 use ctsdg_sim::simulate::{self, WorkerMsg};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::PathBuf;
+use super::progress::{sim_fraction, sim_plan_line, SimProgress};
+use ctsdg_sim::bench;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -15,7 +17,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Extraction preset: quick, full, or one defined in the scenario's [extraction.*].
-    #[arg(long, default_value = "quick")]
+    #[arg(long, visible_alias = "data-preset", default_value = "quick")]
     pub preset: String,
     /// Only these domains (comma-separated).
     #[arg(long, value_delimiter = ',')]
@@ -26,6 +28,10 @@ pub struct Args {
     /// Root of the built nets.
     #[arg(long, default_value = "sumo_nets")]
     pub nets: PathBuf,
+    /// Write into --out even when it holds another preset's or suite's datasets (they
+    /// are overwritten).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(clap::Args)]
@@ -48,10 +54,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     }
     let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, a.preset)));
+    let names: Vec<&str> = domains.iter().map(|d| d.name.as_str()).collect();
+    bench::data::check_not_foreign(&out, &suite.name, &names, &a.preset, a.force)?;
+    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
+    eprintln!("{}", sim_plan_line(&names, &out, &a.preset, &preset, workers));
     let env = SumoEnv::discover()?;
     let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &domains)?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, a.preset)));
-    let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let mp = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:25}] {msg}").unwrap().progress_chars("=> ");
     let bars: Vec<ProgressBar> = jobs
@@ -65,16 +74,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         })
         .collect();
     let exe = std::env::current_exe()?;
-    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, |i, m| match m {
-        WorkerMsg::Progress(p) => {
-            let frac_t = p.t_s / p.limit_s;
-            let frac_n = (p.kept[0].min(p.kept[1]) as f64) / p.wanted as f64;
-            bars[i].set_position((frac_t.max(frac_n).min(1.0) * 1000.0) as u64);
-            bars[i].set_message(format!("t {:>6.0}/{:.0} s  yield {}/{}  pass {}/{}", p.t_s, p.limit_s, p.kept[0], p.wanted, p.kept[1], p.wanted));
+    let mut plain = SimProgress::new("simulate", jobs.iter().map(|j| j.domain.clone()).collect());
+    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, |i, m| {
+        plain.on_msg(i, m);
+        match m {
+            WorkerMsg::Progress(p) => {
+                bars[i].set_position((sim_fraction(p) * 1000.0) as u64);
+                bars[i].set_message(format!("t {:>6.0}/{:.0} s  yield {}/{}  pass {}/{}", p.t_s, p.limit_s, p.kept[0], p.wanted, p.kept[1], p.wanted));
+            }
+            WorkerMsg::Done(_) => bars[i].finish(),
+            WorkerMsg::Failed(e) => bars[i].abandon_with_message(format!("FAILED: {e}")),
         }
-        WorkerMsg::Done(_) => bars[i].finish(),
-        WorkerMsg::Failed(e) => bars[i].abandon_with_message(format!("FAILED: {e}")),
     });
+    plain.finish();
     mp.clear().ok();
     println!("dataset {}  (preset {}, {} per class wanted)", out.display(), a.preset, preset.samples_per_class);
     println!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "stopped");

@@ -4,7 +4,7 @@ use anyhow::{bail, Context};
 use ctsdg_sim::algorithms;
 use ctsdg_sim::model::train::{EpochReport, Progress, TrainSpec};
 use ctsdg_sim::model::{self, TrainOptions};
-use indicatif::{ProgressBar, ProgressStyle};
+use super::progress::Progress as Display;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -44,19 +44,18 @@ pub struct Args {
     pub quiet: bool,
 }
 
-struct Bar(ProgressBar);
+struct Bar(Display);
 
 impl Progress for Bar {
     fn start(&mut self, max_epochs: usize) {
-        self.0.set_length(max_epochs as u64);
+        self.0.start(max_epochs as u64, 0);
     }
     fn epoch(&mut self, r: &EpochReport) {
         let losses: Vec<String> = r.losses.iter().map(|(k, v)| format!("{k} {v:.4}")).collect();
-        self.0.set_position(r.epoch as u64 + 1);
-        self.0.set_message(format!("phase {} | {} | val loss {:.4} acc {:.3}", r.phase, losses.join(" "), r.val_loss, r.val_acc));
+        self.0.update((r.epoch + 1) as f64, format!("phase {} | {} | val loss {:.4} acc {:.3}", r.phase, losses.join(" "), r.val_loss, r.val_acc));
     }
     fn finish(&mut self) {
-        self.0.finish_and_clear();
+        self.0.finish();
     }
 }
 
@@ -82,9 +81,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     algorithms::find(&a.method)?;
     let samples = ctsdg_sim::dataset::read_domains(&a.data, &a.source).with_context(|| format!("reading source domains from {}", a.data.display()))?;
     let spec = TrainSpec { method: a.method.clone(), hparams: overrides, seed: a.seed, source_domains: a.source.clone(), options };
-    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(0) };
-    bar.set_style(ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:25} epoch {pos}/{len} {msg}").expect("valid template"));
-    bar.set_prefix(a.method.clone());
+    let bar = if a.quiet {
+        Display::hidden()
+    } else {
+        Display::new(&format!("train {}", a.method), "epochs", "{prefix} [{elapsed_precise}] {bar:25} epoch {pos}/{len} {msg}")
+    };
+    bar.bar().set_prefix(a.method.clone());
     let mut progress = Bar(bar);
     let trained = model::train(&samples, &spec, &mut progress).context("training failed")?;
     trained.save(&a.out).with_context(|| format!("writing model directory {}", a.out.display()))?;

@@ -1,0 +1,98 @@
+//! Issue 17, what a newcomer ran into: `train` was silent when piped; a NaN in
+//! `windows.csv` trained "fine" (best epoch 0) because it poisoned the normaliser; a
+//! malformed CSV record printed its cause twice. Real binary, small synthetic data.
+use ctsdg_sim::model::synthetic::synthetic_domains;
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ctsdg-sim"))
+}
+
+/// FT-1 and FT-2, 40 synthetic windows each, in the dataset layout.
+fn dataset(dir: &Path) {
+    let all = synthetic_domains(&["FT-1", "FT-2"], 40, 3);
+    for d in ["FT-1", "FT-2"] {
+        let ds: Vec<_> = all.iter().filter(|s| s.domain == d).cloned().collect();
+        std::fs::create_dir_all(dir.join(d)).unwrap();
+        ctsdg_sim::dataset::write_domain(&dir.join(d), &ds).unwrap();
+    }
+}
+
+fn train(data: &Path, out: &Path) -> Command {
+    let mut c = bin();
+    c.args(["train", "--source", "FT-1,FT-2", "--method", "erm", "--epochs", "3", "--patience", "3"]).arg("--data").arg(data).arg("--out").arg(out);
+    c
+}
+
+#[test]
+fn piped_train_prints_plain_progress_lines() {
+    let t = tempfile::tempdir().unwrap();
+    dataset(&t.path().join("data"));
+    let o = train(&t.path().join("data"), &t.path().join("model")).env("CTSDG_PROGRESS_S", "0").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("train erm: ")).collect();
+    // The start line, one per epoch, and the closing line.
+    assert!(lines.len() >= 4, "{err}");
+    assert!(lines[0].starts_with("train erm: 0/3 epochs (0%)"), "{err}");
+    assert!(lines.iter().any(|l| l.contains("3/3 epochs (100%)") && l.contains("val loss")), "{err}");
+    assert!(lines.iter().skip(1).any(|l| l.contains("epochs/") && l.contains("ETA")), "rate and ETA: {err}");
+    // --quiet prints none.
+    let o = train(&t.path().join("data"), &t.path().join("model2")).env("CTSDG_PROGRESS_S", "0").arg("--quiet").output().unwrap();
+    assert!(o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("train erm: "));
+}
+
+#[test]
+fn a_nan_in_windows_csv_is_refused_naming_file_sample_and_field() {
+    let t = tempfile::tempdir().unwrap();
+    let data = t.path().join("data");
+    dataset(&data);
+    let wp = data.join("FT-2").join("windows.csv");
+    let text = std::fs::read_to_string(&wp).unwrap();
+    // Row 5 (sample 0, step 4): its d_b_m (column 7) becomes NaN.
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[5].split(',').map(String::from).collect();
+    let sample = cells[0].clone();
+    cells[6] = "NaN".into();
+    lines[5] = cells.join(",");
+    std::fs::write(&wp, lines.join("\n") + "\n").unwrap();
+    let o = train(&data, &t.path().join("model")).arg("--quiet").output().unwrap();
+    assert!(!o.status.success(), "a NaN must not train");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("{}: sample {sample}: step 4: field d_b_m is NaN, not a finite number", wp.display())), "{err}");
+    assert!(!t.path().join("model").exists());
+
+    // The same in interactions.csv (an infinite crossing time).
+    dataset(&data);
+    let ip = data.join("FT-1").join("interactions.csv");
+    let text = std::fs::read_to_string(&ip).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[2].split(',').map(String::from).collect();
+    let sample = cells[0].clone();
+    cells[8] = "inf".into();
+    lines[2] = cells.join(",");
+    std::fs::write(&ip, lines.join("\n") + "\n").unwrap();
+    let o = train(&data, &t.path().join("model")).arg("--quiet").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("{}: sample {sample}: field t_cross_a_s is inf, not a finite number", ip.display())), "{err}");
+}
+
+#[test]
+fn a_short_csv_record_prints_its_cause_once() {
+    let t = tempfile::tempdir().unwrap();
+    let data = t.path().join("data");
+    dataset(&data);
+    let wp = data.join("FT-1").join("windows.csv");
+    let mut text = std::fs::read_to_string(&wp).unwrap();
+    text += "x,1,2\n";
+    std::fs::write(&wp, text).unwrap();
+    let o = train(&data, &t.path().join("model")).arg("--quiet").output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = err.lines().find(|l| l.starts_with("error: ")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains(&wp.display().to_string()), "{line}");
+    assert_eq!(line.matches("CSV").count(), 1, "the cause once: {line}");
+    assert_eq!(line.matches(&wp.display().to_string()).count(), 1, "{line}");
+}
