@@ -1,18 +1,35 @@
 //! A tiny suite end to end through the real binary (real SUMO for three small
 //! datasets, real training of two methods with two seeds): every job leaves a done
 //! marker, a model and one result line; tables and plots are written; a rerun runs
-//! nothing and appends nothing.
+//! nothing and leaves every file byte-identical (issue 17); piped, it prints plain
+//! progress lines; another preset's data directory is refused.
 mod bench_support;
+mod common;
 use bench_support::*;
+use common::tree;
 
 #[test]
 fn bench_tiny_suite_runs_end_to_end_and_a_rerun_runs_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let suite = tiny_suite(tmp.path(), TWO_BY_TWO);
     let (out, data, nets) = (tmp.path().join("out"), tmp.path().join("data"), tmp.path().join("nets"));
-    let o = run_ok(bench_cmd(&suite, &out, &data, &nets));
+    let mut first = bench_cmd(&suite, &out, &data, &nets);
+    first.env("CTSDG_PROGRESS_S", "0");
+    let o = run_ok(first);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("12 jobs: 12 run now, 0 already done, 0 failed"), "{stdout}");
+    // Piped (not a terminal): what will be simulated, then plain progress lines.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("simulating 3 domain(s) (A, B, C) into") && stderr.contains("extraction preset 'tiny' (12 samples per class"), "{stderr}");
+    assert!(stderr.lines().any(|l| l.starts_with("bench datasets: ") && l.contains("/3 domains")), "{stderr}");
+    assert!(stderr.lines().any(|l| l.starts_with("bench: 0/12 jobs (0%)")), "{stderr}");
+    assert!(stderr.lines().any(|l| l.starts_with("bench: 12/12 jobs (100%)")), "{stderr}");
+    assert!(stderr.lines().any(|l| l.starts_with("bench: ") && l.contains("jobs/") && l.contains("ETA")), "rate and ETA: {stderr}");
+    // bench.json holds no absolute path.
+    let plan = std::fs::read_to_string(out.join("bench.json")).unwrap();
+    let plan_json: serde_json::Value = serde_json::from_str(&plan).unwrap();
+    assert_eq!(plan_json["data_dir"], "../data");
+    assert!(!plan.contains(&tmp.path().display().to_string()), "an absolute path in bench.json");
 
     // 3 splits x 2 methods x 2 seeds, each once, each with a model and a done marker.
     let lines = result_lines(&out);
@@ -59,10 +76,31 @@ fn bench_tiny_suite_runs_end_to_end_and_a_rerun_runs_nothing() {
     let expect: usize = ["A", "B", "C"].iter().map(|d| windows(d).min(12)).sum();
     assert_eq!(pts.lines().count(), 1 + expect, "up to 12 windows of each of the split's 3 domains");
 
-    // A rerun finds everything done: nothing trained, nothing appended.
-    let before = std::fs::read(out.join("results.jsonl")).unwrap();
+    // A rerun finds everything done: nothing trained, and every file of the output
+    // directory (results.jsonl, bench.json, run.json, README.md, tables, plots, jobs)
+    // byte-identical.
+    let before = tree(&out);
     let o = run_ok(bench_cmd(&suite, &out, &data, &nets));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("12 jobs: 0 run now, 12 already done, 0 failed"), "{stdout}");
-    assert_eq!(std::fs::read(out.join("results.jsonl")).unwrap(), before);
+    let after = tree(&out);
+    assert_eq!(before.keys().collect::<Vec<_>>(), after.keys().collect::<Vec<_>>());
+    for (k, v) in &before {
+        assert!(after[k] == *v, "{k} changed on a rerun");
+    }
+
+    // The data directory holds preset 'tiny': another extraction preset is refused
+    // before anything is simulated, by bench and by simulate.
+    let data_before = tree(&data);
+    let mut other = bench_cmd(&suite, &out, &data, &nets);
+    other.args(["--data-preset", "quick"]);
+    let o = other.output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("holds data of another preset or suite (A: preset 'tiny' of suite 'tiny'") && err.contains("--force"), "{err}");
+    let o = std::process::Command::new(bin()).arg("simulate").arg(&suite).args(["--preset", "quick", "--domain", "A"]).arg("--out").arg(&data).arg("--nets").arg(&nets).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not preset 'quick' of suite 'tiny'"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(tree(&data) == data_before, "the refused runs left the data untouched");
 }
+

@@ -218,8 +218,10 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     let abs_data = std::fs::canonicalize(&data_dir).unwrap_or(data_dir.clone());
     // bench.json is committed: no absolute path of this machine in it.
     let rel_data = crate::util::relative_path(&data_dir, &opts.out).unwrap_or(abs_data.clone());
+    // The scenario as typed when relative (as the README quotes the command), else
+    // relative to the output directory like the data.
     let scenario = match opts.scenario.is_absolute() {
-        true => std::env::current_dir().ok().and_then(|cwd| crate::util::relative_path(&opts.scenario, &cwd)).filter(|p| !p.starts_with("..")).unwrap_or(opts.scenario.clone()),
+        true => crate::util::relative_path(&opts.scenario, &opts.out).unwrap_or(opts.scenario.clone()),
         false => opts.scenario.clone(),
     };
     let the_plan = Plan {

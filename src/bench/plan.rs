@@ -89,6 +89,7 @@ pub struct JobFile {
 pub struct Plan {
     pub crate_version: String,
     pub suite: String,
+    /// The scenario file as given when relative, else relative to the output directory.
     pub scenario: PathBuf,
     pub preset: String,
     pub config: BenchConfig,

@@ -173,6 +173,9 @@ impl TrainedModel {
         let np = dir.join(NORMALIZER_FILE);
         let bytes = std::fs::read(&np).map_err(io_err(&np))?;
         let normalizer: Normalizer = serde_json::from_slice(&bytes).map_err(|e| ModelError::BadFile { path: np.clone(), msg: format!("not a valid normaliser: {e}") })?;
+        if normalizer.mean.iter().chain(&normalizer.std).any(|v| !v.is_finite()) || normalizer.std.iter().any(|s| *s <= 0.0) {
+            return Err(ModelError::BadFile { path: np, msg: format!("not a valid normaliser: mean {:?} and std {:?} must be finite, std > 0", normalizer.mean, normalizer.std) });
+        }
         let entry = algorithms::find(&config.method).map_err(|e| ModelError::BadFile { path: cp.clone(), msg: e.to_string() })?;
         let mut algorithm = (entry.build)(&config.input, config.source_domains.len(), &config.hparams, config.seed)
             .map_err(|e| ModelError::BadFile { path: cp.clone(), msg: e.to_string() })?;
