@@ -55,7 +55,7 @@ fn write_valid(dir: &Path) {
 }
 
 proptest! {
-    #![proptest_config(config(300))]
+    #![proptest_config(config(300, "fuzz_dataset"))]
 
     #[test]
     fn csv_readers_give_a_whole_dataset_or_one_error_naming_the_file(edits in prop::collection::vec(csv_edit(), 1..4)) {
@@ -114,7 +114,7 @@ fn valid_record() -> serde_json::Value {
 }
 
 proptest! {
-    #![proptest_config(config(200))]
+    #![proptest_config(config(200, "fuzz_dataset"))]
 
     #[test]
     fn domain_json_gives_a_record_or_one_error_naming_the_file(edits in prop::collection::vec(json_edit(), 1..4), text in prop::option::of(text_edit())) {

@@ -67,7 +67,7 @@ fn copy_dir(from: &Path, to: &Path) {
 }
 
 proptest! {
-    #![proptest_config(config(150))]
+    #![proptest_config(config(150, "fuzz_model_dir"))]
 
     #[test]
     fn edited_model_dirs_load_or_give_one_error(which in 0..2usize, edits in prop::collection::vec(dir_edit(), 1..4)) {

@@ -69,7 +69,7 @@ fn check(text: &str, path: &Path) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(config(400))]
+    #![proptest_config(config(400, "fuzz_scenario"))]
 
     #[test]
     fn edited_scenarios_parse_to_a_buildable_suite_or_one_error(
@@ -111,4 +111,15 @@ fn every_committed_scenario_parses_and_builds() {
         assert!(ctsdg_sim::scenario::parse(&text, &file(i)).is_ok(), "{}", FILES[i]);
     }
     assert_eq!(replace_number("a = 12\nb = [1, 2.5]\n", 2, "nan"), "a = 12\nb = [1, nan]\n");
+}
+
+/// The first input this test found: a NaN roundabout leg panicked in
+/// `RoundaboutSpec::sorted_legs` (`position(..).unwrap()`: NaN equals nothing).
+#[test]
+fn a_nan_roundabout_leg_is_an_error_naming_the_field() {
+    let text = std::fs::read_to_string(file(0)).unwrap();
+    assert!(text.contains("legs_deg = [0, 90, 180, 270]"), "the paper file changed; update this test");
+    let bad = text.replacen("legs_deg = [0, 90, 180, 270]", "legs_deg = [nan, 90, 180, 270]", 1);
+    let e = ctsdg_sim::scenario::parse(&bad, &file(0)).unwrap_err().to_string();
+    assert!(e.contains("topology.legs_deg: must be finite angles in degrees, got NaN"), "{e}");
 }

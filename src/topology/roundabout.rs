@@ -59,6 +59,9 @@ impl Topology for RoundaboutSpec {
         if !(3..=8).contains(&self.legs_deg.len()) {
             return Err(FieldError::new("topology.legs_deg", format!("needs 3 to 8 legs, got {}", self.legs_deg.len())));
         }
+        if let Some(a) = self.legs_deg.iter().find(|a| !a.is_finite()) {
+            return Err(FieldError::new("topology.legs_deg", format!("must be finite angles in degrees, got {a}")));
+        }
         if self.conflict_leg >= self.legs_deg.len() {
             return Err(FieldError::new("topology.conflict_leg", format!("must index legs_deg (0..{}), got {}", self.legs_deg.len(), self.conflict_leg)));
         }

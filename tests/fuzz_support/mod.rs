@@ -4,11 +4,19 @@
 //! a valid file, so that most inputs get past the first check.
 #![allow(dead_code)]
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
 
-/// `cases` inputs from a fixed seed.
-pub fn config(cases: u32) -> Config {
-    Config { cases, rng_seed: RngSeed::Fixed(0x17_17_17), max_shrink_iters: 200, ..Config::default() }
+/// `cases` inputs from a fixed seed; a failing input is saved (and tried first on every
+/// later run) in `tests/proptest-regressions/<name>.txt`.
+pub fn config(cases: u32, name: &'static str) -> Config {
+    let path: &'static str = Box::leak(format!("tests/proptest-regressions/{name}.txt").into_boxed_str());
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(0x17_17_17),
+        max_shrink_iters: 200,
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(path))),
+        ..Config::default()
+    }
 }
 
 /// One edit of a text file.
