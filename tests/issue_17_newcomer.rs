@@ -1,6 +1,9 @@
 //! Issue 17, what a newcomer ran into: `train` was silent when piped; a NaN in
 //! `windows.csv` trained "fine" (best epoch 0) because it poisoned the normaliser; a
-//! malformed CSV record printed its cause twice. Real binary, small synthetic data.
+//! malformed CSV record printed its cause twice; `--preset full` meant both "full
+//! datasets" and "full training". Real binary, small synthetic data.
+mod bench_support;
+use ctsdg_sim::bench::BenchConfig;
 use ctsdg_sim::model::synthetic::synthetic_domains;
 use std::path::Path;
 use std::process::Command;
@@ -95,4 +98,25 @@ fn a_short_csv_record_prints_its_cause_once() {
     assert!(line.contains(&wp.display().to_string()), "{line}");
     assert_eq!(line.matches("CSV").count(), 1, "the cause once: {line}");
     assert_eq!(line.matches(&wp.display().to_string()).count(), 1, "{line}");
+}
+
+#[test]
+fn data_and_training_presets_are_chosen_apart() {
+    let t = tempfile::tempdir().unwrap();
+    let suite = ctsdg_sim::scenario::load(&bench_support::tiny_suite(t.path(), bench_support::TWO_BY_TWO)).unwrap();
+    // The section says preset "tiny" (4 epochs): both follow it by default.
+    let both = BenchConfig::load_presets(&suite, None, None).unwrap();
+    assert_eq!((both.preset.as_str(), both.train_preset.as_str(), both.options.max_epochs), ("tiny", "tiny", 4));
+    // Tiny datasets, the paper's full training loop (500 epochs, patience 20).
+    let c = BenchConfig::load_presets(&suite, Some("tiny"), Some("full")).unwrap();
+    assert_eq!((c.preset.as_str(), c.train_preset.as_str(), c.options.max_epochs, c.options.patience), ("tiny", "full", 500, 20));
+    // Full datasets, the section's tiny training loop.
+    let c = BenchConfig::load_presets(&suite, Some("full"), None).unwrap();
+    assert_eq!((c.preset.as_str(), c.train_preset.as_str(), c.options.max_epochs), ("full", "tiny", 4));
+    // The job keys see the training options: the same data, another loop, other jobs.
+    let fp = std::collections::BTreeMap::new();
+    let k = |c: &BenchConfig| ctsdg_sim::bench::plan::jobs("tiny", 5, c, &fp)[0].key.clone();
+    assert_ne!(k(&both), k(&BenchConfig::load_presets(&suite, Some("tiny"), Some("full")).unwrap()));
+    let e = BenchConfig::load_presets(&suite, None, Some("huge")).unwrap_err().to_string();
+    assert!(e.contains("benchmark.preset: no training preset 'huge' (available: "), "{e}");
 }

@@ -411,9 +411,9 @@ impl BenchConfig {
         // Preset and training options.
         let preset = preset.map(str::to_string).or(raw.preset.clone()).unwrap_or_else(|| "quick".into());
         let train_preset = train.map(str::to_string).or(raw.preset.clone()).unwrap_or_else(|| "quick".into());
-        for p in [&preset, &train_preset] {
+        for (p, what) in [(&preset, "extraction"), (&train_preset, "training")] {
             if !suite.presets.contains_key(p) {
-                return Err(err("preset", format!("no extraction preset '{p}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
+                return Err(err("preset", format!("no {what} preset '{p}' (available: {})", suite.presets.keys().cloned().collect::<Vec<_>>().join(", "))));
             }
         }
         for k in raw.training.keys() {

@@ -65,13 +65,17 @@ pub const SIM_S_PER_WALL_S: f64 = 1800.0;
 /// 41 300 s for 250, FT-2 45 800).
 pub const SIM_S_PER_SAMPLE: f64 = 180.0;
 
+/// Wall seconds a domain's simulation costs before its first step (building the net,
+/// starting the worker's interpreter and SUMO).
+pub const START_WALL_S: f64 = 2.0;
+
 /// Rough wall time of simulating `n` domains with `workers` processes, seconds: the
 /// typical case (samples found at the paper domains' rate) and the worst (every domain
 /// runs to its time limit).
 pub fn estimate_wall_s(n: usize, workers: usize, preset: &Preset) -> (f64, f64) {
     let rounds = n.div_ceil(workers.max(1)) as f64;
     let typical = (preset.samples_per_class as f64 * SIM_S_PER_SAMPLE).min(preset.time_limit_s);
-    (rounds * typical / SIM_S_PER_WALL_S, rounds * preset.time_limit_s / SIM_S_PER_WALL_S)
+    (rounds * (START_WALL_S + typical / SIM_S_PER_WALL_S), rounds * (START_WALL_S + preset.time_limit_s / SIM_S_PER_WALL_S))
 }
 
 /// SHA-256 of a dataset domain's two CSV files.
