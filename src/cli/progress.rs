@@ -51,7 +51,8 @@ impl Plain {
         let pct = if self.len > 0.0 { 100.0 * self.pos / self.len } else { 0.0 };
         let num = |x: f64| if x.fract() == 0.0 { format!("{x:.0}") } else { format!("{x:.1}") };
         let mut s = format!("{}: {}/{} {} ({pct:.0}%)", self.what, num(self.pos), num(self.len), self.unit);
-        if rate > 0.0 {
+        // No rate or ETA before 1% is done: they would mean nothing yet.
+        if rate > 0.0 && self.pos - self.start_pos >= 0.01 * self.len {
             let (r, per) = if rate >= 1.0 { (rate, "s") } else { (rate * 60.0, "min") };
             s += &format!(", {r:.2} {}/{per}", self.unit);
             let left = ((self.len - self.pos) / rate).max(0.0);
