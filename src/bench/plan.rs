@@ -120,11 +120,13 @@ pub struct JobFile {
 pub struct Plan {
     pub crate_version: String,
     pub suite: String,
+    /// The scenario file as given when relative, else relative to the output directory.
     pub scenario: PathBuf,
     pub preset: String,
     pub config: BenchConfig,
     pub sweep: Option<SweepInfo>,
-    /// Dataset directory the jobs read.
+    /// Dataset directory the jobs read (in `bench.json`: relative to the output
+    /// directory; [`crate::bench::read_plan`] resolves it).
     pub data_dir: PathBuf,
     pub jobs: Vec<PlannedJob>,
 }

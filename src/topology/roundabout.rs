@@ -42,7 +42,7 @@ impl RoundaboutSpec {
     fn sorted_legs(&self) -> (Vec<f64>, usize) {
         let conflict = self.legs_deg[self.conflict_leg].rem_euclid(360.0);
         let mut legs: Vec<f64> = self.legs_deg.iter().map(|a| a.rem_euclid(360.0)).collect();
-        legs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        legs.sort_by(|a, b| a.total_cmp(b));
         let c = legs.iter().position(|&a| a == conflict).unwrap();
         (legs, c)
     }
@@ -58,6 +58,9 @@ impl Topology for RoundaboutSpec {
         check_range("topology.approach_length_m", self.approach_length_m, 20.0, 2000.0)?;
         if !(3..=8).contains(&self.legs_deg.len()) {
             return Err(FieldError::new("topology.legs_deg", format!("needs 3 to 8 legs, got {}", self.legs_deg.len())));
+        }
+        if let Some(a) = self.legs_deg.iter().find(|a| !a.is_finite()) {
+            return Err(FieldError::new("topology.legs_deg", format!("must be finite angles in degrees, got {a}")));
         }
         if self.conflict_leg >= self.legs_deg.len() {
             return Err(FieldError::new("topology.conflict_leg", format!("must index legs_deg (0..{}), got {}", self.legs_deg.len(), self.conflict_leg)));
