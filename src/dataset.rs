@@ -93,6 +93,29 @@ impl Sample {
     }
 }
 
+/// Spread of the lateral offsets of a set of samples, metres: the standard deviation
+/// of `d_a_m` and of `d_b_m` over every step of every window (one value per path).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct LateralSpread {
+    pub std_d_a_m: f64,
+    pub std_d_b_m: f64,
+}
+
+impl LateralSpread {
+    /// Population standard deviations over all window steps (0 for no samples).
+    pub fn of(samples: &[Sample]) -> LateralSpread {
+        let std = |f: fn(&WindowStep) -> f64| {
+            let xs: Vec<f64> = samples.iter().flat_map(|s| s.window.iter().map(f)).collect();
+            if xs.is_empty() {
+                return 0.0;
+            }
+            let m = xs.iter().sum::<f64>() / xs.len() as f64;
+            (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / xs.len() as f64).sqrt()
+        };
+        LateralSpread { std_d_a_m: std(|w| w.d_a_m), std_d_b_m: std(|w| w.d_b_m) }
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct InteractionRow {
     sample_id: String,

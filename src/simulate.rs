@@ -48,6 +48,9 @@ pub struct DatasetRecord {
     /// Why it stopped: "complete" (both classes full), "time_limit" or "demand_exhausted".
     pub stopped: String,
     pub counts: Counts,
+    /// Spread of the kept samples' lateral offsets d_A, d_B (all window steps), metres.
+    #[serde(default)]
+    pub lateral: dataset::LateralSpread,
     /// Conflict point and reference paths (as in the net's domain.json).
     pub geometry: Geometry,
 }
@@ -80,6 +83,8 @@ pub struct RunDir {
     pub cfg: PathBuf,
     pub seed: u32,
     pub zone: Zone,
+    /// The domain's extraction settings under the preset (its overrides applied).
+    pub extraction: ExtractConfig,
 }
 
 /// Copies the net into `dir`, writes routes whose flows last until the preset's time
@@ -98,8 +103,9 @@ pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) 
     let cfg = dir.join(netgen::CFG_FILE);
     std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, end_s, seed)).map_err(|e| io(&cfg, e))?;
     let routes = read_routes(&dir.join(&rec.files.routes))?;
-    let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&preset.extract_config(), d.speed_limit_mps));
-    Ok(RunDir { rec, cfg, seed, zone })
+    let extraction = d.extract_config(preset);
+    let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
+    Ok(RunDir { rec, cfg, seed, zone, extraction })
 }
 
 /// Samples wanted per class for a domain under a preset.
@@ -122,8 +128,8 @@ pub fn run_domain(
     std::fs::create_dir_all(out_root).map_err(|e| io(out_root, e))?;
     let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(out_root).map_err(|e| io(out_root, e))?;
     let dir = tmp.path();
-    let RunDir { rec, cfg, seed, zone } = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?;
-    let mut ex = Extractor::new(zone, preset.extract_config(), &d.name, want);
+    let RunDir { rec, cfg, seed, zone, extraction } = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?;
+    let mut ex = Extractor::new(zone, extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir"));
     let mut sim = Libsumo::new();
     sim.start(&cfg, &[])?;
     let mut t;
@@ -151,18 +157,20 @@ pub fn run_domain(
     // The replay config ends where the run stopped.
     std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
     dataset::write_domain(dir, &samples)?;
+    let lateral = dataset::LateralSpread::of(&samples);
     let out = DatasetRecord {
         suite: rec.suite.clone(),
         domain: d.clone(),
         preset_name: preset_name.to_string(),
         preset: preset.clone(),
-        extraction: preset.extract_config(),
+        extraction,
         sumo_seed: seed,
         sumo_version: rec.sumo_version.clone(),
         samples_per_class: want,
         simulated_s: (t * 10.0).round() / 10.0,
         stopped: stopped.to_string(),
         counts,
+        lateral,
         geometry: rec.geometry.clone(),
     };
     let json = dir.join(netgen::DOMAIN_JSON);

@@ -80,6 +80,40 @@ fn out_of_range_value() {
 }
 
 #[test]
+fn lateral_driver_parameters_are_checked() {
+    // latAlignment: an offset in metres or one of SUMO's keywords.
+    let ok = scenario::parse(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0, latAlignment = \"arbitrary\", lcSigma = { uniform = [0.2, 0.6] } }"), Path::new("good.toml"));
+    assert!(ok.is_ok(), "{:?}", ok.err());
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0, latAlignment = \"middle\" }"));
+    assert_names(&m, "B", "drivers.latAlignment");
+    assert!(m.contains("center") && m.contains("arbitrary") && m.contains("middle"), "{m}");
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0, latAlignment = { normal = [2.5, 0.3] } }"));
+    assert_names(&m, "B", "drivers.latAlignment.normal[0]");
+    // A keyword for a numeric parameter.
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = \"slow\" }"));
+    assert_names(&m, "B", "drivers.tau");
+    assert!(m.contains("must be a number"), "{m}");
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0, maxSpeedLat = -1 }"));
+    assert_names(&m, "B", "drivers.maxSpeedLat");
+}
+
+#[test]
+fn per_domain_horizon_is_checked() {
+    let s = scenario::parse(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { trigger_tta_s = 4 }"), Path::new("good.toml")).unwrap();
+    let quick = s.preset("quick").unwrap();
+    assert_eq!(s.domains[1].extract_config(quick).trigger_tta_s, 4.0);
+    assert_eq!(s.domains[0].extract_config(quick).trigger_tta_s, quick.trigger_tta_s);
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { trigger_tta_s = 40 }"));
+    assert_names(&m, "B", "extraction.trigger_tta_s");
+    // Below the preset's trigger tolerance (0.5 s).
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { trigger_tta_s = 0.3 }"));
+    assert_names(&m, "B", "extraction.trigger_tolerance_s");
+    assert!(m.contains("preset"), "{m}");
+    let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { max_gap = 3 }"));
+    assert_names(&m, "B", "extraction");
+}
+
+#[test]
 fn negative_value() {
     let m = err_of(&GOOD.replace("veh_per_hour = 200 }\ndrivers = { sigma", "veh_per_hour = -5 }\ndrivers = { sigma"));
     assert_names(&m, "A", "demand.veh_per_hour");

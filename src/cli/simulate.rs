@@ -26,6 +26,10 @@ pub struct Args {
     /// Root of the built nets.
     #[arg(long, default_value = "sumo_nets")]
     pub nets: PathBuf,
+    /// Also print, per domain and 1 s bin of the arrival gap, the share of accepted
+    /// pairs whose second (first) vehicle slowed down (the interactivity measurement).
+    #[arg(long)]
+    pub stats: bool,
 }
 
 #[derive(clap::Args)]
@@ -77,17 +81,37 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     });
     mp.clear().ok();
     println!("dataset {}  (preset {}, {} per class wanted)", out.display(), a.preset, preset.samples_per_class);
-    println!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "stopped");
+    println!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "sd dA m", "sd dB m", "stopped");
     let mut failed = Vec::new();
     for (j, r) in jobs.iter().zip(&results) {
         match r {
             Ok(r) => println!(
-                "{:<12} {:>9.0} {:>10} {:>8} {:>8} {:>8} {:>8}  {}",
-                j.domain, r.simulated_s, r.counts.candidates, r.counts.found[0], r.counts.found[1], r.counts.kept[0], r.counts.kept[1], r.stopped
+                "{:<12} {:>9.0} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8.3} {:>8.3}  {}",
+                j.domain,
+                r.simulated_s,
+                r.counts.candidates,
+                r.counts.found[0],
+                r.counts.found[1],
+                r.counts.kept[0],
+                r.counts.kept[1],
+                r.lateral.std_d_a_m,
+                r.lateral.std_d_b_m,
+                r.stopped
             ),
             Err(e) => {
                 println!("{:<12} failed: {e}", j.domain);
                 failed.push(j.domain.clone());
+            }
+        }
+    }
+    if a.stats {
+        println!("\naccepted pairs by arrival gap: share whose second (first) vehicle slowed to <= {:.0}% of its speed at the window's start", 100.0 * ctsdg_sim::extract::SLOWED_FRACTION);
+        println!("{:<12} {:>9} {:>8} {:>12} {:>12}", "domain", "gap s", "pairs", "2nd slowed %", "1st slowed %");
+        for (j, r) in jobs.iter().zip(&results) {
+            let Ok(r) = r else { continue };
+            for b in &r.counts.by_arrival_gap {
+                let pct = |k: u64| if b.pairs > 0 { format!("{:.1}", 100.0 * k as f64 / b.pairs as f64) } else { "-".into() };
+                println!("{:<12} {:>9} {:>8} {:>12} {:>12}", j.domain, format!("{}-{}", b.gap_from_s, b.gap_to_s), b.pairs, pct(b.second_slowed), pct(b.first_slowed));
             }
         }
     }

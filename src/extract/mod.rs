@@ -22,7 +22,16 @@
 //!   lower-priority approach (minor road, roundabout entry, merging ramp); for rules
 //!   with equal priority (all-way stop, zipper, priority to the right) A keeps the same
 //!   geometric role;
-//! - **balance**: at most `samples_per_class` samples of each class are kept.
+//! - **balance**: at most `samples_per_class` samples of each class are kept, each
+//!   class by reservoir sampling (Algorithm R, seeded) over every accepted pair of the
+//!   run, so a kept sample's simulated time does not depend on its class. A run stops
+//!   once the rarer class has its quota; the commoner class is then a uniform sample of
+//!   the same simulated time. Kept samples are ordered by window end time and numbered.
+//! - **interactivity measurement** ([`GapBin`]): for every accepted pair, by 1 s bins
+//!   of the arrival gap, whether the second vehicle to cross (the one that gave way)
+//!   slowed down: its lowest speed from the window's first step until it reached the
+//!   conflict point is at most [`SLOWED_FRACTION`] of its speed at the window's first
+//!   step; the same for the first vehicle, as the baseline of slowing without a foe.
 pub mod frenet;
 
 use crate::dataset::{Label, Sample, WindowStep, WINDOW_STEPS};
@@ -30,8 +39,24 @@ use crate::math::Vec2;
 use crate::netgen::netxml::Geometry;
 use crate::sim::{SimError, Simulator, VehicleState};
 use frenet::FrenetPath;
+use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet, VecDeque};
+
+/// A vehicle "slowed down" for a pair if its lowest speed before it reached the
+/// conflict point is at most this fraction of its speed at the window's first step.
+pub const SLOWED_FRACTION: f64 = 0.7;
+
+/// Accepted pairs with an arrival gap in `[gap_from_s, gap_to_s)`, and how many of
+/// them had their second (first) vehicle slow down (see [`SLOWED_FRACTION`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GapBin {
+    pub gap_from_s: f64,
+    pub gap_to_s: f64,
+    pub pairs: u64,
+    pub second_slowed: u64,
+    pub first_slowed: u64,
+}
 
 /// How far upstream of the conflict point extraction must see, metres: a window ends
 /// at most `trigger_tta_s` before arrival and spans 1 s, so a vehicle at twice the
@@ -97,6 +122,10 @@ pub struct Counts {
     /// Largest number of live items (tracks, pending pairs, decided pairs, recent
     /// crossings) held at once: bounded by traffic density, not by simulated time.
     pub peak_live: u64,
+    /// Accepted pairs (kept or not) by 1 s bins of their arrival gap, up to
+    /// `max_arrival_gap_s`: who slowed down.
+    #[serde(default)]
+    pub by_arrival_gap: Vec<GapBin>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -222,6 +251,9 @@ struct Pending {
     t_end: f64,
     cross_a: Option<f64>,
     cross_b: Option<f64>,
+    /// Lowest speed of A (B) from the window's first step until it crossed, m/s.
+    min_v_a: f64,
+    min_v_b: f64,
 }
 
 /// The streaming extractor of one domain.
@@ -238,12 +270,18 @@ pub struct Extractor {
     /// Recent conflict-point crossings by path vehicles: (time, vehicle).
     crossings: VecDeque<(f64, String)>,
     pub counts: Counts,
-    samples: Vec<Sample>,
+    /// Kept samples per class (reservoirs of at most `wanted_per_class`): [yield, pass].
+    kept: [Vec<Sample>; 2],
+    rng: rand::rngs::StdRng,
     buf: Vec<VehicleState>,
 }
 
 impl Extractor {
+    /// An extractor keeping `wanted_per_class` samples per class; the reservoirs' seed is
+    /// derived from the domain's name (set it with [`Extractor::with_seed`]).
     pub fn new(zone: Zone, cfg: ExtractConfig, domain: &str, wanted_per_class: usize) -> Extractor {
+        let n_bins = cfg.max_arrival_gap_s.ceil().max(1.0) as usize;
+        let by_arrival_gap = (0..n_bins).map(|i| GapBin { gap_from_s: i as f64, gap_to_s: ((i + 1) as f64).min(cfg.max_arrival_gap_s.max(1.0)), ..Default::default() }).collect();
         Extractor {
             zone,
             cfg,
@@ -254,10 +292,17 @@ impl Extractor {
             decided: HashSet::new(),
             pending: Vec::new(),
             crossings: VecDeque::new(),
-            counts: Counts::default(),
-            samples: Vec::new(),
+            counts: Counts { by_arrival_gap, ..Default::default() },
+            kept: [Vec::new(), Vec::new()],
+            rng: rand::rngs::StdRng::seed_from_u64(crate::util::derive_seed(0, domain)),
             buf: Vec::new(),
         }
+    }
+
+    /// Seeds the per-class reservoirs (same seed, same kept samples).
+    pub fn with_seed(mut self, seed: u64) -> Extractor {
+        self.rng = rand::rngs::StdRng::seed_from_u64(seed);
+        self
     }
 
     /// Whether both classes have their wanted number of samples.
@@ -265,8 +310,16 @@ impl Extractor {
         self.counts.kept.iter().all(|&k| k as usize >= self.wanted_per_class)
     }
 
+    /// The kept samples of both classes, in order of window end time (then vehicle
+    /// ids), numbered `<domain>-00000`, ...; and the counts.
     pub fn into_samples(self) -> (Vec<Sample>, Counts) {
-        (self.samples, self.counts)
+        let [y, p] = self.kept;
+        let mut samples: Vec<Sample> = y.into_iter().chain(p).collect();
+        samples.sort_by(|a, b| a.window_end_s.total_cmp(&b.window_end_s).then_with(|| a.veh_a.cmp(&b.veh_a)).then_with(|| a.veh_b.cmp(&b.veh_b)));
+        for (i, s) in samples.iter_mut().enumerate() {
+            s.sample_id = format!("{}-{:05}", self.domain, i);
+        }
+        (samples, self.counts)
     }
 
     /// Every live candidate pair at step time `t` (all approaching A vehicles x all
@@ -373,6 +426,16 @@ impl Extractor {
             }
         }
         self.buf = states;
+        // Lowest speeds of pending pairs' vehicles until they cross.
+        for pd in self.pending.iter_mut() {
+            for (id, crossed, min_v) in [(&pd.a, pd.cross_a, &mut pd.min_v_a), (&pd.b, pd.cross_b, &mut pd.min_v_b)] {
+                if crossed.is_none() {
+                    if let Some(o) = self.tracks.get(id).and_then(|tr| tr.hist.back()).filter(|o| o.t == t) {
+                        *min_v = min_v.min(o.v);
+                    }
+                }
+            }
+        }
         // Vehicles that left the zone.
         let step_no = self.step_no;
         let gone: Vec<String> = self.tracks.iter().filter(|(_, tr)| tr.seen_step != step_no).map(|(k, _)| k.clone()).collect();
@@ -419,11 +482,16 @@ impl Extractor {
             self.counts.rejected_not_observed += 1;
             return;
         }
+        let window_a: Vec<Obs> = ta.hist.iter().copied().collect();
+        let window_b: Vec<Obs> = tb.hist.iter().copied().collect();
+        let min_v = |w: &[Obs]| w.iter().map(|o| o.v).fold(f64::INFINITY, f64::min);
         self.pending.push(Pending {
             a: a.clone(),
             b: b.clone(),
-            window_a: ta.hist.iter().copied().collect(),
-            window_b: tb.hist.iter().copied().collect(),
+            min_v_a: min_v(&window_a),
+            min_v_b: min_v(&window_b),
+            window_a,
+            window_b,
             tta,
             t_end: t,
             cross_a: None,
@@ -479,15 +547,35 @@ impl Extractor {
     fn accept(&mut self, pd: Pending, ca: f64, cb: f64) {
         let label = if ca < cb { Label::Pass } else { Label::Yield };
         let c = label.class();
-        self.counts.found[c] += 1;
-        if self.counts.kept[c] as usize >= self.wanted_per_class {
-            return;
+        // Who slowed down, by arrival gap.
+        let slowed = |w: &[Obs], min_v: f64| min_v <= SLOWED_FRACTION * w[0].v;
+        let (a_slowed, b_slowed) = (slowed(&pd.window_a, pd.min_v_a), slowed(&pd.window_b, pd.min_v_b));
+        let (first, second) = if label == Label::Pass { (a_slowed, b_slowed) } else { (b_slowed, a_slowed) };
+        // The last bin also holds a gap of exactly `max_arrival_gap_s`.
+        let n_bins = self.counts.by_arrival_gap.len();
+        if let Some(bin) = self.counts.by_arrival_gap.get_mut(((ca - cb).abs().floor() as usize).min(n_bins.saturating_sub(1))) {
+            bin.pairs += 1;
+            bin.second_slowed += second as u64;
+            bin.first_slowed += first as u64;
         }
-        self.counts.kept[c] += 1;
+        // Reservoir sampling per class (Algorithm R): the i-th accepted sample of a
+        // class replaces a random kept one with probability k / (i + 1).
+        let i = self.counts.found[c] as usize;
+        self.counts.found[c] += 1;
+        let k = self.wanted_per_class;
+        let slot = if i < k {
+            None
+        } else {
+            let j = self.rng.random_range(0..=i);
+            if j >= k {
+                return;
+            }
+            Some(j)
+        };
+        self.counts.kept[c] = self.counts.found[c].min(k as u64);
         let window = make_window(&pd.window_a, &pd.window_b);
-        let n = self.samples.len();
-        self.samples.push(Sample {
-            sample_id: format!("{}-{:05}", self.domain, n),
+        let sample = Sample {
+            sample_id: String::new(),
             domain: self.domain.clone(),
             veh_a: pd.a,
             veh_b: pd.b,
@@ -499,7 +587,11 @@ impl Extractor {
             t_cross_b_s: r(cb, 1e3),
             label,
             window,
-        });
+        };
+        match slot {
+            None => self.kept[c].push(sample),
+            Some(j) => self.kept[c][j] = sample,
+        }
     }
 }
 

@@ -2,7 +2,7 @@
 //! `sumo_nets/<suite>/<domain>/` with plain XML (`net.nod.xml`, `net.edg.xml`,
 //! `net.con.xml`), the `net.net.xml` built by netconvert, `routes.rou.xml` (a
 //! vTypeDistribution drawn from the driver population, Poisson flows), `sim.sumocfg`
-//! (0.1 s steps), `domain.json` (parameters, conflict point, reference paths) and a
+//! (0.1 s steps, sublane model on), `domain.json` (parameters, conflict point, reference paths) and a
 //! picture (`map.svg`, `map.png`). The same domain and seed give byte-identical files.
 //! The directory is built beside its final place and renamed, so a failed build leaves
 //! nothing half-written.
@@ -23,6 +23,12 @@ pub const CFG_FILE: &str = "sim.sumocfg";
 pub const DOMAIN_JSON: &str = "domain.json";
 /// Simulation step, seconds.
 pub const STEP_S: f64 = 0.1;
+/// Width of a sublane, metres: SUMO's sublane model (`--lateral-resolution`) is on in
+/// every generated sumocfg, so vehicles have a continuous lateral position in their
+/// lane (driven by the lateral driver parameters, e.g. `lcSigma`, `latAlignment`).
+/// Chosen by measurement (README, "Lateral motion"): finer resolutions gave the same
+/// spread of d and cost more simulate time.
+pub const LATERAL_RESOLUTION_M: f64 = 0.8;
 
 #[derive(Debug, thiserror::Error)]
 pub enum NetgenError {
@@ -136,7 +142,7 @@ pub fn xml_routes(d: &Domain, p: &PlainNet) -> String {
     for (i, t) in types.iter().enumerate() {
         let _ = write!(s, "        <vType id=\"drv{i}\" vClass=\"passenger\" probability=\"{prob:.6}\"");
         for (k, v) in t {
-            let _ = write!(s, " {k}=\"{v:.4}\"");
+            let _ = write!(s, " {k}=\"{v}\"");
         }
         s.push_str("/>\n");
     }
@@ -181,6 +187,7 @@ pub fn xml_sumocfg(net: &str, routes: &str, end_s: f64, seed: u32) -> String {
     <processing>
         <collision.action value="warn"/>
         <collision.check-junctions value="true"/>
+        <lateral-resolution value="{LATERAL_RESOLUTION_M}"/>
         <time-to-teleport value="300"/>
     </processing>
     <report>

@@ -1,19 +1,41 @@
 //! Driver populations: distributions over SUMO vType parameters, drawn into a
 //! `vTypeDistribution` of `types` driver types. Two domains differ in how aggressive
 //! their drivers are by differing here (the paper's "location").
+//!
+//! Lateral parameters (`lcSigma`, `latAlignment`, `maxSpeedLat`, `minGapLat`,
+//! `lcSublane`) only act under SUMO's sublane model, which every generated sumocfg
+//! turns on (`netgen::LATERAL_RESOLUTION_M`).
 use super::{check_range, FieldError};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A parameter's distribution: a number, `{ uniform = [lo, hi] }` or
-/// `{ normal = [mean, std] }` (draws are clamped to the parameter's valid range).
+/// `{ normal = [mean, std] }` (draws are clamped to the parameter's valid range), or,
+/// for a parameter with keywords (`latAlignment`), one of its keywords.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Dist {
     Fixed(f64),
+    Keyword(String),
     Uniform { uniform: [f64; 2] },
     Normal { normal: [f64; 2] },
+}
+
+/// One drawn parameter value as written into a vType.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drawn {
+    Num(f64),
+    Word(String),
+}
+
+impl std::fmt::Display for Drawn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Drawn::Num(v) => write!(f, "{v:.4}"),
+            Drawn::Word(w) => f.write_str(w),
+        }
+    }
 }
 
 /// A known SUMO driver parameter and its valid range.
@@ -22,28 +44,48 @@ pub struct DriverParam {
     pub name: &'static str,
     pub min: f64,
     pub max: f64,
+    /// Keywords SUMO accepts instead of a number (empty: numbers only).
+    pub keywords: &'static [&'static str],
     pub doc: &'static str,
+}
+
+/// `latAlignment`'s keywords (SUMO 1.28); a number is an offset from the lane centre, m.
+pub const LAT_ALIGNMENT_KEYWORDS: &[&str] = &["left", "right", "center", "compact", "nice", "arbitrary"];
+
+const fn num(name: &'static str, min: f64, max: f64, doc: &'static str) -> DriverParam {
+    DriverParam { name, min, max, keywords: &[], doc }
 }
 
 /// Every driver parameter a scenario may set.
 pub const DRIVER_PARAMS: &[DriverParam] = &[
-    DriverParam { name: "sigma", min: 0.0, max: 1.0, doc: "driver imperfection (Krauss)" },
-    DriverParam { name: "tau", min: 0.1, max: 5.0, doc: "desired time headway, s" },
-    DriverParam { name: "accel", min: 0.5, max: 10.0, doc: "maximum acceleration, m/s^2" },
-    DriverParam { name: "decel", min: 0.5, max: 10.0, doc: "comfortable deceleration, m/s^2" },
-    DriverParam { name: "speedFactor", min: 0.3, max: 2.0, doc: "multiplier on the speed limit" },
-    DriverParam { name: "speedDev", min: 0.0, max: 0.5, doc: "per-vehicle deviation of speedFactor" },
-    DriverParam { name: "minGap", min: 0.5, max: 10.0, doc: "standstill gap, m" },
-    DriverParam { name: "impatience", min: 0.0, max: 1.0, doc: "willingness to force a gap after waiting" },
-    DriverParam { name: "jmTimegapMinor", min: 0.0, max: 10.0, doc: "accepted time gap when yielding, s" },
-    DriverParam { name: "jmIgnoreFoeProb", min: 0.0, max: 1.0, doc: "probability of ignoring a slow foe" },
-    DriverParam { name: "jmIgnoreFoeSpeed", min: 0.0, max: 20.0, doc: "foe speed below which it may be ignored, m/s" },
-    DriverParam { name: "jmSigmaMinor", min: 0.0, max: 1.0, doc: "imperfection while passing a minor link" },
-    DriverParam { name: "jmStopSignWait", min: 0.0, max: 10.0, doc: "time stopped at a stop sign, s" },
-    DriverParam { name: "jmAllwayStopWait", min: 0.0, max: 10.0, doc: "time stopped at an all-way stop, s" },
-    DriverParam { name: "jmDriveAfterYellowTime", min: 0.0, max: 10.0, doc: "time driving after yellow, s" },
-    DriverParam { name: "lcCooperative", min: 0.0, max: 1.0, doc: "cooperation in lane changing" },
-    DriverParam { name: "lcAssertive", min: 0.1, max: 10.0, doc: "accepted gap reduction in lane changing" },
+    num("sigma", 0.0, 1.0, "driver imperfection (Krauss)"),
+    num("tau", 0.1, 5.0, "desired time headway, s"),
+    num("accel", 0.5, 10.0, "maximum acceleration, m/s^2"),
+    num("decel", 0.5, 10.0, "comfortable deceleration, m/s^2"),
+    num("speedFactor", 0.3, 2.0, "multiplier on the speed limit"),
+    num("speedDev", 0.0, 0.5, "per-vehicle deviation of speedFactor"),
+    num("minGap", 0.5, 10.0, "standstill gap, m"),
+    num("impatience", 0.0, 1.0, "willingness to force a gap after waiting"),
+    num("jmTimegapMinor", 0.0, 10.0, "accepted time gap when yielding, s"),
+    num("jmIgnoreFoeProb", 0.0, 1.0, "probability of ignoring a slow foe"),
+    num("jmIgnoreFoeSpeed", 0.0, 20.0, "foe speed below which it may be ignored, m/s"),
+    num("jmSigmaMinor", 0.0, 1.0, "imperfection while passing a minor link"),
+    num("jmStopSignWait", 0.0, 10.0, "time stopped at a stop sign, s"),
+    num("jmAllwayStopWait", 0.0, 10.0, "time stopped at an all-way stop, s"),
+    num("jmDriveAfterYellowTime", 0.0, 10.0, "time driving after yellow, s"),
+    num("lcCooperative", 0.0, 1.0, "cooperation in lane changing"),
+    num("lcAssertive", 0.1, 10.0, "accepted gap reduction in lane changing"),
+    num("lcSigma", 0.0, 1.0, "lateral imperfection (sublane model): random lateral drift"),
+    DriverParam {
+        name: "latAlignment",
+        min: -1.6,
+        max: 1.6,
+        keywords: LAT_ALIGNMENT_KEYWORDS,
+        doc: "preferred lateral position in the lane: offset from the centre, m (> 0 left), or a keyword",
+    },
+    num("maxSpeedLat", 0.1, 5.0, "largest lateral speed, m/s"),
+    num("minGapLat", 0.0, 3.0, "desired lateral gap to other vehicles, m"),
+    num("lcSublane", 0.0, 10.0, "eagerness to move within the lane for speed gain"),
 ];
 
 /// `[domain.drivers]`: `types` (number of driver types drawn, default 8) and one
@@ -78,6 +120,16 @@ impl DriverPopulation {
             })?;
             match d {
                 Dist::Fixed(v) => check_range(&f, *v, p.min, p.max)?,
+                Dist::Keyword(w) => {
+                    if !p.keywords.contains(&w.as_str()) {
+                        let allowed = if p.keywords.is_empty() {
+                            format!("must be a number in [{}, {}], got \"{w}\"", p.min, p.max)
+                        } else {
+                            format!("must be a number in [{}, {}] or one of {}, got \"{w}\"", p.min, p.max, p.keywords.join(", "))
+                        };
+                        return Err(FieldError::new(&f, allowed));
+                    }
+                }
                 Dist::Uniform { uniform: [lo, hi] } => {
                     check_range(&format!("{f}.uniform[0]"), *lo, p.min, p.max)?;
                     check_range(&format!("{f}.uniform[1]"), *hi, p.min, p.max)?;
@@ -95,7 +147,7 @@ impl DriverPopulation {
     }
 
     /// Draws `types` driver types: for each, every parameter's value (SUMO name, value).
-    pub fn draw(&self, rng: &mut impl Rng) -> Vec<Vec<(&'static str, f64)>> {
+    pub fn draw(&self, rng: &mut impl Rng) -> Vec<Vec<(&'static str, Drawn)>> {
         (0..self.types)
             .map(|_| {
                 DRIVER_PARAMS
@@ -104,6 +156,7 @@ impl DriverPopulation {
                     .map(|(p, d)| {
                         let v = match d {
                             Dist::Fixed(v) => *v,
+                            Dist::Keyword(w) => return (p.name, Drawn::Word(w.clone())),
                             Dist::Uniform { uniform: [lo, hi] } => {
                                 if hi > lo { rng.random_range(*lo..*hi) } else { *lo }
                             }
@@ -112,7 +165,7 @@ impl DriverPopulation {
                                 m + s * n
                             }
                         };
-                        (p.name, v.clamp(p.min, p.max))
+                        (p.name, Drawn::Num(v.clamp(p.min, p.max)))
                     })
                     .collect()
             })

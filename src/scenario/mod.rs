@@ -8,7 +8,7 @@
 mod drivers;
 mod sweep;
 
-pub use drivers::{DriverParam, DriverPopulation, Dist, DRIVER_PARAMS};
+pub use drivers::{DriverParam, DriverPopulation, Dist, Drawn, DRIVER_PARAMS, LAT_ALIGNMENT_KEYWORDS};
 
 use crate::topology::TopologySpec;
 use serde::{Deserialize, Serialize};
@@ -164,6 +164,23 @@ pub struct Demand {
     pub turn_shares: Option<Vec<f64>>,
 }
 
+/// Per-domain extraction settings that override the preset's (a sweep can vary them,
+/// e.g. `vary = "extraction.trigger_tta_s"`: the prediction horizon as a factor).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExtractionOverride {
+    /// The window ends when the earlier vehicle's TTA falls to this, seconds (default:
+    /// the preset's `trigger_tta_s`, 2.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trigger_tta_s: Option<f64>,
+}
+
+impl ExtractionOverride {
+    pub fn is_empty(&self) -> bool {
+        self.trigger_tta_s.is_none()
+    }
+}
+
 /// A domain as written in the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -185,6 +202,9 @@ pub struct DomainSpec {
     /// Balanced samples wanted per class when simulating (default: the preset's).
     #[serde(default)]
     pub samples_per_class: Option<usize>,
+    /// Extraction settings overriding the preset's for this domain.
+    #[serde(default)]
+    pub extraction: ExtractionOverride,
 }
 
 /// A validated domain (SI units).
@@ -204,6 +224,22 @@ pub struct Domain {
     pub seed: u64,
     /// Overrides the extraction preset's `samples_per_class` for this domain.
     pub samples_per_class: Option<usize>,
+    /// Overrides of the preset's extraction settings (absent when there are none, so
+    /// the records of domains without overrides are unchanged).
+    #[serde(default, skip_serializing_if = "ExtractionOverride::is_empty")]
+    pub extraction: ExtractionOverride,
+}
+
+impl Domain {
+    /// The extraction settings of this domain under `preset`: the preset's, with the
+    /// domain's overrides applied.
+    pub fn extract_config(&self, preset: &Preset) -> crate::extract::ExtractConfig {
+        let mut c = preset.extract_config();
+        if let Some(t) = self.extraction.trigger_tta_s {
+            c.trigger_tta_s = t;
+        }
+        c
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -402,6 +438,15 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
             presets.insert(name.clone(), p);
         }
     }
+    // Each domain's overrides must fit every preset (e.g. the trigger tolerance must not
+    // exceed a domain's trigger_tta_s).
+    for d in &domains {
+        for (pname, p) in &presets {
+            d.extract_config(p)
+                .validate()
+                .map_err(|e| err(Some(&d.name), &e.field, format!("{} (with preset '{pname}')", e.msg)))?;
+        }
+    }
     Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, presets })
 }
 
@@ -427,6 +472,9 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
     })?;
     check_range("duration_s", s.duration_s, 10.0, 86_400.0)?;
     check_range("demand.veh_per_hour", s.demand.veh_per_hour, 1.0, 3600.0)?;
+    if let Some(t) = s.extraction.trigger_tta_s {
+        check_range("extraction.trigger_tta_s", t, 0.1, 30.0)?;
+    }
     s.drivers.validate()?;
     let turns = s.topology.n_turns();
     if let Some(sh) = &s.demand.turn_shares {
@@ -460,5 +508,6 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
         duration_s: s.duration_s,
         seed,
         samples_per_class: s.samples_per_class,
+        extraction: s.extraction,
     })
 }

@@ -151,7 +151,6 @@ struct ModeRun {
 fn run_mode(
     rd: &crate::simulate::RunDir,
     dir: &Path,
-    preset: &Preset,
     predictors: &mut [Box<dyn Predictor>],
     opts: &StreamOptions,
     reactive: bool,
@@ -160,7 +159,7 @@ fn run_mode(
 ) -> Result<ModeRun, StreamError> {
     let d = &rd.rec.domain;
     let mode = if reactive { "react" } else { "default" };
-    let mut ex = Extractor::new(rd.zone.clone(), preset.extract_config(), &d.name, usize::MAX);
+    let mut ex = Extractor::new(rd.zone.clone(), rd.extraction.clone(), &d.name, usize::MAX);
     let mut sim = Libsumo::new();
     let mut extra: Vec<String> = Vec::new();
     if opts.react {
@@ -285,10 +284,10 @@ pub fn run(net_dir: &Path, out: &Path, preset: &Preset, predictors: &mut [Box<dy
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     let rd = prepare_run_dir(net_dir, out, preset, opts.duration_s)?;
     let windows_csv = opts.record_windows.then(|| out.join("live_windows.csv"));
-    let base = run_mode(&rd, out, preset, predictors, opts, false, &out.join("pairs.jsonl"), windows_csv.as_deref())?;
+    let base = run_mode(&rd, out, predictors, opts, false, &out.join("pairs.jsonl"), windows_csv.as_deref())?;
     let mut modes = vec![base.outcome.clone()];
     if opts.react {
-        let r = run_mode(&rd, out, preset, predictors, opts, true, &out.join("pairs-react.jsonl"), None)?;
+        let r = run_mode(&rd, out, predictors, opts, true, &out.join("pairs-react.jsonl"), None)?;
         modes.push(r.outcome);
     }
     let models: Vec<ModelMetrics> = predictors.iter().map(|p| metrics::compute(p.name(), &base.records)).collect();
@@ -296,7 +295,7 @@ pub fn run(net_dir: &Path, out: &Path, preset: &Preset, predictors: &mut [Box<dy
         domain: rd.rec.domain.name.clone(),
         duration_s: opts.duration_s,
         sumo_seed: rd.seed,
-        extraction: preset.extract_config(),
+        extraction: rd.extraction.clone(),
         pairs_resolved: base.records.len(),
         pairs_dropped: base.dropped,
         models,
