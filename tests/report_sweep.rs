@@ -64,7 +64,8 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
     let s = report::Summary::new(&the_plan, lines);
     let t = report::sweep_table(&the_plan, &s).expect("a sweep table");
     let labels: Vec<String> = t.rows.iter().filter_map(|r| if let Row::Data { label, .. } = r { Some(label.clone()) } else { None }).collect();
-    assert_eq!(labels, ["10", "30", "50", "70", "90", "110", "130", "150"]);
+    // sweep-angle.toml's [benchmark] trains on angle-70 and angle-110 and scores the others.
+    assert_eq!(labels, ["10", "30", "50", "90", "130", "150"]);
     for r in &t.rows {
         if let Row::Data { label, cells } = r {
             let v: f64 = label.parse().unwrap();
