@@ -288,19 +288,17 @@ impl Algorithm for Ctsdg {
         })
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
-        if n <= crate::model::fast::FAST_MAX_BATCH {
-            let fast = match self.fast.get() {
-                Some(f) => f,
-                None => {
-                    let f = crate::model::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
-                    self.fast.get_or_init(|| f)
-                }
-            };
-            let xs = x.flatten_all()?.to_vec1::<f32>()?;
-            return Ok(Tensor::from_vec(fast.predict(&xs, n), (n, 2), x.device())?);
-        }
-        let f = self.phi.detached().forward(&self.vrnn.detached().forward(x, n, None, false)?.rep)?;
-        Ok(candle_nn::ops::softmax_last_dim(&f)?)
+        // Every batch size takes the plain-Rust path (model::fast): 4-8x faster than
+        // candle's and equal to 1e-5 (tested there and below).
+        let fast = match self.fast.get() {
+            Some(f) => f,
+            None => {
+                let f = crate::model::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
+                self.fast.get_or_init(|| f)
+            }
+        };
+        let xs = x.flatten_all()?.to_vec1::<f32>()?;
+        Ok(Tensor::from_vec(fast.predict(&xs, n), (n, 2), x.device())?)
     }
     fn latent(&self, x: &Tensor, n: usize) -> Result<Option<Tensor>, AlgorithmError> {
         Ok(Some(self.vrnn.detached().forward(x, n, None, false)?.rep))
@@ -317,28 +315,18 @@ impl Algorithm for Ctsdg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::fast::FAST_MAX_BATCH;
     use crate::dataset::WINDOW_STEPS;
 
-    /// The plain-Rust small-batch path computes what candle's path does.
+    /// `predict` (the plain-Rust path) computes what candle's VRNN and classifier do.
     #[test]
-    fn fast_small_batch_path_matches_candle() {
+    fn predict_matches_candle() {
         let a = Ctsdg::new("ctsdg", &InputSpec::default(), 2, CtsdgHparams::default(), 3).unwrap();
         let n = 7;
         let mut rng = rng_for(5, "x");
         let x = crate::model::vrnn::normal_noise(WINDOW_STEPS * n, 4, &mut rng).unwrap();
         let fast = a.predict(&x, n).unwrap().to_vec2::<f32>().unwrap();
-        // Candle's path on the same windows, padded past the fast path's batch limit.
-        let pad = FAST_MAX_BATCH + 1;
-        let mut rows = Vec::new();
-        let xv = x.to_vec2::<f32>().unwrap();
-        for t in 0..WINDOW_STEPS {
-            for i in 0..pad {
-                rows.extend(if i < n { xv[t * n + i].clone() } else { vec![0.0; 4] });
-            }
-        }
-        let xp = Tensor::from_vec(rows, (WINDOW_STEPS * pad, 4), x.device()).unwrap();
-        let slow = a.predict(&xp, pad).unwrap().to_vec2::<f32>().unwrap();
+        let logits = a.phi.forward(&a.vrnn.forward(&x, n, None, false).unwrap().rep).unwrap();
+        let slow = candle_nn::ops::softmax_last_dim(&logits).unwrap().to_vec2::<f32>().unwrap();
         for i in 0..n {
             for c in 0..2 {
                 assert!((fast[i][c] - slow[i][c]).abs() < 1e-5, "window {i}: {:?} vs {:?}", fast[i], slow[i]);

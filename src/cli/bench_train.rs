@@ -56,6 +56,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     println!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
+    let paths = ctsdg_sim::model::speed::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
+    println!();
+    println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, input tensor built beforehand)");
+    println!("| batch | model::fast windows/s | candle windows/s | ratio | max abs diff |");
+    println!("| --- | --- | --- | --- | --- |");
+    for r in &paths {
+        println!(
+            "| {} | {:.0} | {:.0} | {:.2}x | {:.1e} |",
+            r.batch, r.fast_windows_per_s, r.candle_windows_per_s, r.fast_windows_per_s / r.candle_windows_per_s, r.max_abs_diff
+        );
+    }
     let mut runs = Vec::new();
     let mut jobs = Vec::new();
     if let Some(dir) = &a.data {
@@ -91,7 +102,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     }
     if let Some(p) = &a.json {
-        let v = serde_json::json!({"steps": rows, "full_runs": runs});
+        let v = serde_json::json!({"steps": rows, "inference_paths": paths, "full_runs": runs});
         ctsdg_sim::util::write_atomic(p, &serde_json::to_vec_pretty(&v)?)?;
     }
     Ok(())

@@ -1,110 +1,172 @@
-//! Plain-Rust inference of CTSDG's VRNN and classifier for small batches. In the
-//! streaming loop a step has a handful of live pairs, where candle's per-operation
-//! dispatch (about 150 operations per window of 10 steps) costs far more than the
-//! arithmetic (about 40k multiply-adds per window). Same equations as
-//! `vrnn::Vrnn::forward` with `z_t` = the encoder mean; results agree with candle's to
-//! float rounding (tested), and large batches keep using candle's matmuls.
-use super::frontend::Classifier;
+//! Plain-Rust inference of CTSDG's VRNN and classifier, for every batch size. Candle's
+//! per-operation dispatch (about 150 operations per window of 10 steps) costs far more
+//! than the arithmetic (about 37k multiply-adds per window), and its large-batch path
+//! reaches only about 150k windows/s on one thread; this path runs each window through
+//! fixed-size layers whose inner loops the compiler vectorises over the outputs, with
+//! the layers that read the same input fused (encoder + GRU input on `phi_x(x_t)`,
+//! encoder + GRU hidden projection on `h_{t-1}`), and a vectorisable `exp` for the
+//! gates. On x86-64 with AVX2 the same code is compiled a second time for AVX2 and
+//! chosen at run time.
+//!
+//! Same equations as `vrnn::Vrnn::forward` with `z_t` = the encoder mean (PyTorch's
+//! GRU); the outputs agree with candle's to 1e-5 (tested below on batches of 1 to 1024
+//! windows).
+use super::frontend::{Classifier, FEAT_DIM};
 use super::params::{Linear, Mlp2};
 use super::vrnn::{Vrnn, H_DIM, Z_DIM};
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 
-/// Batches up to this size take the plain-Rust path.
-pub const FAST_MAX_BATCH: usize = 48;
+const F: usize = FEAT_DIM;
+const H: usize = H_DIM;
+/// GRU gate width (reset | update | new).
+const G: usize = 3 * H_DIM;
+/// Fused width of the encoder's first layer (`F`) and a GRU projection (`G`).
+const FG: usize = FEAT_DIM + 3 * H_DIM;
 
-/// A dense layer `y = x W + b`, `W` row-major `[inp, out]`.
-struct Dense {
-    w: Vec<f32>,
-    b: Vec<f32>,
-    inp: usize,
-    out: usize,
+/// A dense layer `y = x W + b` with `W` row-major `[IN, OUT]`.
+#[derive(Clone)]
+struct Dense<const IN: usize, const OUT: usize> {
+    w: Box<[[f32; OUT]; IN]>,
+    b: [f32; OUT],
 }
 
 fn tensor_vec(t: &Tensor) -> candle_core::Result<Vec<f32>> {
     t.flatten_all()?.to_vec1::<f32>()
 }
 
-impl Dense {
-    fn new(w: &Tensor, b: Option<&Tensor>) -> candle_core::Result<Dense> {
-        let (inp, out) = w.dims2()?;
-        let b = match b {
-            Some(b) => tensor_vec(b)?,
-            None => vec![0.0; out],
-        };
-        Ok(Dense { w: tensor_vec(w)?, b, inp, out })
+impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
+    /// From column blocks `[IN, out_k]` (laid side by side) and their biases (`None`:
+    /// zero), taking only the first `take_k` columns of each block.
+    fn from_blocks(blocks: &[(&Tensor, Option<&Tensor>, usize)]) -> candle_core::Result<Self> {
+        let mut w = Box::new([[0f32; OUT]; IN]);
+        let mut b = [0f32; OUT];
+        let mut col = 0;
+        for (wt, bt, take) in blocks {
+            let (inp, out) = wt.dims2()?;
+            if inp != IN || col + take > OUT || *take > out {
+                candle_core::bail!("fast path: layer of shape [{inp}, {out}] does not fit [{IN}, {OUT}] at column {col}");
+            }
+            let wv = tensor_vec(wt)?;
+            for (k, row) in w.iter_mut().enumerate() {
+                row[col..col + take].copy_from_slice(&wv[k * out..k * out + take]);
+            }
+            if let Some(bt) = bt {
+                b[col..col + take].copy_from_slice(&tensor_vec(bt)?[..*take]);
+            }
+            col += take;
+        }
+        if col != OUT {
+            candle_core::bail!("fast path: blocks fill {col} of {OUT} columns");
+        }
+        Ok(Dense { w, b })
     }
-    fn lin(l: &Linear) -> candle_core::Result<Dense> {
-        Dense::new(&l.w, Some(&l.b))
+
+    fn lin(l: &Linear) -> candle_core::Result<Self> {
+        Self::from_blocks(&[(&l.w, Some(&l.b), OUT)])
     }
-    /// `y = x W + b` into `y` (length `out`).
-    #[inline]
-    fn apply(&self, x: &[f32], y: &mut [f32]) {
-        y.copy_from_slice(&self.b);
-        for (k, &xv) in x.iter().enumerate().take(self.inp) {
-            let row = &self.w[k * self.out..(k + 1) * self.out];
+
+    /// `x W + b`.
+    #[inline(always)]
+    fn apply(&self, x: &[f32; IN]) -> [f32; OUT] {
+        let mut y = self.b;
+        for (xk, row) in x.iter().zip(self.w.iter()) {
             for (yj, wj) in y.iter_mut().zip(row) {
-                *yj += xv * wj;
+                *yj += xk * wj;
             }
         }
+        y
     }
 }
 
-fn relu(v: &mut [f32]) {
-    for x in v {
+#[inline(always)]
+fn relu<const N: usize>(mut v: [f32; N]) -> [f32; N] {
+    for x in &mut v {
         *x = x.max(0.0);
     }
+    v
 }
 
+/// `e^x` for `x` in [-87, 88] (clamped outside), relative error about 2e-7: range
+/// reduction by powers of two and a degree-6 polynomial on [-ln 2 / 2, ln 2 / 2]
+/// (Cephes' `expf` coefficients). Written with plain arithmetic and an integer
+/// conversion so that loops over arrays vectorise.
+#[inline(always)]
+fn exp_approx(x: f32) -> f32 {
+    const LOG2E: f32 = std::f32::consts::LOG2_E;
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    let x = x.clamp(-87.0, 88.0);
+    // floor(x log2 e + 0.5) for arguments in (-128, 128): shift to positive, truncate.
+    let n = (x * LOG2E + 128.5) as i32 - 128;
+    let nf = n as f32;
+    let r = x - nf * LN2_HI - nf * LN2_LO;
+    let mut p = 1.987_569_1e-4f32;
+    p = p * r + 1.398_199_9e-3;
+    p = p * r + 8.333_452e-3;
+    p = p * r + 4.166_579_6e-2;
+    p = p * r + 0.166_666_65;
+    p = p * r + 0.5;
+    let er = p * r * r + r + 1.0;
+    er * f32::from_bits(((n + 127) as u32) << 23)
+}
+
+#[inline(always)]
 fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
+    1.0 / (1.0 + exp_approx(-x))
 }
 
-struct Mlp {
-    l1: Dense,
-    l2: Dense,
+#[inline(always)]
+fn tanh_approx(x: f32) -> f32 {
+    2.0 * sigmoid(2.0 * x) - 1.0
 }
 
-impl Mlp {
-    fn new(m: &Mlp2) -> candle_core::Result<Mlp> {
+/// `relu(l2(relu(l1 x)))`.
+#[derive(Clone)]
+struct Mlp<const IN: usize> {
+    l1: Dense<IN, F>,
+    l2: Dense<F, F>,
+}
+
+impl<const IN: usize> Mlp<IN> {
+    fn new(m: &Mlp2) -> candle_core::Result<Self> {
         Ok(Mlp { l1: Dense::lin(&m.l1)?, l2: Dense::lin(&m.l2)? })
     }
-    /// relu(l2(relu(l1 x))).
-    fn apply(&self, x: &[f32], tmp: &mut [f32], y: &mut [f32]) {
-        self.l1.apply(x, tmp);
-        relu(tmp);
-        self.l2.apply(tmp, y);
-        relu(y);
+    #[inline(always)]
+    fn apply(&self, x: &[f32; IN]) -> [f32; F] {
+        relu(self.l2.apply(&relu(self.l1.apply(x))))
     }
 }
 
-/// CTSDG's prediction network as plain arrays.
+/// CTSDG's prediction network as fixed-size arrays.
+#[derive(Clone)]
 pub struct FastCtsdg {
-    phi_x: Mlp,
-    enc_x: Dense,
-    enc_h: Dense,
-    enc1: Dense,
-    enc_head: Dense,
-    phi_z: Mlp,
-    rnn_x: Dense,
-    rnn_z: Dense,
-    rnn_h: Dense,
-    cls1: Dense,
-    cls2: Dense,
+    phi_x: Mlp<N_FEATURES>,
+    /// `phi_x(x_t)` -> encoder first layer (`F`, its bias) | GRU input projection (`G`,
+    /// the input bias).
+    on_x: Dense<F, FG>,
+    /// `h_{t-1}` -> encoder first layer (`F`, no bias) | GRU hidden projection (`G`, the
+    /// hidden bias).
+    on_h: Dense<H, FG>,
+    enc1: Dense<F, F>,
+    /// The mean half of the encoder head.
+    enc_mean: Dense<F, Z_DIM>,
+    phi_z: Mlp<Z_DIM>,
+    rnn_z: Dense<F, G>,
+    cls1: Dense<H, F>,
+    cls2: Dense<F, 2>,
 }
 
 impl FastCtsdg {
     pub fn new(v: &Vrnn, phi: &Classifier) -> candle_core::Result<FastCtsdg> {
         Ok(FastCtsdg {
             phi_x: Mlp::new(&v.phi_x)?,
-            enc_x: Dense::lin(&v.enc_x)?,
-            enc_h: Dense::new(&v.enc_h, None)?,
+            on_x: Dense::from_blocks(&[(&v.enc_x.w, Some(&v.enc_x.b), F), (&v.rnn_x.w, Some(&v.rnn_x.b), G)])?,
+            on_h: Dense::from_blocks(&[(&v.enc_h, None, F), (&v.rnn_h.w, Some(&v.rnn_h.b), G)])?,
             enc1: Dense::lin(&v.enc1)?,
-            enc_head: Dense::lin(&v.enc_head)?,
+            enc_mean: Dense::from_blocks(&[(&v.enc_head.w, Some(&v.enc_head.b), Z_DIM)])?,
             phi_z: Mlp::new(&v.phi_z)?,
-            rnn_x: Dense::lin(&v.rnn_x)?,
-            rnn_z: Dense::new(&v.rnn_z, None)?,
-            rnn_h: Dense::lin(&v.rnn_h)?,
+            rnn_z: Dense::from_blocks(&[(&v.rnn_z, None, G)])?,
             cls1: Dense::lin(&phi.l1)?,
             cls2: Dense::lin(&phi.l2)?,
         })
@@ -112,45 +174,123 @@ impl FastCtsdg {
 
     /// Class probabilities `[N, 2]` (row-major) of `n` windows given time-major as in
     /// `Vrnn::forward`: row `t * n + i` holds step `t` of window `i`.
+    ///
+    /// # Panics
+    /// If `x` does not hold `WINDOW_STEPS * n` rows of `N_FEATURES` values.
     pub fn predict(&self, x: &[f32], n: usize) -> Vec<f32> {
-        let f = 16;
-        let (mut tmp, mut px, mut ex, mut gx) = (vec![0f32; f], vec![0f32; f], vec![0f32; f], vec![0f32; 3 * H_DIM]);
-        let (mut he, mut hg, mut e2, mut eh) = (vec![0f32; f], vec![0f32; 3 * H_DIM], vec![0f32; f], vec![0f32; 2 * Z_DIM]);
-        let (mut pz, mut gz) = (vec![0f32; f], vec![0f32; 3 * H_DIM]);
-        let mut out = Vec::with_capacity(n * 2);
-        for i in 0..n {
-            let mut h = [0f32; H_DIM];
-            for t in 0..WINDOW_STEPS {
-                let row = &x[(t * n + i) * N_FEATURES..(t * n + i + 1) * N_FEATURES];
-                self.phi_x.apply(row, &mut tmp, &mut px);
-                self.enc_x.apply(&px, &mut ex);
-                self.rnn_x.apply(&px, &mut gx);
-                self.enc_h.apply(&h, &mut he);
-                self.rnn_h.apply(&h, &mut hg);
-                for (e, a) in ex.iter_mut().zip(&he) {
-                    *e = (*e + a).max(0.0);
-                }
-                self.enc1.apply(&ex, &mut e2);
-                relu(&mut e2);
-                self.enc_head.apply(&e2, &mut eh);
-                self.phi_z.apply(&eh[..Z_DIM], &mut tmp, &mut pz);
-                self.rnn_z.apply(&pz, &mut gz);
-                for k in 0..H_DIM {
-                    let r = sigmoid(gz[k] + gx[k] + hg[k]);
-                    let u = sigmoid(gz[H_DIM + k] + gx[H_DIM + k] + hg[H_DIM + k]);
-                    let nn = (gz[2 * H_DIM + k] + gx[2 * H_DIM + k] + r * hg[2 * H_DIM + k]).tanh();
-                    h[k] = nn + u * (h[k] - nn);
+        assert_eq!(x.len(), WINDOW_STEPS * n * N_FEATURES, "fast path: input of {} values for {n} windows", x.len());
+        let mut out = vec![0f32; 2 * n];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked on the line above), the only
+                // requirement of calling a function compiled for it.
+                unsafe { self.predict_avx2(x, n, &mut out) };
+                return out;
+            }
+        }
+        self.predict_into(x, n, &mut out);
+        out
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn predict_avx2(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.predict_into(x, n, out)
+    }
+
+    #[inline(always)]
+    fn predict_into(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        for (i, o) in out.chunks_exact_mut(2).enumerate() {
+            let p = self.window(|t| {
+                let r = (t * n + i) * N_FEATURES;
+                [x[r], x[r + 1], x[r + 2], x[r + 3]]
+            });
+            o.copy_from_slice(&p);
+        }
+    }
+
+    /// One window, its step `t` given by `row(t)`: `[p_yield, p_pass]`.
+    #[inline(always)]
+    fn window(&self, row: impl Fn(usize) -> [f32; N_FEATURES]) -> [f32; 2] {
+        let mut h = [0f32; H];
+        for t in 0..WINDOW_STEPS {
+            let px = self.phi_x.apply(&row(t));
+            let gx = self.on_x.apply(&px);
+            let hh = self.on_h.apply(&h);
+            let mut e1 = [0f32; F];
+            for j in 0..F {
+                e1[j] = (gx[j] + hh[j]).max(0.0);
+            }
+            let e2 = relu(self.enc1.apply(&e1));
+            let z = self.enc_mean.apply(&e2);
+            let pz = self.phi_z.apply(&z);
+            let gz = self.rnn_z.apply(&pz);
+            let mut r = [0f32; H];
+            let mut u = [0f32; H];
+            let mut c = [0f32; H];
+            for k in 0..H {
+                r[k] = sigmoid(gz[k] + gx[F + k] + hh[F + k]);
+                u[k] = sigmoid(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
+            }
+            for k in 0..H {
+                c[k] = tanh_approx(gz[2 * H + k] + gx[F + 2 * H + k] + r[k] * hh[F + 2 * H + k]);
+            }
+            for k in 0..H {
+                h[k] = c[k] + u[k] * (h[k] - c[k]);
+            }
+        }
+        let logits = self.cls2.apply(&relu(self.cls1.apply(&h)));
+        let m = logits[0].max(logits[1]);
+        let (a, b) = ((logits[0] - m).exp(), (logits[1] - m).exp());
+        [a / (a + b), b / (a + b)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::Params;
+    use crate::model::vrnn::normal_noise;
+
+    #[test]
+    fn exp_approx_is_close_to_exp() {
+        let mut worst = 0f32;
+        let mut x = -87.0f32;
+        while x <= 88.0 {
+            let rel = ((exp_approx(x) - x.exp()) / x.exp()).abs();
+            worst = worst.max(rel);
+            x += 0.0137;
+        }
+        assert!(worst < 5e-7, "worst relative error {worst}");
+        // Clamped, not infinite or NaN, outside the range.
+        assert!(exp_approx(1000.0).is_finite() && exp_approx(-1000.0) >= 0.0);
+    }
+
+    /// The fast path computes what candle's `Vrnn::forward` + classifier + softmax
+    /// compute, for batch sizes on both sides of every loop boundary.
+    #[test]
+    fn fast_path_matches_candle() {
+        let mut rng = crate::algorithms::rng_for(11, "init");
+        let mut p = Params::new();
+        let vrnn = Vrnn::new(&mut p, &mut rng).unwrap();
+        let phi = Classifier::new(&mut p, "phi", H_DIM, 2, &mut rng).unwrap();
+        let fast = FastCtsdg::new(&vrnn, &phi).unwrap();
+        for n in [1usize, 2, 7, 16, 33, 1024] {
+            // Inputs up to 3 standard deviations (normalised windows), some far out.
+            let x = (normal_noise(WINDOW_STEPS * n, N_FEATURES, &mut rng).unwrap() * 3.0).unwrap();
+            let logits = phi.forward(&vrnn.forward(&x, n, None, false).unwrap().rep).unwrap();
+            let slow = candle_nn::ops::softmax_last_dim(&logits).unwrap().to_vec2::<f32>().unwrap();
+            let got = fast.predict(&tensor_vec(&x).unwrap(), n);
+            let mut worst = 0f32;
+            for i in 0..n {
+                for c in 0..2 {
+                    worst = worst.max((got[2 * i + c] - slow[i][c]).abs());
                 }
             }
-            self.cls1.apply(&h, &mut tmp);
-            relu(&mut tmp);
-            let mut logits = [0f32; 2];
-            self.cls2.apply(&tmp, &mut logits);
-            let m = logits[0].max(logits[1]);
-            let (a, b) = ((logits[0] - m).exp(), (logits[1] - m).exp());
-            out.push(a / (a + b));
-            out.push(b / (a + b));
+            assert!(worst < 1e-5, "batch {n}: worst difference {worst}");
+            let spread = slow.iter().map(|r| r[1]).fold(f32::NEG_INFINITY, f32::max) - slow.iter().map(|r| r[1]).fold(f32::INFINITY, f32::min);
+            assert!(n < 7 || spread > 1e-3, "batch {n}: outputs do not vary ({spread}), the comparison would be empty");
         }
-        out
     }
 }

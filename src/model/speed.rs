@@ -78,3 +78,57 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
         infer_windows_per_s: infer,
     })
 }
+
+/// Prediction throughput of CTSDG's two inference paths at one batch size, timed
+/// side by side (interleaved repetitions, so that load on the machine affects both).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct InferenceComparison {
+    pub batch: usize,
+    /// `model::fast` (what `Algorithm::predict` runs), windows per second.
+    pub fast_windows_per_s: f64,
+    /// Candle's `Vrnn::forward` + classifier + softmax, windows per second.
+    pub candle_windows_per_s: f64,
+    /// Largest absolute difference of the two paths' probabilities.
+    pub max_abs_diff: f32,
+}
+
+/// Times both inference paths of an untrained CTSDG (the cost does not depend on the
+/// weights) on synthetic windows at each batch size, best of `rounds` interleaved
+/// rounds of about `windows_per_round` windows each.
+pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: usize) -> Result<Vec<InferenceComparison>, ModelError> {
+    use super::frontend::Classifier;
+    use super::vrnn::{normal_noise, Vrnn, H_DIM};
+    init_threads();
+    let mut rng = algorithms::rng_for(0, "bench-infer");
+    let mut p = super::params::Params::new();
+    let vrnn = Vrnn::new(&mut p, &mut rng)?;
+    let phi = Classifier::new(&mut p, "phi", H_DIM, 2, &mut rng)?;
+    let fast = super::fast::FastCtsdg::new(&vrnn, &phi)?;
+    let mut out = Vec::new();
+    for &b in batches {
+        let x = normal_noise(crate::dataset::WINDOW_STEPS * b, crate::dataset::N_FEATURES, &mut rng)?;
+        let xs = x.flatten_all()?.to_vec1::<f32>()?;
+        let candle = || -> candle_core::Result<Vec<f32>> {
+            let logits = phi.forward(&vrnn.forward(&x, b, None, false)?.rep)?;
+            candle_nn::ops::softmax_last_dim(&logits)?.flatten_all()?.to_vec1::<f32>()
+        };
+        let max_abs_diff = fast.predict(&xs, b).iter().zip(candle()?).map(|(a, c)| (a - c).abs()).fold(0f32, f32::max);
+        let reps = (windows_per_round / b).max(3);
+        let (mut best_fast, mut best_candle) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..rounds {
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(fast.predict(std::hint::black_box(&xs), b));
+            }
+            best_fast = best_fast.min(t0.elapsed().as_secs_f64());
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(candle()?);
+            }
+            best_candle = best_candle.min(t0.elapsed().as_secs_f64());
+        }
+        let w = (reps * b) as f64;
+        out.push(InferenceComparison { batch: b, fast_windows_per_s: w / best_fast, candle_windows_per_s: w / best_candle, max_abs_diff });
+    }
+    Ok(out)
+}
