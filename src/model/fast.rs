@@ -5,8 +5,8 @@
 //! fixed-size layers whose inner loops the compiler vectorises over the outputs, with
 //! the layers that read the same input fused (encoder + GRU input on `phi_x(x_t)`,
 //! encoder + GRU hidden projection on `h_{t-1}`), and a vectorisable `exp` for the
-//! gates. On x86-64 with AVX2 the same code is compiled a second time for AVX2 and
-//! chosen at run time.
+//! gates. On x86-64 the same code is also compiled for AVX-512F + FMA and for AVX2 +
+//! FMA, and the widest the CPU has is chosen at run time.
 //!
 //! Same equations as `vrnn::Vrnn::forward` with `z_t` = the encoder mean (PyTorch's
 //! GRU); the outputs agree with candle's to 1e-5 (tested below on batches of 1 to 1024
@@ -66,13 +66,14 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
         Self::from_blocks(&[(&l.w, Some(&l.b), OUT)])
     }
 
-    /// `x W + b`.
+    /// `x W + b`; with `FMA` as fused multiply-adds (only where the CPU has them:
+    /// elsewhere `mul_add` is a slow library call).
     #[inline(always)]
-    fn apply(&self, x: &[f32; IN]) -> [f32; OUT] {
+    fn apply<const FMA: bool>(&self, x: &[f32; IN]) -> [f32; OUT] {
         let mut y = self.b;
         for (xk, row) in x.iter().zip(self.w.iter()) {
             for (yj, wj) in y.iter_mut().zip(row) {
-                *yj += xk * wj;
+                *yj = if FMA { xk.mul_add(*wj, *yj) } else { *yj + xk * wj };
             }
         }
         y
@@ -89,17 +90,21 @@ fn relu<const N: usize>(mut v: [f32; N]) -> [f32; N] {
 
 /// `e^x` for `x` in [-87, 88] (clamped outside), relative error about 2e-7: range
 /// reduction by powers of two and a degree-6 polynomial on [-ln 2 / 2, ln 2 / 2]
-/// (Cephes' `expf` coefficients). Written with plain arithmetic and an integer
-/// conversion so that loops over arrays vectorise.
+/// (Cephes' `expf` coefficients). Written with plain float arithmetic and bit casts
+/// (no float-to-int conversion, which does not vectorise) so that loops over arrays
+/// vectorise.
 #[inline(always)]
 fn exp_approx(x: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
     const LN2_HI: f32 = 0.693_359_4;
     const LN2_LO: f32 = -2.121_944_4e-4;
+    /// 1.5 * 2^23: adding it rounds a float of magnitude below 2^22 to an integer,
+    /// which then sits in the low mantissa bits.
+    const ROUND: f32 = 12_582_912.0;
     let x = x.clamp(-87.0, 88.0);
-    // floor(x log2 e + 0.5) for arguments in (-128, 128): shift to positive, truncate.
-    let n = (x * LOG2E + 128.5) as i32 - 128;
-    let nf = n as f32;
+    let t = x * LOG2E + ROUND;
+    let n = t.to_bits().wrapping_sub(ROUND.to_bits()) as i32; // round(x log2 e)
+    let nf = t - ROUND;
     let r = x - nf * LN2_HI - nf * LN2_LO;
     let mut p = 1.987_569_1e-4f32;
     p = p * r + 1.398_199_9e-3;
@@ -108,7 +113,7 @@ fn exp_approx(x: f32) -> f32 {
     p = p * r + 0.166_666_65;
     p = p * r + 0.5;
     let er = p * r * r + r + 1.0;
-    er * f32::from_bits(((n + 127) as u32) << 23)
+    er * f32::from_bits((n.wrapping_add(127) as u32) << 23)
 }
 
 #[inline(always)]
@@ -133,8 +138,8 @@ impl<const IN: usize> Mlp<IN> {
         Ok(Mlp { l1: Dense::lin(&m.l1)?, l2: Dense::lin(&m.l2)? })
     }
     #[inline(always)]
-    fn apply(&self, x: &[f32; IN]) -> [f32; F] {
-        relu(self.l2.apply(&relu(self.l1.apply(x))))
+    fn apply<const FMA: bool>(&self, x: &[f32; IN]) -> [f32; F] {
+        relu(self.l2.apply::<FMA>(&relu(self.l1.apply::<FMA>(x))))
     }
 }
 
@@ -182,27 +187,38 @@ impl FastCtsdg {
         let mut out = vec![0f32; 2 * n];
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked on the line above), the only
-                // requirement of calling a function compiled for it.
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has AVX-512F and FMA (checked on the line above), the
+                // only requirement of calling a function compiled for them.
+                unsafe { self.predict_avx512(x, n, &mut out) };
+                return out;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: as above, for AVX2 and FMA.
                 unsafe { self.predict_avx2(x, n, &mut out) };
                 return out;
             }
         }
-        self.predict_into(x, n, &mut out);
+        self.predict_into::<false>(x, n, &mut out);
         out
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn predict_avx512(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.predict_into::<true>(x, n, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
     fn predict_avx2(&self, x: &[f32], n: usize, out: &mut [f32]) {
-        self.predict_into(x, n, out)
+        self.predict_into::<true>(x, n, out)
     }
 
     #[inline(always)]
-    fn predict_into(&self, x: &[f32], n: usize, out: &mut [f32]) {
+    fn predict_into<const FMA: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
         for (i, o) in out.chunks_exact_mut(2).enumerate() {
-            let p = self.window(|t| {
+            let p = self.window::<FMA>(|t| {
                 let r = (t * n + i) * N_FEATURES;
                 [x[r], x[r + 1], x[r + 2], x[r + 3]]
             });
@@ -212,20 +228,20 @@ impl FastCtsdg {
 
     /// One window, its step `t` given by `row(t)`: `[p_yield, p_pass]`.
     #[inline(always)]
-    fn window(&self, row: impl Fn(usize) -> [f32; N_FEATURES]) -> [f32; 2] {
+    fn window<const FMA: bool>(&self, row: impl Fn(usize) -> [f32; N_FEATURES]) -> [f32; 2] {
         let mut h = [0f32; H];
         for t in 0..WINDOW_STEPS {
-            let px = self.phi_x.apply(&row(t));
-            let gx = self.on_x.apply(&px);
-            let hh = self.on_h.apply(&h);
+            let px = self.phi_x.apply::<FMA>(&row(t));
+            let gx = self.on_x.apply::<FMA>(&px);
+            let hh = self.on_h.apply::<FMA>(&h);
             let mut e1 = [0f32; F];
             for j in 0..F {
                 e1[j] = (gx[j] + hh[j]).max(0.0);
             }
-            let e2 = relu(self.enc1.apply(&e1));
-            let z = self.enc_mean.apply(&e2);
-            let pz = self.phi_z.apply(&z);
-            let gz = self.rnn_z.apply(&pz);
+            let e2 = relu(self.enc1.apply::<FMA>(&e1));
+            let z = self.enc_mean.apply::<FMA>(&e2);
+            let pz = self.phi_z.apply::<FMA>(&z);
+            let gz = self.rnn_z.apply::<FMA>(&pz);
             let mut r = [0f32; H];
             let mut u = [0f32; H];
             let mut c = [0f32; H];
@@ -240,7 +256,7 @@ impl FastCtsdg {
                 h[k] = c[k] + u[k] * (h[k] - c[k]);
             }
         }
-        let logits = self.cls2.apply(&relu(self.cls1.apply(&h)));
+        let logits = self.cls2.apply::<FMA>(&relu(self.cls1.apply::<FMA>(&h)));
         let m = logits[0].max(logits[1]);
         let (a, b) = ((logits[0] - m).exp(), (logits[1] - m).exp());
         [a / (a + b), b / (a + b)]
@@ -281,14 +297,19 @@ mod tests {
             let x = (normal_noise(WINDOW_STEPS * n, N_FEATURES, &mut rng).unwrap() * 3.0).unwrap();
             let logits = phi.forward(&vrnn.forward(&x, n, None, false).unwrap().rep).unwrap();
             let slow = candle_nn::ops::softmax_last_dim(&logits).unwrap().to_vec2::<f32>().unwrap();
-            let got = fast.predict(&tensor_vec(&x).unwrap(), n);
-            let mut worst = 0f32;
-            for i in 0..n {
-                for c in 0..2 {
-                    worst = worst.max((got[2 * i + c] - slow[i][c]).abs());
+            let xs = tensor_vec(&x).unwrap();
+            // The dispatched path (SIMD where the CPU has it) and the portable one.
+            let mut portable = vec![0f32; 2 * n];
+            fast.predict_into::<false>(&xs, n, &mut portable);
+            for (path, got) in [("dispatched", fast.predict(&xs, n)), ("portable", portable)] {
+                let mut worst = 0f32;
+                for i in 0..n {
+                    for c in 0..2 {
+                        worst = worst.max((got[2 * i + c] - slow[i][c]).abs());
+                    }
                 }
+                assert!(worst < 1e-5, "batch {n}, {path} path: worst difference {worst}");
             }
-            assert!(worst < 1e-5, "batch {n}: worst difference {worst}");
             let spread = slow.iter().map(|r| r[1]).fold(f32::NEG_INFINITY, f32::max) - slow.iter().map(|r| r[1]).fold(f32::INFINITY, f32::min);
             assert!(n < 7 || spread > 1e-3, "batch {n}: outputs do not vary ({spread}), the comparison would be empty");
         }
