@@ -2,7 +2,7 @@
 //! round-trips its weights; parameter counts stay within 10% of CTSDG's; each
 //! ablation switch changes exactly the term it names; gradients are finite;
 //! hyperparameters are validated; a model overfits 64 windows.
-use ctsdg_sim::algorithms::ctsdg::{Ctsdg, CtsdgHparams, CtsdgTerms};
+use ctsdg_sim::algorithms::ctsdg::{Ctsdg, CtsdgHparams, CtsdgTerms, Space};
 use ctsdg_sim::algorithms::erm::{Erm, ErmHparams};
 use ctsdg_sim::algorithms::{self, Algorithm, Batch, InputSpec, ALGORITHMS};
 use ctsdg_sim::algorithms::common::{ganin_lambda, grad_reverse};
@@ -40,6 +40,8 @@ fn trained(a: Box<dyn Algorithm>, d: &TrainData, seed: u64) -> TrainedModel {
         best_val_loss: None,
         best_val_acc: None,
         stopped_early: false,
+        converged: None,
+        degenerate: None,
         wall_time_s: 0.0,
     };
     TrainedModel { algorithm: a, normalizer: d.normalizer.clone(), config, report: None }
@@ -55,6 +57,25 @@ fn algorithm_registry_every_entry_trains_saves_loads_and_predicts_identically() 
     for e in ALGORITHMS {
         let mut a = (e.build)(&InputSpec::default(), 2, &(e.default_hparams)(), 1).unwrap();
         assert_eq!(a.name(), e.name);
+        if e.reference {
+            // A reference rule has no update step and no seeded weights: it is fitted in
+            // one pass (through `fit`, which runs no epoch for it), and must still
+            // predict probabilities and survive the model directory.
+            assert!(!a.trains_by_epochs(), "{}: a reference is not trained by epochs", e.name);
+            assert!(a.update(&Batch { data: &d.train, idx: &[0, 1] }).is_err(), "{}: update must refuse", e.name);
+            let r = fit(a.as_mut(), &d, &TrainOptions::default(), &mut algorithms::rng_for(0, "shuffle"), &mut NoProgress).unwrap();
+            assert_eq!((r.epochs_run, r.converged), (0, None), "{}", e.name);
+            let x = d.val.batch_x(&(0..d.val.len()).collect::<Vec<_>>()).unwrap();
+            let rows = a.predict(&x, d.val.len()).unwrap().to_vec2::<f32>().unwrap();
+            assert!(rows.iter().all(|r| r.iter().all(|v| v.is_finite() && *v > 0.0) && (r[0] + r[1] - 1.0).abs() < 1e-5), "{}: not probabilities", e.name);
+            let m = trained(a, &d, 1);
+            let want = m.predict_proba(&raw).unwrap();
+            let path = dir.path().join(e.name);
+            m.save(&path).unwrap();
+            let loaded = TrainedModel::load(&path).unwrap();
+            assert_eq!(loaded.predict_proba(&raw).unwrap(), want, "{}: loaded reference predicts differently", e.name);
+            continue;
+        }
         let n = a.n_params() as f64;
         let off = (n - ctsdg_params as f64) / ctsdg_params as f64;
         println!("{:<14} {:>6} parameters ({:+.1}% of CTSDG's)", e.name, a.n_params(), 100.0 * off);
@@ -94,7 +115,8 @@ fn algorithm_registry_every_entry_trains_saves_loads_and_predicts_identically() 
 #[test]
 fn algorithm_registry_every_entry_is_bit_for_bit_deterministic_for_a_seed() {
     let d = data(32);
-    for e in ALGORITHMS {
+    // References have no seeded part (no weights drawn, no noise, no update): skipped.
+    for e in ALGORITHMS.iter().filter(|e| !e.reference) {
         let run = |seed: u64| {
             let mut a = (e.build)(&InputSpec::default(), 2, &(e.default_hparams)(), seed).unwrap();
             a.begin_epoch(30, &d.train).unwrap();
@@ -114,6 +136,18 @@ fn algorithm_registry_every_entry_is_bit_for_bit_deterministic_for_a_seed() {
 #[test]
 fn algorithm_registry_every_entry_rejects_a_bad_learning_rate_and_unknown_keys() {
     for e in ALGORITHMS {
+        if e.reference {
+            // No learning rate: its one hyperparameter is checked instead.
+            let mut o = serde_json::Map::new();
+            o.insert("tta_scale_s".into(), 0.0.into());
+            let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
+            assert!(err.contains("tta_scale_s") && err.contains("(0, 100]"), "{}: {err}", e.name);
+            let mut o = serde_json::Map::new();
+            o.insert("lr".into(), 0.1.into());
+            let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
+            assert!(err.contains("lr"), "{}: a reference has no lr: {err}", e.name);
+            continue;
+        }
         let mut o = serde_json::Map::new();
         o.insert("lr".into(), (-1.0).into());
         let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
@@ -192,7 +226,9 @@ fn without_l_con_the_match_function_stays_random() {
     // Refreshed partners are nearest neighbours of phi(q(x)).
     let all: Vec<usize> = (0..d.train.len()).collect();
     let emb = full.embed(&d.train, &all).unwrap();
-    let want = ctsdg_sim::model::matching::Matches::nearest(&emb, 2, &d.train.y, &d.train.domain, Metric::Cosine);
+    let dim = CtsdgHparams::default().space.dim(2);
+    assert_eq!(emb.len(), d.train.len() * dim, "embedded in the hyperparameter space");
+    let want = ctsdg_sim::model::matching::Matches::nearest(&emb, dim, &d.train.y, &d.train.domain, Metric::Cosine);
     assert_eq!(full.matches().unwrap(), &want);
 }
 
@@ -212,15 +248,21 @@ fn assert_finite_grads(params: &ctsdg_sim::model::params::Params, grads: &candle
 fn gradients_are_finite_and_reach_every_parameter() {
     let d = data(64);
     let idx: Vec<usize> = (0..16).collect();
-    for epoch in [0usize, 30] {
-        let mut c = Ctsdg::new("ctsdg", &InputSpec::default(), 2, CtsdgHparams::default(), 0).unwrap();
-        c.begin_epoch(0, &d.train).unwrap();
-        c.set_epoch(epoch);
-        let (total, _) = c.losses(&Batch { data: &d.train, idx: &idx }).unwrap();
-        let g = total.backward().unwrap();
-        assert_finite_grads(c.params(), &g, "ctsdg");
-        let missing: Vec<&String> = c.params().vars().filter(|(_, v)| g.get(v.as_tensor()).is_none()).map(|(n, _)| n).collect();
-        assert!(missing.is_empty(), "epoch {epoch}: no gradient for {missing:?}");
+    // Which parameters phase 1 trains depends on the space of l_con: all of them on
+    // phi's output (paper), phi's first layer on its hidden layer, none of phi on q(x).
+    for (name, space, phase1_untouched) in [("ctsdg-paper", Space::Output, &[][..]), ("ctsdg", Space::Hidden, &["phi.1.w", "phi.1.b"][..]), ("ctsdg", Space::Rep, &["phi.0.w", "phi.0.b", "phi.1.w", "phi.1.b"][..])] {
+        for epoch in [0usize, 30] {
+            let hp = CtsdgHparams { space, ..CtsdgHparams::for_variant(name) };
+            let mut c = Ctsdg::new("ctsdg", &InputSpec::default(), 2, hp, 0).unwrap();
+            c.begin_epoch(0, &d.train).unwrap();
+            c.set_epoch(epoch);
+            let (total, _) = c.losses(&Batch { data: &d.train, idx: &idx }).unwrap();
+            let g = total.backward().unwrap();
+            assert_finite_grads(c.params(), &g, "ctsdg");
+            let missing: Vec<&str> = c.params().vars().filter(|(_, v)| g.get(v.as_tensor()).is_none()).map(|(n, _)| n.as_str()).collect();
+            let want: &[&str] = if epoch == 0 { phase1_untouched } else { &[] };
+            assert_eq!(missing, want, "{space:?}, epoch {epoch}: parameters without a gradient");
+        }
     }
     let e = Erm::new(&InputSpec::default(), ErmHparams::default(), 0).unwrap();
     let g = e.loss(&Batch { data: &d.train, idx: &idx }).unwrap().backward().unwrap();

@@ -55,6 +55,8 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
                     epochs_run: 1,
                     best_epoch: Some(0),
                     stopped_early: false,
+                    converged: Some(false),
+                    degenerate: Some(false),
                     train_s: 1.0,
                 }),
                 closed_loop: None,

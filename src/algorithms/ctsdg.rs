@@ -5,14 +5,31 @@
 //! state), the hypothesis `phi` (16 -> 16 ReLU -> 2) and `h` = identity, so
 //! `phi(q(x))` are the class logits. Training follows Algorithm 1:
 //!
-//! - **phase 1** (`epoch < phase1_epochs`): minimise `l_con + gamma L_v`, where `l_con`
-//!   (eq. 3) pulls each window towards its match `Omega(x)` (same class, another
-//!   domain) against the other-class windows of the batch; before every epoch of
-//!   phase 1 after the first (and once more entering phase 2) `Omega` is refreshed to
-//!   the nearest neighbour of `phi(q(x))` under `L_beta` among same-class windows of
-//!   other domains (it starts as a random such match);
+//! - **phase 1**: minimise `l_con + gamma L_v`, where `l_con` (eq. 3) pulls each
+//!   window towards its match `Omega(x)` (same class, another domain) against the
+//!   other-class windows of the batch; before every epoch of phase 1 after the first
+//!   (and once more entering phase 2) `Omega` is refreshed to the nearest neighbour
+//!   under `L_beta` among same-class windows of other domains (it starts as a random
+//!   such match). Phase 1 ends "at convergence" (Algorithm 1): when the epoch mean of
+//!   `l_con` has not fallen by more than [`PHASE1_MIN_DELTA`] for `phase1_patience`
+//!   epochs, and at the latest after `phase1_epochs` epochs (`phase1_patience = 0`:
+//!   exactly `phase1_epochs` epochs, the earlier fixed schedule);
 //! - **phase 2**: minimise `L_y + gamma L_v + lambda L_r` (eq. 5) with the learned
-//!   `Omega`, `L_r` (eq. 2) being the `L_beta` distance of matched representations.
+//!   `Omega`, `L_r` (eq. 2) being the `L_beta` distance of matched representations;
+//!   with `fresh_phase2_optimizer` Adam starts phase 2 with zero moments instead of
+//!   the phase-1 moments of `l_con` (whose gradients are scaled by `1 / tau`).
+//!
+//! # The space of `l_con`, `Omega` and `L_r` (deviation from the paper)
+//! Read literally (`h` = identity), the paper computes the three cosine terms on
+//! `phi(q(x))`, the 2-d class logits (`space = "output"`, registry variant
+//! `ctsdg-paper`). A cosine on 2-d vectors reaches its optimum when every output
+//! points the same way, which leaves softmax at p = 0.5: about one run in three
+//! collapsed to the class prior at the paper's budget (issue 11). `space = "rep"`
+//! computes them on `q(x)`, the VRNN's 16-d last hidden state, and `space =
+//! "hidden"` on phi's 16-d hidden layer (after ReLU); the classifier still reads
+//! `q(x)`. The default `ctsdg` uses `rep` with a fresh phase-2 optimiser and the
+//! patience-ended phase 1; the README's "CTSDG stability" section has the
+//! measurement this choice rests on.
 //!
 //! Each batch is run through the VRNN together with its matched partners (`2 B`
 //! sequences in one pass); `L_v` (eq. 4, KL + Gaussian NLL summed over the steps) is
@@ -26,12 +43,16 @@
 //! | `tau` | 0.05 | contrastive temperature (paper) | (0, inf) |
 //! | `gamma` | 1e-4 | weight of `L_v` (paper) | [0, inf) |
 //! | `lambda` | 1 | weight of `L_r` (paper) | [0, inf) |
-//! | `phase1_epochs` | 25 | epochs of phase 1 (the paper's "threshold", value not given) | [0, 100000] |
+//! | `phase1_epochs` | 25 | most epochs of phase 1 (the paper's "threshold", value not given); must be below the loop's `max_epochs` | [0, 100000] |
+//! | `phase1_patience` | 5 (`ctsdg-paper`: 0) | end phase 1 after this many epochs without an `l_con` improvement; 0 = always `phase1_epochs` | [0, 100000] |
+//! | `space` | `rep` (`ctsdg-paper`: `output`) | where `l_con`, `Omega` and `L_r` are computed: `output` (phi's 2-d logits, paper-literal), `hidden` (phi's 16-d hidden layer), `rep` (q(x), the 16-d VRNN state) | enum |
+//! | `fresh_phase2_optimizer` | true (`ctsdg-paper`: false) | start phase 2 with a new Adam (zero moments) | bool |
 //! | `match_refresh_epochs` | 1 | refresh `Omega` every this many phase-1 epochs | [1, 100000] |
 //! | `use_lv` | true | `false`: ablation "w/o L_v" | bool |
 //! | `contrastive` | true | `false`: ablation "w/o l_con" (no `l_con`, `Omega` stays random) | bool |
 //! | `metric` | `cosine` | `L_beta` and the contrastive similarity: `cosine`, `l1`, `l2` | enum |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
+use crate::model::frontend::FEAT_DIM;
 use crate::model::data::{windows_tensor, Split};
 use crate::model::frontend::Classifier;
 use crate::model::losses::{contrastive, cross_entropy, match_distance, Metric};
@@ -57,7 +78,38 @@ pub struct CtsdgHparams {
     pub use_lv: bool,
     pub contrastive: bool,
     pub metric: Metric,
+    pub phase1_patience: usize,
+    pub space: Space,
+    pub fresh_phase2_optimizer: bool,
 }
+
+/// Where `l_con`, the match search of `Omega` and `L_r` are computed (see the module
+/// doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Space {
+    /// phi's output, the 2-d class logits (the paper read literally).
+    Output,
+    /// phi's hidden layer, 16-d after ReLU.
+    Hidden,
+    /// `q(x)`, the VRNN's 16-d last hidden state.
+    Rep,
+}
+
+impl Space {
+    /// Width of the representation in this space.
+    pub fn dim(self, classes: usize) -> usize {
+        match self {
+            Space::Output => classes,
+            Space::Hidden => FEAT_DIM,
+            Space::Rep => H_DIM,
+        }
+    }
+}
+
+/// Smallest fall of the epoch-mean `l_con` (nats) that counts as an improvement
+/// for `phase1_patience`.
+pub const PHASE1_MIN_DELTA: f64 = 1e-3;
 
 impl Default for CtsdgHparams {
     fn default() -> Self {
@@ -71,16 +123,21 @@ impl Default for CtsdgHparams {
             use_lv: true,
             contrastive: true,
             metric: Metric::Cosine,
+            phase1_patience: 5,
+            space: Space::Rep,
+            fresh_phase2_optimizer: true,
         }
     }
 }
 
 impl CtsdgHparams {
-    /// Defaults of a registry variant (`ctsdg`, `ctsdg-no-lv`, `ctsdg-no-con`,
-    /// `ctsdg-l1`, `ctsdg-l2`).
+    /// Defaults of a registry variant (`ctsdg`, `ctsdg-paper`, `ctsdg-no-lv`,
+    /// `ctsdg-no-con`, `ctsdg-l1`, `ctsdg-l2`; the ablations switch one thing off the
+    /// default `ctsdg`).
     pub fn for_variant(name: &str) -> Self {
         let d = Self::default();
         match name {
+            "ctsdg-paper" => CtsdgHparams { phase1_patience: 0, space: Space::Output, fresh_phase2_optimizer: false, ..d },
             "ctsdg-no-lv" => CtsdgHparams { use_lv: false, ..d },
             "ctsdg-no-con" => CtsdgHparams { contrastive: false, ..d },
             "ctsdg-l1" => CtsdgHparams { metric: Metric::L1, ..d },
@@ -98,6 +155,7 @@ impl Hparams for CtsdgHparams {
         check(a, "gamma", self.gamma >= 0.0 && self.gamma.is_finite(), "in [0, inf)", self.gamma)?;
         check(a, "lambda", self.lambda >= 0.0 && self.lambda.is_finite(), "in [0, inf)", self.lambda)?;
         check(a, "phase1_epochs", self.phase1_epochs <= 100_000, "in [0, 100000]", self.phase1_epochs)?;
+        check(a, "phase1_patience", self.phase1_patience <= 100_000, "in [0, 100000]", self.phase1_patience)?;
         check(a, "match_refresh_epochs", (1..=100_000).contains(&self.match_refresh_epochs), "in [1, 100000]", self.match_refresh_epochs)
     }
 }
@@ -133,6 +191,14 @@ pub struct Ctsdg {
     match_rng: StdRng,
     matches: Option<Matches>,
     epoch: usize,
+    /// First epoch of phase 2, once phase 1 has ended.
+    phase2_start: Option<usize>,
+    /// `l_con` summed over the current epoch's batches, and their number.
+    con_sum: f64,
+    con_batches: usize,
+    /// Lowest epoch-mean `l_con` so far, and the epochs since it fell.
+    con_best: f64,
+    con_wait: usize,
     /// Plain-Rust copy of the prediction network for small batches (built on first
     /// use, dropped whenever the weights change).
     fast: std::sync::OnceLock<crate::model::fast::FastCtsdg>,
@@ -159,7 +225,15 @@ impl Ctsdg {
         let vrnn = Vrnn::new(&mut params, &mut init)?;
         let phi = Classifier::new(&mut params, "phi", H_DIM, spec.classes, &mut init)?;
         let adam = Adam::new(&params, AdamConfig::with_lr(hp.lr));
-        Ok(Ctsdg { name, hp, params, vrnn, phi, adam, noise: rng_for(seed, "noise"), match_rng: rng_for(seed, "match"), matches: None, epoch: 0, fast: std::sync::OnceLock::new() })
+        Ok(Ctsdg { name, hp, params, vrnn, phi, adam, noise: rng_for(seed, "noise"), match_rng: rng_for(seed, "match"), matches: None,
+            epoch: 0,
+            phase2_start: None,
+            con_sum: 0.0,
+            con_batches: 0,
+            con_best: f64::INFINITY,
+            con_wait: 0,
+            fast: std::sync::OnceLock::new(),
+        })
     }
 
     /// The trainable parameters (for gradient checks and inspection).
@@ -182,21 +256,52 @@ impl Ctsdg {
     }
 
     fn in_phase1(&self, epoch: usize) -> bool {
-        epoch < self.hp.phase1_epochs
+        match self.phase2_start {
+            Some(start) => epoch < start,
+            None => epoch < self.hp.phase1_epochs,
+        }
     }
 
-    /// `phi(q(x))` of windows `idx` of `split`, deterministic (encoder means),
-    /// row-major `[N, 2]`.
+    /// The first epoch of phase 2 (`None` while phase 1 runs).
+    pub fn phase2_start(&self) -> Option<usize> {
+        self.phase2_start
+    }
+
+    /// The representation of `rep` (= `q(x)`, `[N, 16]`) in the hyperparameter
+    /// `space`, and the class logits `[N, classes]`.
+    fn space_and_logits(&self, phi: &Classifier, rep: &Tensor) -> candle_core::Result<(Tensor, Tensor)> {
+        let hidden = phi.l1.forward(rep)?.relu()?;
+        let logits = phi.l2.forward(&hidden)?;
+        let z = match self.hp.space {
+            Space::Output => logits.clone(),
+            Space::Hidden => hidden,
+            Space::Rep => rep.clone(),
+        };
+        Ok((z, logits))
+    }
+
+    /// The representations of windows `idx` of `split` in the hyperparameter `space`
+    /// (`phi(q(x))` for `output`), deterministic (encoder means), row-major
+    /// `[N, space.dim()]`.
     pub fn embed(&self, split: &Split, idx: &[usize]) -> Result<Vec<f32>, AlgorithmError> {
         let vrnn = self.vrnn.detached();
         let phi = self.phi.detached();
-        let mut out = Vec::with_capacity(idx.len() * 2);
+        let mut out = Vec::with_capacity(idx.len() * self.hp.space.dim(2));
         for chunk in idx.chunks(1024) {
             let x = windows_tensor(chunk.iter().map(|&i| &split.x[i]), chunk.len())?;
-            let f = phi.forward(&vrnn.forward(&x, chunk.len(), None, false)?.rep)?;
-            out.extend(f.flatten_all()?.to_vec1::<f32>()?);
+            let (z, _) = self.space_and_logits(&phi, &vrnn.forward(&x, chunk.len(), None, false)?.rep)?;
+            out.extend(z.flatten_all()?.to_vec1::<f32>()?);
         }
         Ok(out)
+    }
+
+    /// Omega's update: nearest neighbours in the hyperparameter `space`.
+    fn refresh_matches(&mut self, train: &Split) -> Result<(), AlgorithmError> {
+        let all: Vec<usize> = (0..train.len()).collect();
+        let emb = self.embed(train, &all)?;
+        let dim = emb.len() / train.len().max(1);
+        self.matches = Some(Matches::nearest(&emb, dim, &train.y, &train.domain, self.hp.metric));
+        Ok(())
     }
 
     /// The loss terms of `batch` at the current epoch, as a graph (for `update`) and
@@ -216,9 +321,10 @@ impl Ctsdg {
         let x = batch.data.batch_x(&all)?;
         let eps = normal_noise(x.dims()[0], Z_DIM, &mut self.noise)?;
         let pass = self.vrnn.forward(&x, n, Some(&eps), self.hp.use_lv)?;
-        let f = self.phi.forward(&pass.rep)?; // [2B, 2]
-        let fa = f.narrow(0, 0, b)?;
-        let fp = f.narrow(0, b, b)?;
+        let (z, logits) = self.space_and_logits(&self.phi, &pass.rep)?; // [2B, D], [2B, 2]
+        let za = z.narrow(0, 0, b)?;
+        let zp = z.narrow(0, b, b)?;
+        let fa = logits.narrow(0, 0, b)?;
         let labels = batch.labels();
         let mut t = CtsdgTerms::default();
         let mut total = Tensor::zeros((), candle_core::DType::F32, &crate::model::DEVICE)?;
@@ -232,14 +338,14 @@ impl Ctsdg {
         if self.in_phase1(self.epoch) {
             t.phase = 1;
             if self.hp.contrastive {
-                let con = contrastive(&fa, &fp, &labels, &has, self.hp.metric, self.hp.tau)?;
+                let con = contrastive(&za, &zp, &labels, &has, self.hp.metric, self.hp.tau)?;
                 t.con = con.to_scalar::<f32>()? as f64;
                 total = (total + con)?;
             }
         } else {
             t.phase = 2;
             let ly = cross_entropy(&fa, &batch.y()?)?;
-            let lr = match_distance(&fa, &fp, &has, self.hp.metric)?;
+            let lr = match_distance(&za, &zp, &has, self.hp.metric)?;
             t.ly = ly.to_scalar::<f32>()? as f64;
             t.lr = lr.to_scalar::<f32>()? as f64;
             total = ((total + ly)? + lr.affine(self.hp.lambda, 0.0)?)?;
@@ -261,12 +367,47 @@ impl Algorithm for Ctsdg {
     }
     fn begin_epoch(&mut self, epoch: usize, train: &Split) -> Result<(), AlgorithmError> {
         self.epoch = epoch;
-        if self.matches.is_none() {
+        let first = self.matches.is_none();
+        if first {
             self.matches = Some(Matches::random(&train.y, &train.domain, &mut self.match_rng));
-        } else if self.hp.contrastive && epoch >= 1 && epoch <= self.hp.phase1_epochs && (epoch % self.hp.match_refresh_epochs == 0 || epoch == self.hp.phase1_epochs) {
-            let all: Vec<usize> = (0..train.len()).collect();
-            let emb = self.embed(train, &all)?;
-            self.matches = Some(Matches::nearest(&emb, 2, &train.y, &train.domain, self.hp.metric));
+        }
+        if self.phase2_start.is_none() {
+            // The previous epoch's l_con decides whether phase 1 has converged.
+            if self.con_batches > 0 {
+                let mean = self.con_sum / self.con_batches as f64;
+                if mean < self.con_best - PHASE1_MIN_DELTA {
+                    self.con_best = mean;
+                    self.con_wait = 0;
+                } else {
+                    self.con_wait += 1;
+                }
+            }
+            let converged = self.hp.phase1_patience > 0 && self.con_wait >= self.hp.phase1_patience;
+            if epoch >= self.hp.phase1_epochs || converged {
+                self.phase2_start = Some(epoch);
+                if self.hp.contrastive && !first {
+                    self.refresh_matches(train)?;
+                }
+                if self.hp.fresh_phase2_optimizer {
+                    self.adam = Adam::new(&self.params, AdamConfig::with_lr(self.hp.lr));
+                }
+            } else if self.hp.contrastive && !first && epoch % self.hp.match_refresh_epochs == 0 {
+                self.refresh_matches(train)?;
+            }
+        }
+        self.con_sum = 0.0;
+        self.con_batches = 0;
+        Ok(())
+    }
+    fn check_budget(&self, max_epochs: usize) -> Result<(), AlgorithmError> {
+        if self.hp.phase1_epochs >= max_epochs {
+            return Err(AlgorithmError::Budget {
+                algorithm: self.name,
+                field: "phase1_epochs",
+                value: self.hp.phase1_epochs,
+                max_epochs,
+                why: "phase 2 (the classifier) would never train",
+            });
         }
         Ok(())
     }
@@ -278,6 +419,10 @@ impl Algorithm for Ctsdg {
     }
     fn update(&mut self, batch: &Batch) -> Result<Losses, AlgorithmError> {
         let (total, t) = self.losses(batch)?;
+        if t.phase == 1 {
+            self.con_sum += t.con;
+            self.con_batches += 1;
+        }
         let grads = total.backward()?;
         self.adam.step(&grads)?;
         self.fast = std::sync::OnceLock::new();

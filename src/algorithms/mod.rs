@@ -15,7 +15,8 @@
 //!
 //! | name | what | file |
 //! | --- | --- | --- |
-//! | `ctsdg` | CTSDG of the paper (VRNN + contrastive match learning + L_r) | `ctsdg.rs` |
+//! | `ctsdg` | CTSDG (VRNN + contrastive match learning + L_r), stabilised: the contrastive terms on q(x), phase 1 ends when l_con converges, fresh Adam for phase 2 | `ctsdg.rs` |
+//! | `ctsdg-paper` | CTSDG read literally: the contrastive terms on phi's 2-d output, fixed phase 1, Adam carried over | `ctsdg.rs` |
 //! | `ctsdg-no-lv` | ablation: without `L_v` | `ctsdg.rs` |
 //! | `ctsdg-no-con` | ablation: without `l_con` (Omega stays a random match) | `ctsdg.rs` |
 //! | `ctsdg-l1` | ablation: `L_beta` = l1 | `ctsdg.rs` |
@@ -30,6 +31,12 @@
 //! | `cvae` | conditional VAE over the window (DESIRE-style), classification head as decoder | `cvae.rs` |
 //! | `gan` | generator/discriminator over both trajectories (Social-GAN-style) + classification head | `gan.rs` |
 //! | `gnn` | two-node A/B interaction graph, NRI node->edge->node->edge messages, edge readout | `gnn.rs` |
+//! | `cv-tta` | reference: A passes iff its constant-velocity time to arrival `-s_A / v_A` (v from the last two steps) is below B's; ties yield | `physics.rs` |
+//! | `gap-tta` | reference: A passes iff `TTA_B - TTA_A` exceeds a critical gap grid-searched on the source training split | `physics.rs` |
+//!
+//! References (`reference: true`) are rules, not learned networks: the training loop
+//! runs no epoch for them (`Algorithm::trains_by_epochs`), and they read physical units
+//! through the normaliser handed over by `Algorithm::attach_normalizer`.
 
 pub mod ccsa;
 pub mod cdann;
@@ -42,11 +49,12 @@ pub mod gan;
 pub mod gnn;
 pub mod irm;
 pub mod mixup;
+pub mod physics;
 pub mod vrada;
 
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
-use crate::model::data::Split;
-use crate::model::ModelError;
+use crate::model::data::{Split, TrainData};
+use crate::model::{ModelError, Normalizer};
 use candle_core::Tensor;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -61,6 +69,8 @@ pub enum AlgorithmError {
     OutOfRange { algorithm: &'static str, field: &'static str, range: &'static str, value: String },
     #[error("{algorithm}: bad hyperparameters: {msg}")]
     BadHparams { algorithm: &'static str, msg: String },
+    #[error("{algorithm}: hyperparameter {field} ({value}) must be less than the training option max_epochs ({max_epochs}): {why}")]
+    Budget { algorithm: &'static str, field: &'static str, value: usize, max_epochs: usize, why: &'static str },
     #[error("{algorithm}: {msg}")]
     Unsupported { algorithm: &'static str, msg: String },
     #[error("tensor operation failed: {0}")]
@@ -147,6 +157,27 @@ pub trait Algorithm {
     fn selects_model(&self, _epoch: usize) -> bool {
         true
     }
+    /// Rejects a training budget the method cannot use, naming the hyperparameter
+    /// (CTSDG: `phase1_epochs` must leave room for phase 2 below `max_epochs`).
+    fn check_budget(&self, _max_epochs: usize) -> Result<(), AlgorithmError> {
+        Ok(())
+    }
+    /// Whether the method is trained by the shared epoch loop (`false`: a reference
+    /// whose few parameters [`Algorithm::fit_direct`] sets in one pass; the loop then
+    /// runs no epoch).
+    fn trains_by_epochs(&self) -> bool {
+        true
+    }
+    /// Sets a non-epoch method's parameters from the training split in one pass (a
+    /// closed form or a grid search); never called for epoch-trained methods.
+    fn fit_direct(&mut self, _data: &TrainData) -> Result<(), AlgorithmError> {
+        Ok(())
+    }
+    /// Hands over the input normaliser of the model (fitted on the training split), so
+    /// that a method which computes in physical units can undo the standardisation of
+    /// its inputs. Called by training before the first update and by loading a model
+    /// directory; learned methods ignore it.
+    fn attach_normalizer(&mut self, _normalizer: &Normalizer) {}
     /// One optimisation step on `batch`; returns the named losses.
     fn update(&mut self, batch: &Batch) -> Result<Losses, AlgorithmError>;
     /// Class probabilities.
@@ -192,16 +223,24 @@ pub struct AlgorithmEntry {
 pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg",
-        description: "CTSDG (paper): VRNN, contrastive match learning, then L_y + gamma L_v + lambda L_r",
-        version: "1",
+        description: "CTSDG: VRNN, contrastive match learning on q(x) until l_con converges, then L_y + gamma L_v + lambda L_r with a fresh Adam",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg")),
         build: |s, n, h, seed| ctsdg::build("ctsdg", s, n, h, seed),
     },
     AlgorithmEntry {
+        name: "ctsdg-paper",
+        description: "CTSDG read literally: l_con, Omega and L_r on phi's 2-d output, fixed-length phase 1, Adam carried into phase 2",
+        version: "2",
+        reference: false,
+        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-paper")),
+        build: |s, n, h, seed| ctsdg::build("ctsdg-paper", s, n, h, seed),
+    },
+    AlgorithmEntry {
         name: "ctsdg-no-lv",
         description: "CTSDG without L_v (ablation)",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-lv")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-no-lv", s, n, h, seed),
@@ -209,7 +248,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-no-con",
         description: "CTSDG without l_con: L_r on random matches (ablation)",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-con")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-no-con", s, n, h, seed),
@@ -217,7 +256,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-l1",
         description: "CTSDG with L_beta = l1 (ablation)",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l1")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-l1", s, n, h, seed),
@@ -225,7 +264,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-l2",
         description: "CTSDG with L_beta = l2 (ablation)",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l2")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-l2", s, n, h, seed),
@@ -309,6 +348,22 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         reference: false,
         default_hparams: || to_json(&gnn::GnnHparams::default()),
         build: gnn::build,
+    },
+    AlgorithmEntry {
+        name: "cv-tta",
+        description: "Reference: A passes iff its constant-velocity time to the conflict point is smaller than B's (no training)",
+        version: "1",
+        reference: true,
+        default_hparams: || to_json(&physics::PhysicsHparams::default()),
+        build: |s, _n, h, _seed| physics::build("cv-tta", physics::Rule::ConstantVelocity, s, h),
+    },
+    AlgorithmEntry {
+        name: "gap-tta",
+        description: "Reference: gap acceptance, A passes iff B's constant-velocity arrival is more than a critical gap (fitted on the sources) after A's",
+        version: "1",
+        reference: true,
+        default_hparams: || to_json(&physics::PhysicsHparams::default()),
+        build: |s, _n, h, _seed| physics::build("gap-tta", physics::Rule::GapAcceptance, s, h),
     },
 ];
 

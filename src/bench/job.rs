@@ -33,6 +33,14 @@ pub struct OfflineMetrics {
     pub epochs_run: usize,
     pub best_epoch: Option<usize>,
     pub stopped_early: bool,
+    /// Stopped early before the epoch cap (`None`: a reference rule, fitted without
+    /// epochs).
+    #[serde(default)]
+    pub converged: Option<bool>,
+    /// Collapsed: the kept weights' source-validation accuracy is at most 5 points
+    /// above the validation split's majority-class share (`model::train`).
+    #[serde(default)]
+    pub degenerate: Option<bool>,
     /// Wall time of training, seconds.
     pub train_s: f64,
 }
@@ -180,6 +188,8 @@ fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
         epochs_run: c.epochs_run,
         best_epoch: c.best_epoch,
         stopped_early: c.stopped_early,
+        converged: c.converged,
+        degenerate: c.degenerate,
         train_s: c.wall_time_s,
     })
 }

@@ -4,7 +4,9 @@
 //! - `config.json`: the full training configuration ([`TrainingConfig`]: method,
 //!   resolved hyperparameters, seed, source domains, loop options, epochs run, best
 //!   validation loss, sizes), enough to rebuild the network and trace the run;
-//! - `normalizer.json`: the input standardisation fitted on the training split.
+//! - `normalizer.json`: the input standardisation fitted on the training split;
+//! - `history.csv`: the per-epoch history of the run (written when the model was
+//!   just trained; see `model::train::write_history_csv`; not read back).
 //!
 //! Loading rebuilds the network from `config.json` through the algorithm registry and
 //! overwrites its weights, so a loaded model predicts exactly what the trained one did.
@@ -21,6 +23,7 @@ use std::path::Path;
 pub const WEIGHTS_FILE: &str = "weights.safetensors";
 pub const CONFIG_FILE: &str = "config.json";
 pub const NORMALIZER_FILE: &str = "normalizer.json";
+pub const HISTORY_FILE: &str = "history.csv";
 /// Version of the model-directory layout.
 pub const FORMAT_VERSION: u32 = 1;
 
@@ -45,6 +48,14 @@ pub struct TrainingConfig {
     pub best_val_loss: Option<f64>,
     pub best_val_acc: Option<f64>,
     pub stopped_early: bool,
+    /// Stopped early, before the epoch cap (`None`: a reference rule, fitted without
+    /// epochs; also in model directories older than this field).
+    #[serde(default)]
+    pub converged: Option<bool>,
+    /// The kept weights' validation accuracy is at most 5 points above the validation
+    /// split's majority-class share (a collapsed run; see `model::train`).
+    #[serde(default)]
+    pub degenerate: Option<bool>,
     pub wall_time_s: f64,
 }
 
@@ -149,6 +160,10 @@ impl TrainedModel {
         let np = dir.join(NORMALIZER_FILE);
         let norm = serde_json::to_vec_pretty(&self.normalizer).expect("normaliser serialises");
         crate::util::write_atomic(&np, &norm).map_err(io_err(&np))?;
+        if let Some(r) = &self.report {
+            let hp = dir.join(HISTORY_FILE);
+            super::train::write_history_csv(&hp, &r.history).map_err(io_err(&hp))?;
+        }
         Ok(())
     }
 
@@ -176,6 +191,7 @@ impl TrainedModel {
         let entry = algorithms::find(&config.method).map_err(|e| ModelError::BadFile { path: cp.clone(), msg: e.to_string() })?;
         let mut algorithm = (entry.build)(&config.input, config.source_domains.len(), &config.hparams, config.seed)
             .map_err(|e| ModelError::BadFile { path: cp.clone(), msg: e.to_string() })?;
+        algorithm.attach_normalizer(&normalizer);
         let wp = dir.join(WEIGHTS_FILE);
         let bytes = std::fs::read(&wp).map_err(io_err(&wp))?;
         let state = candle_core::safetensors::load_buffer(&bytes, &super::DEVICE)

@@ -1,6 +1,12 @@
 //! The one training loop every algorithm shares: epochs, shuffled mini-batches,
 //! validation after each epoch, model selection on the validation loss with early
-//! stopping, and progress reports. Algorithms only implement `Algorithm::update`.
+//! stopping, and progress reports. Algorithms only implement `Algorithm::update`;
+//! reference rules (`Algorithm::trains_by_epochs` false) are fitted in one pass and
+//! run no epoch. Every run records its per-epoch history (saved as `history.csv`
+//! beside the model) and two diagnoses: `converged` (stopped early, before the epoch
+//! cap) and `degenerate` (the kept weights' validation accuracy is at most
+//! [`DEGENERATE_MARGIN`] above the validation split's majority-class share, the
+//! accuracy of a constant prediction: a collapsed run).
 use super::data::{windows_tensor, Split, TrainData};
 use super::store::{TrainedModel, TrainingConfig};
 use super::{init_threads, ModelError};
@@ -10,6 +16,10 @@ use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::time::Instant;
+
+/// A run is `degenerate` when its validation accuracy is at most this much (0.05 = 5
+/// points) above the majority-class share of the validation split.
+pub const DEGENERATE_MARGIN: f64 = 0.05;
 
 /// Options of the shared loop (paper defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -88,8 +98,58 @@ pub struct TrainReport {
     pub best_val_loss: Option<f64>,
     pub best_val_acc: Option<f64>,
     pub stopped_early: bool,
+    /// Stopped early, before the epoch cap (`None`: a reference fitted without
+    /// epochs, for which convergence has no meaning).
+    pub converged: Option<bool>,
+    /// The kept weights' validation accuracy is within [`DEGENERATE_MARGIN`] of the
+    /// validation split's class prior or below it (`None`: no validation accuracy).
+    pub degenerate: Option<bool>,
     pub wall_time_s: f64,
     pub history: Vec<EpochReport>,
+}
+
+/// Share of the majority class in `split` (the accuracy of a constant prediction);
+/// `None` for an empty split.
+pub fn majority_share(split: &Split) -> Option<f64> {
+    if split.is_empty() {
+        return None;
+    }
+    let pass = split.y.iter().filter(|&&y| y == 1).count() as f64 / split.len() as f64;
+    Some(pass.max(1.0 - pass))
+}
+
+/// Whether validation accuracy `acc` marks a collapsed run on `split` (module doc).
+pub fn is_degenerate(acc: Option<f64>, split: &Split) -> Option<bool> {
+    let (acc, prior) = (acc?, majority_share(split)?);
+    acc.is_finite().then_some(acc <= prior + DEGENERATE_MARGIN)
+}
+
+/// Writes `history` as CSV, atomically: one row per epoch with `epoch`, `phase`,
+/// `selects`, `val_loss`, `val_acc`, `best_val_loss`, then one column per loss name
+/// in the order the names first appear (empty where an epoch has no such loss, e.g.
+/// CTSDG's `con` in phase 2).
+pub fn write_history_csv(path: &std::path::Path, history: &[EpochReport]) -> std::io::Result<()> {
+    let mut names: Vec<&str> = Vec::new();
+    for r in history {
+        for (k, _) in &r.losses {
+            if !names.contains(&k.as_str()) {
+                names.push(k);
+            }
+        }
+    }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["epoch", "phase", "selects", "val_loss", "val_acc", "best_val_loss"];
+    header.extend(names.iter().copied());
+    w.write_record(&header)?;
+    for r in history {
+        let mut row = vec![r.epoch.to_string(), r.phase.clone(), r.selects.to_string(), r.val_loss.to_string(), r.val_acc.to_string(), r.best_val_loss.map_or(String::new(), |v| v.to_string())];
+        for n in &names {
+            row.push(r.losses.iter().find(|(k, _)| k == n).map_or(String::new(), |(_, v)| v.to_string()));
+        }
+        w.write_record(&row)?;
+    }
+    let bytes = w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
+    crate::util::write_atomic(path, &bytes)
 }
 
 /// Validation cross-entropy (nats, mean) and accuracy of `alg` on `split`.
@@ -120,6 +180,25 @@ pub fn validate(alg: &dyn Algorithm, split: &Split) -> Result<(f64, f64), ModelE
 pub fn fit(alg: &mut dyn Algorithm, data: &TrainData, opts: &TrainOptions, shuffle_rng: &mut rand::rngs::StdRng, progress: &mut dyn Progress) -> Result<TrainReport, ModelError> {
     opts.validate()?;
     let t0 = Instant::now();
+    alg.attach_normalizer(&data.normalizer);
+    if !alg.trains_by_epochs() {
+        progress.start(0);
+        alg.fit_direct(data)?;
+        let (val_loss, val_acc) = validate(alg, &data.val)?;
+        progress.finish();
+        let acc = val_acc.is_finite().then_some(val_acc);
+        return Ok(TrainReport {
+            epochs_run: 0,
+            best_epoch: None,
+            best_val_loss: val_loss.is_finite().then_some(val_loss),
+            best_val_acc: acc,
+            stopped_early: false,
+            converged: None,
+            degenerate: is_degenerate(acc, &data.val),
+            wall_time_s: t0.elapsed().as_secs_f64(),
+            history: Vec::new(),
+        });
+    }
     let mut order: Vec<usize> = (0..data.train.len()).collect();
     let mut best: Option<(usize, f64, f64, Vec<(String, candle_core::Tensor)>)> = None;
     let mut wait = 0usize;
@@ -182,7 +261,19 @@ pub fn fit(alg: &mut dyn Algorithm, data: &TrainData, opts: &TrainOptions, shuff
         }
         None => (None, None, None),
     };
-    Ok(TrainReport { epochs_run: history.len(), best_epoch, best_val_loss, best_val_acc, stopped_early, wall_time_s: t0.elapsed().as_secs_f64(), history })
+    // Without a selected epoch the last weights are kept: diagnose those.
+    let kept_acc = best_val_acc.or_else(|| history.last().map(|r| r.val_acc).filter(|a| a.is_finite()));
+    Ok(TrainReport {
+        epochs_run: history.len(),
+        best_epoch,
+        best_val_loss,
+        best_val_acc,
+        stopped_early,
+        converged: Some(stopped_early),
+        degenerate: is_degenerate(kept_acc, &data.val),
+        wall_time_s: t0.elapsed().as_secs_f64(),
+        history,
+    })
 }
 
 /// What to train.
@@ -212,6 +303,7 @@ pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) 
     let hparams = entry.resolve_hparams(&spec.hparams);
     let data = TrainData::from_samples(samples, &spec.source_domains, spec.options.val_fraction, &mut algorithms::rng_for(spec.seed, "split"))?;
     let mut alg = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, spec.seed)?;
+    alg.check_budget(spec.options.max_epochs)?;
     let report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
     let config = TrainingConfig {
         format_version: super::store::FORMAT_VERSION,
@@ -230,6 +322,8 @@ pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) 
         best_val_loss: report.best_val_loss,
         best_val_acc: report.best_val_acc,
         stopped_early: report.stopped_early,
+        converged: report.converged,
+        degenerate: report.degenerate,
         wall_time_s: report.wall_time_s,
     };
     Ok(TrainedModel { algorithm: alg, normalizer: data.normalizer, config, report: Some(report) })
