@@ -25,8 +25,10 @@
 //! Output: `p_pass = sigmoid((TTA_B - TTA_A - g) / tta_scale_s)` (`g` = 0 for
 //! `cv-tta`), clipped to [`P_FLOOR`, 1 - `P_FLOOR`] so that cross-entropy stays finite
 //! (at most ln(1 / `P_FLOOR`) = 6.9 nats per window), and kept at least `P_MARGIN`
-//! from 0.5 whenever the rule decides, so that `p_pass > p_yield` is exactly the rule.
-//! Infinite differences give the clipped extremes; both TTAs infinite give 0.5.
+//! from 0.5 on the rule's side, so that `p_pass > p_yield` (the evaluator) and
+//! `p_pass >= 0.5` (the stream metrics) are both exactly the rule; a tie (both TTAs
+//! infinite included) is `0.5 - P_MARGIN`, i.e. yield. Infinite differences give the
+//! clipped extremes.
 //!
 //! # Hyperparameters
 //! | Name | Default | Purpose | Range |
@@ -146,15 +148,13 @@ impl Physics {
     fn p_pass(&self, diff_s: f64) -> f64 {
         let margin = diff_s - self.gap_s;
         if margin.is_nan() {
-            return 0.5;
+            return 0.5 - P_MARGIN;
         }
         let p = (1.0 / (1.0 + (-margin / self.hp.tta_scale_s).exp())).clamp(P_FLOOR, 1.0 - P_FLOOR);
         if margin > 0.0 {
             p.max(0.5 + P_MARGIN)
-        } else if margin < 0.0 {
-            p.min(0.5 - P_MARGIN)
         } else {
-            0.5
+            p.min(0.5 - P_MARGIN)
         }
     }
 
@@ -268,12 +268,37 @@ mod tests {
     #[test]
     fn p_pass_is_the_rule_and_stays_inside_the_floor() {
         let a = Physics { name: "cv-tta", rule: Rule::ConstantVelocity, hp: PhysicsHparams::default(), normalizer: None, gap_s: 0.0 };
-        assert_eq!(a.p_pass(0.0), 0.5, "a tie is 0.5, so the evaluator says yield");
-        assert_eq!(a.p_pass(f64::NAN), 0.5);
+        assert_eq!(a.p_pass(0.0), 0.5 - P_MARGIN, "a tie is yield");
+        assert_eq!(a.p_pass(f64::NAN), 0.5 - P_MARGIN, "both never arrive: a tie");
         assert!(a.p_pass(1e-12) > 0.5 && a.p_pass(-1e-12) < 0.5);
         assert_eq!(a.p_pass(f64::INFINITY), 1.0 - P_FLOOR);
         assert_eq!(a.p_pass(f64::NEG_INFINITY), P_FLOOR);
         let g = Physics { gap_s: 1.0, rule: Rule::GapAcceptance, ..a };
-        assert!(g.p_pass(0.9) < 0.5 && g.p_pass(1.1) > 0.5 && g.p_pass(1.0) == 0.5);
+        assert!(g.p_pass(0.9) < 0.5 && g.p_pass(1.1) > 0.5 && g.p_pass(1.0) < 0.5);
+    }
+
+    #[test]
+    fn gap_tta_fits_the_best_gap_of_the_grid_and_keeps_it_through_its_state() {
+        let samples = crate::model::synthetic::synthetic_domains(&["A", "B"], 60, 2);
+        let data = TrainData::from_samples(&samples, &["A".into(), "B".into()], 0.2, &mut crate::algorithms::rng_for(0, "split")).unwrap();
+        let mut g = build("gap-tta", Rule::GapAcceptance, &InputSpec::default(), &serde_json::to_value(PhysicsHparams::default()).unwrap()).unwrap();
+        g.fit_direct(&data).unwrap();
+        // Brute force over the same grid, on windows un-normalised independently.
+        // Each training window's raw sample, found by its normalised form.
+        let diffs: Vec<(f64, u32)> = data
+            .train
+            .x
+            .iter()
+            .zip(&data.train.y)
+            .map(|(x, &y)| (tta_difference_s(&samples.iter().find(|s| data.normalizer.apply(&s.features()) == *x).unwrap().features()), y))
+            .collect();
+        let best = (-100..=100).map(|k| correct_at(&diffs, k as f64 * GAP_STEP_S)).max().unwrap();
+        let state: HashMap<String, Tensor> = g.state().unwrap().into_iter().collect();
+        let fitted = state[GAP_TENSOR].to_vec1::<f32>().unwrap()[0] as f64;
+        assert_eq!(correct_at(&diffs, fitted), best, "gap {fitted} s is not the best of the grid");
+        let mut h = build("gap-tta", Rule::GapAcceptance, &InputSpec::default(), &serde_json::to_value(PhysicsHparams::default()).unwrap()).unwrap();
+        h.load_state(&state).unwrap();
+        assert_eq!(h.state().unwrap()[0].1.to_vec1::<f32>().unwrap(), vec![fitted as f32]);
+        assert!(h.load_state(&HashMap::new()).unwrap_err().contains(GAP_TENSOR));
     }
 }
