@@ -391,7 +391,7 @@ impl Algorithm for Ctsdg {
                 if self.hp.fresh_phase2_optimizer {
                     self.adam = Adam::new(&self.params, AdamConfig::with_lr(self.hp.lr));
                 }
-            } else if self.hp.contrastive && !first && epoch % self.hp.match_refresh_epochs == 0 {
+            } else if self.hp.contrastive && !first && epoch.is_multiple_of(self.hp.match_refresh_epochs) {
                 self.refresh_matches(train)?;
             }
         }

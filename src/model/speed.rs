@@ -35,6 +35,9 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
     let data = TrainData::from_samples(&samples, &domains, 0.2, &mut algorithms::rng_for(0, "split"))?;
     let entry = algorithms::find(method)?;
     let mut alg: Box<dyn Algorithm> = (entry.build)(&InputSpec::default(), 2, &entry.resolve_hparams(hparams), 0)?;
+    if !alg.trains_by_epochs() {
+        return Err(ModelError::Config(format!("{method} is a reference rule fitted without a training step: there is no update to time")));
+    }
     // Bring the algorithm to `epoch` (CTSDG: match function initialised; refreshed
     // only as the loop would).
     alg.begin_epoch(0, &data.train)?;
