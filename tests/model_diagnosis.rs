@@ -120,3 +120,44 @@ fn a_reference_is_fitted_without_epochs() {
     assert!(c.best_val_acc.is_some() && c.degenerate.is_some());
     assert!(m.report.as_ref().unwrap().history.is_empty());
 }
+
+/// The collapse rate of CTSDG's variants on the synthetic three-domain set of
+/// `model_end_to_end` (FT-1,FT-2 -> FT-3, `phase1_epochs` 5, at most 40 epochs,
+/// patience 10, batch 16), 20 seeds each: a measurement in seconds per run, reported
+/// in the README ("CTSDG stability"). Run with
+/// `cargo nextest run --release --run-ignored only -E 'test(ctsdg_collapse_rate_on_the_synthetic_set)' --no-capture`.
+#[test]
+#[ignore = "a measurement (about 5 minutes), not a check"]
+fn ctsdg_collapse_rate_on_the_synthetic_set() {
+    let all = synthetic_domains(&["FT-1", "FT-2", "FT-3"], 160, 7);
+    let (src, tgt): (Vec<_>, Vec<_>) = all.into_iter().partition(|s| s.domain != "FT-3");
+    let variants = [
+        ("ctsdg-paper", serde_json::json!({})),
+        ("ctsdg-paper", serde_json::json!({"fresh_phase2_optimizer": true})),
+        ("ctsdg-paper", serde_json::json!({"space": "rep"})),
+        ("ctsdg", serde_json::json!({})),
+    ];
+    println!("| variant | collapsed / n | source-val accuracy, mean (min) | target accuracy, mean (std) |");
+    println!("| --- | --- | --- | --- |");
+    let mut default_collapses = usize::MAX;
+    for (m, extra) in variants {
+        let (mut collapsed, mut val, mut acc) = (0usize, Vec::new(), Vec::new());
+        for seed in 0..20u64 {
+            let mut hp = extra.as_object().unwrap().clone();
+            hp.insert("phase1_epochs".into(), 5.into());
+            let spec = TrainSpec { method: m.into(), hparams: hp, seed, source_domains: vec!["FT-1".into(), "FT-2".into()], options: TrainOptions { max_epochs: 40, patience: 10, ..Default::default() } };
+            let t = model::train(&src, &spec, &mut NoProgress).unwrap();
+            collapsed += usize::from(t.config.degenerate == Some(true));
+            val.push(100.0 * t.config.best_val_acc.unwrap());
+            acc.push(100.0 * t.evaluate(&tgt).unwrap().accuracy);
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let sd = |v: &[f64]| (v.iter().map(|x| (x - mean(v)).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+        let min = val.iter().cloned().fold(f64::INFINITY, f64::min);
+        println!("| `{m}` {extra} | {collapsed}/20 | {:.1} ({min:.1}) | {:.1} ({:.1}) |", mean(&val), mean(&acc), sd(&acc));
+        if m == "ctsdg" {
+            default_collapses = collapsed;
+        }
+    }
+    assert_eq!(default_collapses, 0, "the default collapsed");
+}
