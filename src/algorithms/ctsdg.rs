@@ -1,5 +1,6 @@
-//! CTSDG, the paper's causal time-series domain-generalisation predictor, and its four
-//! ablations (supplement, "Ablation Study").
+//! CTSDG, the paper's causal time-series domain-generalisation predictor, its
+//! paper-literal form `ctsdg-paper`, and its four ablations (supplement, "Ablation
+//! Study").
 //!
 //! Network: the VRNN of `model::vrnn` as the representation `q(x)` (its last hidden
 //! state), the hypothesis `phi` (16 -> 16 ReLU -> 2) and `h` = identity, so
@@ -23,8 +24,9 @@
 //! Read literally (`h` = identity), the paper computes the three cosine terms on
 //! `phi(q(x))`, the 2-d class logits (`space = "output"`, registry variant
 //! `ctsdg-paper`). A cosine on 2-d vectors reaches its optimum when every output
-//! points the same way, which leaves softmax at p = 0.5: about one run in three
-//! collapsed to the class prior at the paper's budget (issue 11). `space = "rep"`
+//! points the same way, which leaves softmax at p = 0.5 and the run at the class
+//! prior (issue 11 saw 2 of 7 runs collapse at the paper's budget; the README has 5
+//! of 20 on a synthetic set). `space = "rep"`
 //! computes them on `q(x)`, the VRNN's 16-d last hidden state, and `space =
 //! "hidden"` on phi's 16-d hidden layer (after ReLU); the classifier still reads
 //! `q(x)`. The default `ctsdg` uses `rep` with a fresh phase-2 optimiser and the
@@ -52,9 +54,8 @@
 //! | `contrastive` | true | `false`: ablation "w/o l_con" (no `l_con`, `Omega` stays random) | bool |
 //! | `metric` | `cosine` | `L_beta` and the contrastive similarity: `cosine`, `l1`, `l2` | enum |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::frontend::FEAT_DIM;
 use crate::model::data::{windows_tensor, Split};
-use crate::model::frontend::Classifier;
+use crate::model::frontend::{Classifier, FEAT_DIM};
 use crate::model::losses::{contrastive, cross_entropy, match_distance, Metric};
 use crate::model::matching::Matches;
 use crate::model::optim::{Adam, AdamConfig};
