@@ -35,32 +35,16 @@ pub struct OfflineMetrics {
     pub epochs_run: usize,
     pub best_epoch: Option<usize>,
     pub stopped_early: bool,
-    /// Wall time of training, seconds.
-    pub train_s: f64,
-    /// Training stopped early, before the epoch cap (`None` in lines written before
-    /// the field existed).
+    /// Stopped early before the epoch cap (`None`: a reference rule, fitted without
+    /// epochs).
     #[serde(default)]
     pub converged: Option<bool>,
-    /// The kept epoch's source-validation accuracy is within
-    /// [`DEGENERATE_MARGIN`] of the source class prior (the share of the majority
-    /// class): the model learned no more than the prior.
+    /// Collapsed: the kept weights' source-validation accuracy is at most 5 points
+    /// above the validation split's majority-class share (`model::train`).
     #[serde(default)]
     pub degenerate: Option<bool>,
-}
-
-/// How close (as a fraction, 5 points) to the class prior a validation accuracy must
-/// be for the run to count as degenerate.
-pub const DEGENERATE_MARGIN: f64 = 0.05;
-
-/// Whether `val_acc` is within [`DEGENERATE_MARGIN`] of the majority-class share of
-/// `samples` (`None` without a validation accuracy or samples).
-pub fn is_degenerate(val_acc: Option<f64>, samples: &[crate::dataset::Sample]) -> Option<bool> {
-    let acc = val_acc?;
-    if samples.is_empty() {
-        return None;
-    }
-    let pass = samples.iter().filter(|s| s.label.class() == 1).count() as f64 / samples.len() as f64;
-    Some((acc - pass.max(1.0 - pass)).abs() <= DEGENERATE_MARGIN)
+    /// Wall time of training, seconds.
+    pub train_s: f64,
 }
 
 /// One line of `results.jsonl` (and a job's `result.json`).
@@ -197,7 +181,7 @@ fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let spec = &job.spec;
     let source = crate::dataset::read_domains(&job.data_dir, &spec.source)?;
     let target = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
-    score(dir, train_on(job, &source)?, &source, &target)
+    score(dir, train_on(job, &source)?, &target)
 }
 
 /// `jobs/<key>/holdout.json` of an in-domain job: the sample ids trained on and scored.
@@ -229,12 +213,12 @@ fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     };
     let hp = dir.join(HOLDOUT_FILE);
     crate::util::write_atomic(&hp, &serde_json::to_vec_pretty(&record).expect("holdout serialises")).map_err(io(&hp))?;
-    score(dir, train_on(job, &train)?, &train, &test)
+    score(dir, train_on(job, &train)?, &test)
 }
 
-/// Saves `model` to `model/` and scores it on `target`; `source` (what it was trained
-/// on) gives the class prior of the degenerate flag.
-fn score(dir: &Path, model: crate::model::TrainedModel, source: &[crate::dataset::Sample], target: &[crate::dataset::Sample]) -> Result<OfflineMetrics, BenchError> {
+/// Saves `model` to `model/` and scores it on `target` (its training report carries the
+/// `converged` and `degenerate` diagnoses).
+fn score(dir: &Path, model: crate::model::TrainedModel, target: &[crate::dataset::Sample]) -> Result<OfflineMetrics, BenchError> {
     model.save(&dir.join(MODEL_DIR))?;
     let report = model.evaluate(target)?;
     if !report.accuracy.is_finite() {
@@ -250,9 +234,9 @@ fn score(dir: &Path, model: crate::model::TrainedModel, source: &[crate::dataset
         epochs_run: c.epochs_run,
         best_epoch: c.best_epoch,
         stopped_early: c.stopped_early,
+        converged: c.converged,
+        degenerate: c.degenerate,
         train_s: c.wall_time_s,
-        converged: Some(c.stopped_early),
-        degenerate: is_degenerate(c.best_val_acc, source),
     })
 }
 

@@ -631,7 +631,7 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
         table::PARTIAL,
         table::NOT_CONVERGED,
         table::DEGENERATE,
-        bench::job::DEGENERATE_MARGIN * 100.0,
+        crate::model::train::DEGENERATE_MARGIN * 100.0,
         if cfg.references.is_empty() { String::new() } else { format!(" References (not learned): {}.", cfg.references.join(", ")) }
     );
     let f = s.flag_counts();
