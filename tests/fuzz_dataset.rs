@@ -108,6 +108,7 @@ fn valid_record() -> serde_json::Value {
         simulated_s: 4100.0,
         stopped: "complete".into(),
         counts: Default::default(),
+        lateral: ctsdg_sim::dataset::LateralSpread { std_d_a_m: 0.31, std_d_b_m: 0.33 },
         geometry: net.geometry,
     };
     serde_json::to_value(&rec).unwrap()

@@ -67,8 +67,6 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
                     converged: Some(false),
                     degenerate: Some(false),
                     train_s: 1.0,
-                    converged: Some(false),
-                    degenerate: Some(false),
                 }),
                 closed_loop: None,
             }

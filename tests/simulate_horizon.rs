@@ -61,6 +61,8 @@ fn horizon_sweep_builds_and_its_table_has_one_row_per_horizon() {
                     epochs_run: 1,
                     best_epoch: Some(0),
                     stopped_early: false,
+                    converged: Some(false),
+                    degenerate: Some(false),
                     train_s: 1.0,
                 }),
                 closed_loop: None,
@@ -72,7 +74,7 @@ fn horizon_sweep_builds_and_its_table_has_one_row_per_horizon() {
     let rows: Vec<(String, Vec<f64>)> = t
         .rows
         .iter()
-        .filter_map(|r| if let Row::Data { label, cells } = r { Some((label.clone(), cells.iter().map(|c| c.unwrap().mean).collect())) } else { None })
+        .filter_map(|r| if let Row::Data { label, cells, .. } = r { Some((label.clone(), cells.iter().map(|c| c.unwrap().mean).collect())) } else { None })
         .collect();
     assert_eq!(rows.iter().map(|r| r.0.as_str()).collect::<Vec<_>>(), ["2", "3", "4", "5"]);
     for (label, means) in &rows {
