@@ -3,11 +3,9 @@
 //! per-target-domain accuracies of the result lines (and the in-domain ceiling of each
 //! member as extra columns), and the line plot is drawn with the ceiling on the same
 //! axes.
-use ctsdg_sim::bench::job::{JobResult, OfflineMetrics, Status};
-use ctsdg_sim::bench::{config, plan, BenchConfig, Plan};
-use ctsdg_sim::model::store::DomainScore;
+mod bench_support;
+use ctsdg_sim::bench::config;
 use ctsdg_sim::report::{self, Row};
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 #[test]
@@ -21,57 +19,15 @@ fn report_sweep_table_and_plot_follow_the_swept_factor() {
     }
     std::fs::write(&file, text).unwrap();
     let suite = ctsdg_sim::scenario::load(&file).unwrap();
-    let cfg = BenchConfig::load(&suite, None).unwrap();
     let sweep = config::sweep_info(&suite).unwrap().expect("a sweep suite");
     assert_eq!(sweep.vary, "paths.intersect_angle_deg");
     let values: Vec<f64> = sweep.members.values().filter_map(|(_, v)| *v).collect();
     assert_eq!(values.len(), 8);
-    let fp: BTreeMap<String, String> = suite.domains.iter().map(|d| (d.name.clone(), "x".into())).collect();
-    let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &fp);
-    let the_plan = Plan {
-        crate_version: "test".into(),
-        suite: suite.name.clone(),
-        scenario: file.clone(),
-        preset: cfg.preset.clone(),
-        config: cfg.clone(),
-        sweep: Some(sweep.clone()),
-        data_dir: PathBuf::from("/nonexistent"),
-        jobs: jobs.clone(),
-    };
+    let the_plan = bench_support::plan_of(&file);
+    assert_eq!(the_plan.sweep.as_ref(), Some(&sweep));
     // Accuracy on target angle-v: v / 200 + 0.01 * seed index.
     let acc = |target: &str, seed: u64| sweep.members[target].1.unwrap() / 200.0 + 0.01 * seed as f64;
-    let lines: Vec<JobResult> = jobs
-        .iter()
-        .map(|j| {
-            let t = &j.spec.target[0];
-            let a = acc(t, j.spec.seed_index);
-            JobResult {
-                key: j.key.clone(),
-                kind: j.spec.kind,
-                split: j.spec.split.clone(),
-                method: j.spec.method.clone(),
-                seed_index: j.spec.seed_index,
-                status: Status::Ok,
-                error: None,
-                attempts: 1,
-                wall_s: 1.0,
-                offline: Some(OfflineMetrics {
-                    accuracy: a,
-                    nll: 0.5,
-                    n: 10,
-                    per_domain: [(t.clone(), DomainScore { n: 10, accuracy: a })].into_iter().collect(),
-                    val_acc: None,
-                    epochs_run: 1,
-                    best_epoch: Some(0),
-                    stopped_early: false,
-                    converged: Some(false),
-                    degenerate: Some(false),
-                    train_s: 1.0,
-                }),
-                closed_loop: None,
-            }
-        })
-        .collect();
+    let lines = bench_support::synthetic_results(&the_plan, |spec| (acc(&spec.target[0], spec.seed_index), Some(false), Some(false)));
     let s = report::Summary::new(&the_plan, lines);
     let t = report::sweep_table(&the_plan, &s).expect("a sweep table");
     let labels: Vec<String> = t.rows.iter().filter_map(|r| if let Row::Data { label, .. } = r { Some(label.clone()) } else { None }).collect();

@@ -1,12 +1,10 @@
 //! The prediction horizon is a per-domain factor: `scenarios/sweep-horizon.toml`
 //! expands to one member per horizon, its benchmark's sweep table has one row per
 //! horizon, and a simulated member's windows are cut at its own horizon.
+mod bench_support;
 mod common;
-use ctsdg_sim::bench::job::{JobResult, OfflineMetrics, Status};
-use ctsdg_sim::bench::{config, plan, BenchConfig, JobKind, Plan};
-use ctsdg_sim::model::store::DomainScore;
+use ctsdg_sim::bench::config;
 use ctsdg_sim::report::{self, Row};
-use std::collections::BTreeMap;
 
 #[test]
 fn horizon_sweep_builds_and_its_table_has_one_row_per_horizon() {
@@ -21,54 +19,11 @@ fn horizon_sweep_builds_and_its_table_has_one_row_per_horizon() {
     }
     // One seed per entry over the horizons: the same traffic, cut at different moments.
     assert_eq!(suite.domain("FT3-h2s").unwrap().seed, suite.domain("FT3-h5s").unwrap().seed);
-    let cfg = BenchConfig::load(&suite, None).unwrap();
     let sweep = config::sweep_info(&suite).unwrap().expect("a sweep suite");
     assert_eq!(sweep.vary, "extraction.trigger_tta_s");
-    let fp: BTreeMap<String, String> = suite.domains.iter().map(|d| (d.name.clone(), "x".into())).collect();
-    let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &fp);
-    let the_plan = Plan {
-        crate_version: "test".into(),
-        suite: suite.name.clone(),
-        scenario: file.clone(),
-        preset: cfg.preset.clone(),
-        config: cfg.clone(),
-        sweep: Some(sweep.clone()),
-        data_dir: std::path::PathBuf::from("/nonexistent"),
-        jobs: jobs.clone(),
-    };
+    let the_plan = bench_support::plan_of(&file);
     // Accuracy falls with the horizon: 1 - h / 10.
-    let lines: Vec<JobResult> = jobs
-        .iter()
-        .map(|j| {
-            let t = &j.spec.target[0];
-            let a = 1.0 - sweep.members[t].1.unwrap() / 10.0;
-            JobResult {
-                key: j.key.clone(),
-                kind: JobKind::Offline,
-                split: j.spec.split.clone(),
-                method: j.spec.method.clone(),
-                seed_index: j.spec.seed_index,
-                status: Status::Ok,
-                error: None,
-                attempts: 1,
-                wall_s: 1.0,
-                offline: Some(OfflineMetrics {
-                    accuracy: a,
-                    nll: 0.5,
-                    n: 10,
-                    per_domain: [(t.clone(), DomainScore { n: 10, accuracy: a })].into_iter().collect(),
-                    val_acc: None,
-                    epochs_run: 1,
-                    best_epoch: Some(0),
-                    stopped_early: false,
-                    converged: Some(false),
-                    degenerate: Some(false),
-                    train_s: 1.0,
-                }),
-                closed_loop: None,
-            }
-        })
-        .collect();
+    let lines = bench_support::synthetic_results(&the_plan, |spec| (1.0 - sweep.members[&spec.target[0]].1.unwrap() / 10.0, Some(true), Some(false)));
     let s = report::Summary::new(&the_plan, lines);
     let t = report::sweep_table(&the_plan, &s).expect("a sweep table");
     let rows: Vec<(String, Vec<f64>)> = t
