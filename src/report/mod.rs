@@ -141,9 +141,10 @@ pub struct FlagCounts {
 }
 
 /// A run's `converged` flag; lines written before the field existed fall back to
-/// `stopped_early` (the same condition: early stopping ended it before the cap).
+/// `stopped_early` (the same condition: early stopping ended it before the cap). A run
+/// fitted without epochs (a reference rule) has no convergence to report (`None`).
 fn converged(o: &bench::job::OfflineMetrics) -> Option<bool> {
-    o.converged.or(Some(o.stopped_early))
+    o.converged.or((o.epochs_run > 0).then_some(o.stopped_early))
 }
 
 fn offline_runs(v: Option<&Vec<(u64, JobResult)>>, value: impl Fn(&bench::job::OfflineMetrics) -> Option<f64>) -> Vec<Run> {
@@ -673,4 +674,36 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
     }
     let _ = writeln!(r, "Made by `ctsdg-sim bench collect` from `bench.json` and `results.jsonl`.");
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(epochs_run: usize, stopped_early: bool, converged_flag: Option<bool>) -> bench::job::OfflineMetrics {
+        bench::job::OfflineMetrics {
+            accuracy: 0.9,
+            nll: 0.3,
+            n: 10,
+            per_domain: Default::default(),
+            val_acc: Some(0.9),
+            epochs_run,
+            best_epoch: None,
+            stopped_early,
+            converged: converged_flag,
+            degenerate: None,
+            train_s: 0.0,
+        }
+    }
+
+    /// A reference rule (fitted without epochs) is never counted as "did not
+    /// converge"; an old line without the field falls back to `stopped_early`.
+    #[test]
+    fn convergence_of_references_and_old_lines() {
+        assert_eq!(converged(&metrics(0, false, None)), None);
+        assert_eq!(converged(&metrics(40, false, None)), Some(false));
+        assert_eq!(converged(&metrics(40, true, None)), Some(true));
+        assert_eq!(converged(&metrics(300, false, Some(false))), Some(false));
+        assert_eq!(converged(&metrics(12, true, Some(true))), Some(true));
+    }
 }
