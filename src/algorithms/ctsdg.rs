@@ -200,8 +200,8 @@ pub struct Ctsdg {
     /// Lowest epoch-mean `l_con` so far, and the epochs since it fell.
     con_best: f64,
     con_wait: usize,
-    /// Plain-Rust copy of the prediction network for small batches (built on first
-    /// use, dropped whenever the weights change).
+    /// Plain-Rust copy of the prediction network that `predict` runs for every batch
+    /// size (built on first use, dropped whenever the weights change).
     fast: std::sync::OnceLock<crate::model::fast::FastCtsdg>,
 }
 

@@ -212,7 +212,7 @@ pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String
                     }
                 }
             }
-            p.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
             if !p.is_empty() {
                 let name = super::column_label(plan, m);
                 let label = if by_source { format!("{name} (from {})", src.join(",")) } else { name };
@@ -228,7 +228,7 @@ pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String
             .filter_map(|(dom, (_, v))| Some((v.as_ref()?, Cell::from_runs(&s.in_domain_runs(dom, m), 1, 100.0)?)))
             .map(|(v, c)| (*v, c.mean, c.std))
             .collect();
-        p.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        p.sort_by(|a, b| a.0.total_cmp(&b.0));
         if !p.is_empty() {
             series.push((format!("{m} (in-domain)"), p));
         }

@@ -67,7 +67,7 @@ pub fn bootstrap_ci(xs: &[f64], seed: u64) -> Option<(f64, f64)> {
     let mut rng = StdRng::seed_from_u64(seed);
     let n = xs.len();
     let mut means: Vec<f64> = (0..BOOTSTRAP_RESAMPLES).map(|_| (0..n).map(|_| xs[rng.random_range(0..n)]).sum::<f64>() / n as f64).collect();
-    means.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    means.sort_by(f64::total_cmp);
     let tail = (1.0 - CONFIDENCE) / 2.0;
     let at = |q: f64| means[((q * (BOOTSTRAP_RESAMPLES - 1) as f64).round() as usize).min(BOOTSTRAP_RESAMPLES - 1)];
     Some((at(tail), at(1.0 - tail)))
@@ -78,7 +78,7 @@ pub fn bootstrap_ci(xs: &[f64], seed: u64) -> Option<(f64, f64)> {
 /// pairs in `runs`) lies above 0. `context` seeds the bootstrap.
 pub fn significant_best(means: &[Option<f64>], runs: &[Vec<Run>], context: &str) -> Option<usize> {
     let mut order: Vec<(usize, f64)> = means.iter().enumerate().filter_map(|(i, m)| m.map(|m| (i, m))).collect();
-    order.sort_by(|a, b| b.1.partial_cmp(&a.1).unwrap_or(std::cmp::Ordering::Equal).then(a.0.cmp(&b.0)));
+    order.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let (&(best, _), &(second, _)) = (order.first()?, order.get(1)?);
     let d = paired(&runs[best], &runs[second]);
     let (lo, _) = bootstrap_ci(&d, seed_for(&format!("{context}/{best}-{second}")))?;
