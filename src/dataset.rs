@@ -4,7 +4,7 @@
 //! of such domain directories, e.g. `results/datasets/paper-quick/FT-1/`.
 //!
 //! Labels: class 1 = `pass` (vehicle A crosses the conflict point first), class 0 =
-//! `yield` (B crosses first). Frenét coordinates are defined in `extract::frenet`.
+//! `yield` (B crosses first). Frenét coordinates are defined in `math::frenet`.
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

@@ -4,10 +4,11 @@
 //! `windows.csv`, `domain.json` and a self-contained replay (`sim.sumocfg`,
 //! `net.net.xml`, `routes.rou.xml`): `sumo -c sim.sumocfg` replays the same vehicles.
 use crate::dataset;
-use crate::extract::{Counts, ExtractConfig, Extractor, Zone};
+use crate::extract::{Counts, ExtractConfig, Extractor};
 use crate::netgen::{self, netxml::Geometry, DomainRecord};
 use crate::scenario::{Domain, Preset};
-use crate::sim::{libsumo::Libsumo, SimError, Simulator};
+use crate::sim::sumo::{Sumo, SumoRun, SumoZone};
+use crate::sim::{Backend, Observation, SimError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::io::BufRead;
@@ -82,9 +83,34 @@ pub struct RunDir {
     /// The `sim.sumocfg` written into the directory.
     pub cfg: PathBuf,
     pub seed: u32,
-    pub zone: Zone,
     /// The domain's extraction settings under the preset (its overrides applied).
     pub extraction: ExtractConfig,
+    /// How to start the domain's backend.
+    pub backend: Prepared,
+}
+
+/// A backend ready to start on a run directory.
+pub enum Prepared {
+    Sumo { run: SumoRun, zone: SumoZone },
+}
+
+impl RunDir {
+    /// The conflict point, recorded in every sample.
+    pub fn conflict(&self) -> crate::math::Vec2 {
+        crate::math::Vec2::new(self.rec.geometry.conflict_x_m, self.rec.geometry.conflict_y_m)
+    }
+
+    /// Starts the domain's backend. `sumo_extra`: extra SUMO command-line options
+    /// (output devices), ignored by other backends.
+    pub fn start(&self, sumo_extra: &[String]) -> Result<Box<dyn Backend>, SimError> {
+        match &self.backend {
+            Prepared::Sumo { run, zone } => {
+                let mut run = run.clone();
+                run.extra.extend(sumo_extra.iter().cloned());
+                Ok(Box::new(Sumo::start(&run, zone.clone())?))
+            }
+        }
+    }
 }
 
 /// Copies the net into `dir`, writes routes whose flows last until the preset's time
@@ -104,8 +130,9 @@ pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) 
     std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, end_s, seed)).map_err(|e| io(&cfg, e))?;
     let routes = read_routes(&dir.join(&rec.files.routes))?;
     let extraction = d.extract_config(preset);
-    let zone = Zone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
-    Ok(RunDir { rec, cfg, seed, zone, extraction })
+    let zone = SumoZone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
+    let run = SumoRun { cfg: cfg.clone(), step_s: netgen::STEP_S, extra: Vec::new() };
+    Ok(RunDir { rec, cfg, seed, extraction, backend: Prepared::Sumo { run, zone } })
 }
 
 /// Samples wanted per class for a domain under a preset.
@@ -128,19 +155,22 @@ pub fn run_domain(
     std::fs::create_dir_all(out_root).map_err(|e| io(out_root, e))?;
     let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(out_root).map_err(|e| io(out_root, e))?;
     let dir = tmp.path();
-    let RunDir { rec, cfg, seed, zone, extraction } = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?;
-    let mut ex = Extractor::new(zone, extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir"));
-    let mut sim = Libsumo::new();
-    sim.start(&cfg, &[])?;
+    let rd = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?;
+    let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir"));
+    let mut sim = rd.start(&[])?;
+    let RunDir { rec, cfg, seed, extraction, .. } = rd;
+    let mut obs: Vec<Observation> = Vec::new();
     let mut t;
     let mut next_report = 0.0;
     let stopped = loop {
         t = sim.step()?;
-        ex.step(t, &mut sim)?;
+        obs.clear();
+        sim.observe(&mut obs)?;
+        ex.step(t, &obs);
         if t >= next_report {
             progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
             next_report = t + 10.0;
-            if sim.min_expected()? == 0 {
+            if !sim.demand_left()? {
                 break "demand_exhausted";
             }
         }

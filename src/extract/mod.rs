@@ -1,8 +1,9 @@
 //! Streaming extraction of labelled two-vehicle interactions at a domain's conflict
 //! point, as the simulation runs, in memory that does not grow with simulated time.
 //!
-//! Each step, [`Extractor::step`] reads the vehicles on the reference paths' lanes,
-//! puts each in its own path's Frenét frame ([`frenet`]), and:
+//! Each step, [`Extractor::step`] takes the backend's observations of the vehicles on
+//! the reference paths' lanes (the simulator seam, [`crate::sim`]: each vehicle in the
+//! Frenét frame of the paths it is on, [`crate::math::frenet`]), and:
 //! - **candidate pair**: the front vehicle of path A and the front vehicle of path B,
 //!   both approaching (s < 0). "Front" means no other vehicle, of any route, is between
 //!   it and the conflict point on its path's lanes; a pair whose front is a vehicle that
@@ -34,13 +35,9 @@
 //!   slowed down: its lowest speed from the window's first step until it reached the
 //!   conflict point is at most [`SLOWED_FRACTION`] of its speed at the window's first
 //!   step; the same for the first vehicle, as the baseline of slowing without a foe.
-pub mod frenet;
-
 use crate::dataset::{Label, Sample, WindowStep, WINDOW_STEPS};
 use crate::math::Vec2;
-use crate::netgen::netxml::Geometry;
-use crate::sim::{SimError, Simulator, VehicleState};
-use frenet::FrenetPath;
+use crate::sim::{Observation, PathId};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -130,105 +127,6 @@ pub struct Counts {
     pub by_arrival_gap: Vec<GapBin>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum PathId {
-    A = 0,
-    B = 1,
-}
-
-/// One path of the zone.
-#[derive(Clone)]
-struct ZonePath {
-    frenet: FrenetPath,
-    /// Lanes of the path: (lane id, arc-length range from the path's start).
-    lanes: Vec<(String, f64, f64)>,
-    /// The two edges around the conflict junction (a route follows the path if it has them in a row).
-    key_edges: (String, String),
-}
-
-/// What a step reads: the union of both paths' lanes, and which path each is on.
-#[derive(Clone)]
-pub struct Zone {
-    /// Lanes read each step, with the lane position (m) below which vehicles are
-    /// farther than [`Zone::observe_m`] upstream of the conflict point and are skipped.
-    pub lanes: Vec<(String, f64)>,
-    /// How far upstream of the conflict point vehicles are read, metres.
-    pub observe_m: f64,
-    /// For each zone lane: (path, index into that path's lanes).
-    lane_paths: Vec<Vec<(PathId, usize)>>,
-    paths: [ZonePath; 2],
-    /// Route id -> path the route follows through the conflict point.
-    routes: HashMap<String, Option<PathId>>,
-    pub conflict: Vec2,
-}
-
-impl Zone {
-    /// Builds the zone from a built domain's geometry and its routes (id -> edges);
-    /// vehicles are read up to `observe_m` upstream of the conflict point (see
-    /// [`observe_distance_m`]).
-    pub fn new(g: &Geometry, routes: &HashMap<String, Vec<String>>, observe_m: f64) -> Zone {
-        let mk = |p: &crate::netgen::netxml::RefPath| {
-            let len = crate::math::polyline_length(&p.points());
-            let lanes: Vec<(String, f64, f64)> = p
-                .lanes
-                .iter()
-                .enumerate()
-                .map(|(i, l)| (l.clone(), p.lane_offsets_m[i], p.lane_offsets_m.get(i + 1).copied().unwrap_or(len)))
-                .collect();
-            // Downstream, only the lane holding the conflict point and the one after it
-            // are read: enough to see every vehicle once past the point.
-            let k = lanes.iter().position(|(_, _, to)| *to > p.conflict_s_m).unwrap_or(lanes.len() - 1);
-            let lanes = lanes.into_iter().take(k + 2).collect();
-            let n = p.edges.len();
-            ZonePath { frenet: FrenetPath::new(p.points(), p.conflict_s_m), lanes, key_edges: (p.edges[n - 2].clone(), p.edges[n - 1].clone()) }
-        };
-        let paths = [mk(&g.path_a), mk(&g.path_b)];
-        let mut lanes: Vec<(String, f64)> = Vec::new();
-        let mut lane_paths: Vec<Vec<(PathId, usize)>> = Vec::new();
-        for (pid, p) in [(PathId::A, &paths[0]), (PathId::B, &paths[1])] {
-            let cutoff = p.frenet.origin_m - observe_m;
-            for (i, (l, from, to)) in p.lanes.iter().enumerate() {
-                if *to < cutoff {
-                    continue;
-                }
-                let min_pos = (cutoff - from).max(0.0);
-                match lanes.iter().position(|x| &x.0 == l) {
-                    Some(k) => {
-                        lane_paths[k].push((pid, i));
-                        lanes[k].1 = lanes[k].1.min(min_pos);
-                    }
-                    None => {
-                        lanes.push((l.clone(), min_pos));
-                        lane_paths.push(vec![(pid, i)]);
-                    }
-                }
-            }
-        }
-        let follows = |edges: &[String], key: &(String, String)| edges.windows(2).any(|w| w[0] == key.0 && w[1] == key.1);
-        let routes = routes
-            .iter()
-            .map(|(id, e)| {
-                let p = if follows(e, &paths[0].key_edges) {
-                    Some(PathId::A)
-                } else if follows(e, &paths[1].key_edges) {
-                    Some(PathId::B)
-                } else {
-                    None
-                };
-                (id.clone(), p)
-            })
-            .collect();
-        Zone { lanes, observe_m, lane_paths, paths, routes, conflict: Vec2::new(g.conflict_x_m, g.conflict_y_m) }
-    }
-
-    /// Frenét (s, d) of a point on lane `k` of path `p`.
-    fn frenet(&self, p: PathId, k: usize, pos: Vec2) -> (f64, f64) {
-        let zp = &self.paths[p as usize];
-        let (_, from, to) = zp.lanes[k];
-        zp.frenet.project_in(pos, from - 0.5, to + 0.5)
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Obs {
     t: f64,
@@ -260,7 +158,8 @@ struct Pending {
 
 /// The streaming extractor of one domain.
 pub struct Extractor {
-    zone: Zone,
+    /// The conflict point, recorded in every sample.
+    conflict: Vec2,
     cfg: ExtractConfig,
     domain: String,
     wanted_per_class: usize,
@@ -275,17 +174,16 @@ pub struct Extractor {
     /// Kept samples per class (reservoirs of at most `wanted_per_class`): [yield, pass].
     kept: [Vec<Sample>; 2],
     rng: rand::rngs::StdRng,
-    buf: Vec<VehicleState>,
 }
 
 impl Extractor {
     /// An extractor keeping `wanted_per_class` samples per class; the reservoirs' seed is
     /// derived from the domain's name (set it with [`Extractor::with_seed`]).
-    pub fn new(zone: Zone, cfg: ExtractConfig, domain: &str, wanted_per_class: usize) -> Extractor {
+    pub fn new(conflict: Vec2, cfg: ExtractConfig, domain: &str, wanted_per_class: usize) -> Extractor {
         let n_bins = cfg.max_arrival_gap_s.ceil().max(1.0) as usize;
         let by_arrival_gap = (0..n_bins).map(|i| GapBin { gap_from_s: i as f64, gap_to_s: ((i + 1) as f64).min(cfg.max_arrival_gap_s.max(1.0)), ..Default::default() }).collect();
         Extractor {
-            zone,
+            conflict,
             cfg,
             domain: domain.to_string(),
             wanted_per_class,
@@ -297,7 +195,6 @@ impl Extractor {
             counts: Counts { by_arrival_gap, ..Default::default() },
             kept: [Vec::new(), Vec::new()],
             rng: rand::rngs::StdRng::seed_from_u64(crate::util::derive_seed(0, domain)),
-            buf: Vec::new(),
         }
     }
 
@@ -375,29 +272,26 @@ impl Extractor {
         self.tracks.len() + self.pending.len() + self.decided.len() + self.crossings.len()
     }
 
-    /// Reads the current step `t` from `sim` and advances extraction.
-    pub fn step(&mut self, t: f64, sim: &mut dyn Simulator) -> Result<(), SimError> {
+    /// Advances extraction by the step at time `t`, whose observations are `obs` (one
+    /// per vehicle near the conflict zone, see [`crate::sim::Backend::observe`]).
+    pub fn step(&mut self, t: f64, obs: &[Observation]) {
         self.step_no += 1;
-        let mut states = std::mem::take(&mut self.buf);
-        states.clear();
-        sim.vehicles_on_lanes(&self.zone.lanes, &mut states)?;
         // Closest vehicle to the conflict point (s < 0) on each path's lanes, of any route.
         let mut front: [Option<(f64, String)>; 2] = [None, None];
-        for st in &states {
+        for st in obs {
             if !self.tracks.contains_key(&st.id) {
-                let route = sim.route_id(&st.id)?;
-                let path = self.zone.routes.get(&route).copied().flatten();
                 self.counts.vehicles_seen += 1;
-                self.tracks.insert(st.id.clone(), Track { path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), crossed_at: None, seen_step: 0 });
+                self.tracks.insert(st.id.clone(), Track { path: st.route_path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), crossed_at: None, seen_step: 0 });
             }
             let tr = self.tracks.get_mut(&st.id).unwrap();
             let continuous = tr.seen_step + 1 == self.step_no;
             if tr.seen_step == self.step_no {
-                continue; // already read this step on a lane shared by both paths
+                continue; // a backend reported the vehicle twice: keep the first
             }
             tr.seen_step = self.step_no;
-            for &(p, k) in &self.zone.lane_paths[st.lane] {
-                let (s, d) = self.zone.frenet(p, k, st.pos);
+            for p in PathId::BOTH {
+                let Some(on) = st.on_path[p as usize] else { continue };
+                let (s, d) = (on.s_m, on.d_m);
                 if s < 0.0 && front[p as usize].as_ref().is_none_or(|(fs, _)| s > *fs) {
                     front[p as usize] = Some((s, st.id.clone()));
                 }
@@ -427,7 +321,6 @@ impl Extractor {
                 }
             }
         }
-        self.buf = states;
         // Lowest speeds of pending pairs' vehicles until they cross.
         for pd in self.pending.iter_mut() {
             for (id, crossed, min_v) in [(&pd.a, pd.cross_a, &mut pd.min_v_a), (&pd.b, pd.cross_b, &mut pd.min_v_b)] {
@@ -450,7 +343,6 @@ impl Extractor {
         self.try_trigger(t, &front);
         self.resolve(t);
         self.counts.peak_live = self.counts.peak_live.max(self.tracked() as u64);
-        Ok(())
     }
 
     fn try_trigger(&mut self, t: f64, front: &[Option<(f64, String)>; 2]) {
@@ -581,8 +473,8 @@ impl Extractor {
             domain: self.domain.clone(),
             veh_a: pd.a,
             veh_b: pd.b,
-            conflict_x_m: self.zone.conflict.x,
-            conflict_y_m: self.zone.conflict.y,
+            conflict_x_m: self.conflict.x,
+            conflict_y_m: self.conflict.y,
             window_end_s: r(pd.t_end, 1e1),
             window_end_tta_s: r(pd.tta, 1e3),
             t_cross_a_s: r(ca, 1e3),

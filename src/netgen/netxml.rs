@@ -272,8 +272,8 @@ impl Net {
             // meet, the first point of A within MEET_M of B (at the latest, the start
             // of the shared lane).
             let ib = lb.iter().position(|l| *l == la[ia]).unwrap();
-            let fa = crate::extract::frenet::FrenetPath::new(pa.clone(), 0.0);
-            let fb = crate::extract::frenet::FrenetPath::new(pb.clone(), 0.0);
+            let fa = crate::math::frenet::FrenetPath::new(pa.clone(), 0.0);
+            let fb = crate::math::frenet::FrenetPath::new(pb.clone(), 0.0);
             let mut found = (self.lanes[&la[ia]].shape[0], oa[ia], ob[ib]);
             let mut s = 0.0;
             while s < oa[ia] {

@@ -1,8 +1,9 @@
-//! SUMO in-process through libsumo, embedded with pyo3. Start-up puts the project's
-//! venv site-packages on `sys.path` and sets `SUMO_HOME`; each step calls the SWIG
-//! functions of `libsumo._libsumo` directly (measured faster than the Python wrappers
-//! and than subscriptions, see DESIGN.md) and reads only the lanes it is asked for.
-use super::{SimError, Simulator, VehicleState};
+//! SUMO in-process through libsumo, embedded with pyo3: the raw calls the SUMO
+//! adapter ([`super::sumo`]) makes. Start-up puts the project's venv site-packages on
+//! `sys.path` and sets `SUMO_HOME`; each step calls the SWIG functions of
+//! `libsumo._libsumo` directly (measured faster than the Python wrappers and than
+//! subscriptions, see DESIGN.md) and reads only the lanes it is asked for.
+use super::SimError;
 use crate::math::Vec2;
 use crate::pyenv::{EnvError, SumoEnv};
 use pyo3::prelude::*;
@@ -20,7 +21,7 @@ struct Funcs {
     set_speed: Py<PyAny>,
     set_speed_mode: Py<PyAny>,
     colliding: Py<PyAny>,
-    time: Py<PyAny>,
+    length: Py<PyAny>,
     route_id: Py<PyAny>,
     min_expected: Py<PyAny>,
 }
@@ -95,11 +96,21 @@ fn import(env: &SumoEnv) -> Result<Funcs, SimError> {
             set_speed: get("vehicle_setSpeed")?,
             set_speed_mode: get("vehicle_setSpeedMode")?,
             colliding: get("simulation_getCollidingVehiclesIDList")?,
-            time: get("simulation_getTime")?,
+            length: get("vehicle_getLength")?,
             route_id: get("vehicle_getRouteID")?,
             min_expected: get("simulation_getMinExpectedNumber")?,
         })
     })
+}
+
+/// A vehicle on one of the lanes read by [`Libsumo::vehicles_on_lanes`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneVehicle {
+    pub id: String,
+    /// Index of the lane (in the list passed to `vehicles_on_lanes`) the vehicle is on.
+    pub lane: usize,
+    pub pos: Vec2,
+    pub speed_mps: f64,
 }
 
 impl Libsumo {
@@ -109,10 +120,9 @@ impl Libsumo {
     fn f(&self) -> Result<&Funcs, SimError> {
         self.f.as_ref().ok_or(SimError::NotStarted)
     }
-}
 
-impl Simulator for Libsumo {
-    fn start(&mut self, cfg: &Path, extra: &[String]) -> Result<(), SimError> {
+    /// Loads a sumocfg (extra command-line options appended) and prepares to step.
+    pub fn start(&mut self, cfg: &Path, extra: &[String]) -> Result<(), SimError> {
         let env = SumoEnv::discover()?;
         if self.f.is_none() {
             self.f = Some(import(&env)?);
@@ -127,16 +137,20 @@ impl Simulator for Libsumo {
         })
     }
 
-    fn step(&mut self) -> Result<f64, SimError> {
+    /// Advances one step (the caller counts steps: time is the step count times the
+    /// step length, no `getTime` call).
+    pub fn step(&mut self) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| {
             f.step.bind(py).call1((0.0,)).map_err(|e| py_err("simulation.step", py, e))?;
-            let t: f64 = f.time.bind(py).call0().and_then(|t| t.extract()).map_err(|e| py_err("simulation.getTime", py, e))?;
-            Ok(t)
+            Ok(())
         })
     }
 
-    fn vehicles_on_lanes(&mut self, lanes: &[(String, f64)], out: &mut Vec<VehicleState>) -> Result<(), SimError> {
+    /// Appends the vehicles currently on each of `lanes` to `out`, front first,
+    /// skipping those whose position along the lane is below the lane's given
+    /// minimum, metres.
+    pub fn vehicles_on_lanes(&mut self, lanes: &[(String, f64)], out: &mut Vec<LaneVehicle>) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| {
             let (lv, pos, spd, lpos) = (f.lane_vehicles.bind(py), f.position.bind(py), f.speed.bind(py), f.lane_pos.bind(py));
@@ -156,39 +170,51 @@ impl Simulator for Libsumo {
                     let (x, y): (f64, f64) = p.extract().map_err(|e| py_err("vehicle.getPosition", py, e))?;
                     let v: f64 = spd.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getSpeed", py, e))?;
                     let id: String = id.extract().map_err(|e| py_err("vehicle id", py, e))?;
-                    out.push(VehicleState { id, lane: i, pos: Vec2::new(x, y), speed_mps: v });
+                    out.push(LaneVehicle { id, lane: i, pos: Vec2::new(x, y), speed_mps: v });
                 }
             }
             Ok(())
         })
     }
 
-    fn route_id(&mut self, veh: &str) -> Result<String, SimError> {
+    /// The route id of a vehicle.
+    pub fn route_id(&mut self, veh: &str) -> Result<String, SimError> {
         let f = self.f()?;
         Python::attach(|py| f.route_id.bind(py).call1((veh,)).and_then(|r| r.extract()).map_err(|e| py_err("vehicle.getRouteID", py, e)))
     }
 
-    fn min_expected(&mut self) -> Result<i64, SimError> {
+    /// Length of a vehicle, metres.
+    pub fn length(&mut self, veh: &str) -> Result<f64, SimError> {
+        let f = self.f()?;
+        Python::attach(|py| f.length.bind(py).call1((veh,)).and_then(|r| r.extract()).map_err(|e| py_err("vehicle.getLength", py, e)))
+    }
+
+    /// Vehicles still to come or on the road; 0 once the demand is exhausted.
+    pub fn min_expected(&mut self) -> Result<i64, SimError> {
         let f = self.f()?;
         Python::attach(|py| f.min_expected.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getMinExpectedNumber", py, e)))
     }
 
-    fn set_speed(&mut self, veh: &str, v_mps: f64) -> Result<(), SimError> {
+    /// Imposes a speed on a vehicle (m/s; negative hands control back to the model).
+    pub fn set_speed(&mut self, veh: &str, v_mps: f64) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| f.set_speed.bind(py).call1((veh, v_mps)).map(|_| ()).map_err(|e| py_err("vehicle.setSpeed", py, e)))
     }
 
-    fn set_speed_mode(&mut self, veh: &str, mode: i32) -> Result<(), SimError> {
+    /// Sets SUMO's speed mode bits of a vehicle (31 = default: regard right of way).
+    pub fn set_speed_mode(&mut self, veh: &str, mode: i32) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| f.set_speed_mode.bind(py).call1((veh, mode)).map(|_| ()).map_err(|e| py_err("vehicle.setSpeedMode", py, e)))
     }
 
-    fn colliding_vehicles(&mut self) -> Result<Vec<String>, SimError> {
+    /// Vehicles involved in a collision during the last step.
+    pub fn colliding_vehicles(&mut self) -> Result<Vec<String>, SimError> {
         let f = self.f()?;
         Python::attach(|py| f.colliding.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getCollidingVehiclesIDList", py, e)))
     }
 
-    fn close(&mut self) -> Result<(), SimError> {
+    /// Ends the simulation.
+    pub fn close(&mut self) -> Result<(), SimError> {
         let f = self.f()?;
         Python::attach(|py| {
             quiet_stdout(|| f.lib.bind(py).call_method0("close"))?.map_err(|e| py_err("libsumo.close", py, e))?;

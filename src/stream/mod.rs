@@ -23,7 +23,7 @@ pub mod bench;
 use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
 use crate::extract::{ExtractConfig, Extractor};
 use crate::scenario::Preset;
-use crate::sim::{libsumo::Libsumo, SimError, Simulator};
+use crate::sim::{Observation, SimError};
 use crate::simulate::{prepare_run_dir, RunError};
 use metrics::{ModelMetrics, PairRecord};
 use serde::{Deserialize, Serialize};
@@ -164,15 +164,15 @@ fn run_mode(
 ) -> Result<ModeRun, StreamError> {
     let d = &rd.rec.domain;
     let mode = if reactive { "react" } else { "default" };
-    let mut ex = Extractor::new(rd.zone.clone(), rd.extraction.clone(), &d.name, usize::MAX);
-    let mut sim = Libsumo::new();
+    let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, usize::MAX);
     let mut extra: Vec<String> = Vec::new();
     if opts.react {
         let abs = |name: String| std::path::absolute(dir.join(name)).unwrap_or_default().display().to_string();
         let (ssm, trip) = (abs(format!("ssm-{mode}.xml")), abs(format!("tripinfo-{mode}.xml")));
         extra.extend(["--device.ssm.probability", "1", "--device.ssm.measures", "TTC PET", "--device.ssm.file", &ssm, "--tripinfo-output", &trip].map(String::from));
     }
-    sim.start(&rd.cfg, &extra)?;
+    let mut sim = rd.start(&extra)?;
+    let mut obs: Vec<Observation> = Vec::new();
     let mut reactor = reactive.then(|| react::Reactor::new(&rd.rec.geometry.path_a));
     let mut out = std::io::BufWriter::new(std::fs::File::create(jsonl).map_err(|e| io(jsonl, e))?);
     let mut wout = match windows_csv {
@@ -191,7 +191,9 @@ fn run_mode(
     let t_loop = Instant::now();
     loop {
         let t = sim.step()?;
-        ex.step(t, &mut sim)?;
+        obs.clear();
+        sim.observe(&mut obs)?;
+        ex.step(t, &obs);
         timing.steps += 1;
         let mut pairs = ex.live_pairs(t);
         pairs.retain(|p| {
@@ -233,9 +235,9 @@ fn run_mode(
             seen_a.insert(a);
         }
         if let Some(r) = reactor.as_mut() {
-            r.act(&mut sim, &ex, &pairs, &p0)?;
+            r.act(sim.as_mut(), &ex, &pairs, &p0)?;
         }
-        collided.extend(sim.colliding_vehicles()?);
+        collided.extend(sim.collisions()?);
         // Resolve pairs whose first vehicle crossed; drop those that left uncrossed.
         let keys: Vec<(String, String)> = open.keys().cloned().collect();
         for key in keys {

@@ -1,21 +1,15 @@
 //! The reactive vehicle: in `--react` mode the front vehicle of path A (the
-//! lower-priority approach) ignores SUMO's right-of-way logic at the conflict junction
-//! and instead goes or waits according to the predictor's output for its pair with the
-//! nearest approaching B vehicle (libsumo speed control). Also reads the safety and
-//! delay outputs (SSM device, tripinfo) that compare the two modes.
+//! lower-priority approach) is taken out of its simulator's right-of-way logic at the
+//! conflict junction and instead goes or waits according to the predictor's output for
+//! its pair with the nearest approaching B vehicle (the seam's neutral control,
+//! [`Backend::take_control`]). Also reads the safety and delay outputs (SSM device,
+//! tripinfo) that compare the two modes.
 use crate::extract::{Extractor, LivePair};
 use crate::netgen::netxml::RefPath;
-use crate::sim::{SimError, Simulator};
+use crate::sim::{Backend, SimError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::path::Path;
-
-/// SUMO speed mode of a reactive vehicle while the predictor decides: regard the
-/// leader, acceleration and deceleration limits and red lights, but not the right of
-/// way at or within intersections (bits 0, 1, 2, 4, 5 = 55).
-pub const SPEED_MODE_REACT: i32 = 55;
-/// SUMO's default speed mode (regard everything).
-pub const SPEED_MODE_DEFAULT: i32 = 31;
 
 /// Controls path A's front vehicle.
 pub struct Reactor {
@@ -42,11 +36,10 @@ impl Reactor {
         Reactor { stop_s: (entry - path_a.conflict_s_m).min(-0.5), decel: 3.0, controlled: None, reactive: HashSet::new(), go_decisions: 0, wait_decisions: 0 }
     }
 
-    fn release(&mut self, sim: &mut dyn Simulator, ex: &Extractor) -> Result<(), SimError> {
+    fn release(&mut self, sim: &mut dyn Backend, ex: &Extractor) -> Result<(), SimError> {
         if let Some(v) = self.controlled.take() {
             if ex.is_tracked(&v) {
-                sim.set_speed_mode(&v, SPEED_MODE_DEFAULT)?;
-                sim.set_speed(&v, -1.0)?;
+                sim.release(&v)?;
             }
         }
         Ok(())
@@ -54,7 +47,7 @@ impl Reactor {
 
     /// One step of control: `pairs` are this step's live pairs and `p_pass` the
     /// predictor's outputs for them.
-    pub fn act(&mut self, sim: &mut dyn Simulator, ex: &Extractor, pairs: &[LivePair], p_pass: &[f32]) -> Result<(), SimError> {
+    pub fn act(&mut self, sim: &mut dyn Backend, ex: &Extractor, pairs: &[LivePair], p_pass: &[f32]) -> Result<(), SimError> {
         let front = ex.path_a_vehicles().into_iter().find(|(_, s, _)| *s < 0.0);
         let Some((a, s, v)) = front else { return self.release(sim, ex) };
         if self.controlled.as_deref() != Some(a.as_str()) {
@@ -68,18 +61,18 @@ impl Reactor {
             .max_by(|x, y| x.0.window.last().unwrap().s_b_m.total_cmp(&y.0.window.last().unwrap().s_b_m));
         let Some((_, &p)) = best else { return self.release(sim, ex) };
         if self.controlled.is_none() {
-            sim.set_speed_mode(&a, SPEED_MODE_REACT)?;
+            sim.take_control(&a)?;
             self.controlled = Some(a.clone());
             self.reactive.insert(a.clone());
         }
         if p >= 0.5 {
             self.go_decisions += 1;
-            sim.set_speed(&a, -1.0)?;
+            sim.set_target_speed(&a, None)?;
         } else {
             self.wait_decisions += 1;
             let gap = (self.stop_s - 1.0 - s).max(0.0);
             let v_stop = (2.0 * self.decel * gap).sqrt().min(v.max(0.0) + 0.5);
-            sim.set_speed(&a, v_stop)?;
+            sim.set_target_speed(&a, Some(v_stop))?;
         }
         Ok(())
     }

@@ -1,5 +1,8 @@
 //! Geometry types shared by network synthesis and extraction: 2-D points in SUMO net
-//! coordinates (metres, x east, y north) and polylines.
+//! coordinates (metres, x east, y north), polylines, and the Frenét frame of a
+//! reference path ([`frenet`]), shared by every simulator backend.
+pub mod frenet;
+
 pub type Real = f64;
 pub type Vec2 = nalgebra::Vector2<Real>;
 

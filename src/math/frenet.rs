@@ -64,6 +64,14 @@ impl FrenetPath {
         a + (b - a) * ((s_m - self.cum[i - 1]) / seg).clamp(0.0, 1.0)
     }
 
+    /// Direction of the path at arc length `s_m` from its start, degrees
+    /// counter-clockwise from east.
+    pub fn heading_deg_at(&self, s_m: f64) -> f64 {
+        let i = self.cum.partition_point(|&c| c <= s_m).clamp(1, self.pts.len() - 1);
+        let ab = self.pts[i] - self.pts[i - 1];
+        ab.y.atan2(ab.x).to_degrees()
+    }
+
     /// (s, d) of point `p` over the whole path.
     pub fn project(&self, p: Vec2) -> (f64, f64) {
         self.project_in(p, f64::MIN, f64::MAX)

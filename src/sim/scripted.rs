@@ -1,0 +1,1 @@
+//! A backend that replays hand-written tracks: SUMO-free tests of extraction.
