@@ -1,13 +1,25 @@
 //! Throughput benchmark of the simulate-and-extract pipeline: the `sim-worker` process
 //! (libsumo via pyo3, streaming extraction, dataset files) against plain `sumo` running
-//! the same sumocfg with no client, alternated in one run, as a wall-time ratio and
-//! vehicle-steps per second.
+//! the same sumocfg with no client, alternated in one run, as wall-time and CPU-time
+//! ratios and vehicle-steps per second, with the libsumo calls the pipeline made per
+//! step. CPU time (user + system of the child process, from `getrusage`) is the figure
+//! to trust on a shared machine: wall time also counts the time other processes held
+//! the cores.
 use crate::pyenv::SumoEnv;
 use crate::scenario::Suite;
 use crate::simulate::{self, RunError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
+
+/// CPU time (user + system) used so far by this process's waited-for children, seconds.
+fn children_cpu_s() -> f64 {
+    // SAFETY: getrusage fills the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
+    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    tv(u.ru_utime) + tv(u.ru_stime)
+}
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SimBenchReport {
@@ -20,6 +32,17 @@ pub struct SimBenchReport {
     pub pipeline_s: Vec<f64>,
     /// Median pipeline time / median plain time.
     pub ratio: f64,
+    /// CPU times (user + system) of plain `sumo` and of the pipeline, seconds.
+    #[serde(default)]
+    pub plain_cpu_s: Vec<f64>,
+    #[serde(default)]
+    pub pipeline_cpu_s: Vec<f64>,
+    /// Median pipeline CPU time / median plain CPU time.
+    #[serde(default)]
+    pub cpu_ratio: f64,
+    /// libsumo calls the pipeline made per simulation step.
+    #[serde(default)]
+    pub api_calls_per_step: f64,
     /// Vehicle-steps simulated (SUMO's UPS x its duration).
     pub vehicle_steps: f64,
     /// Mean vehicles on the road per step.
@@ -49,18 +72,25 @@ pub fn run(
     let mut plain = Vec::new();
     let mut pipe = Vec::new();
     let mut ups_steps = Vec::new();
+    let (mut plain_cpu, mut pipe_cpu) = (Vec::new(), Vec::new());
+    let mut calls_per_step = 0.0;
     let mut found = 0;
     let mut simulated = 0.0;
     for _ in 0..repeats.max(1) {
         // The pipeline first: it writes the sumocfg (and routes) that plain sumo replays.
-        let t0 = Instant::now();
-        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, |_, _| {});
+        let (t0, c0) = (Instant::now(), children_cpu_s());
+        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, |_, m| {
+            if let simulate::WorkerMsg::Progress(pr) = m {
+                calls_per_step = pr.api_calls as f64 / pr.steps.max(1) as f64;
+            }
+        });
         pipe.push(t0.elapsed().as_secs_f64());
+        pipe_cpu.push(children_cpu_s() - c0);
         let rec = r.into_iter().next().unwrap()?;
         found = rec.counts.found.iter().sum();
         simulated = rec.simulated_s;
         let dir = work.join(&d.name);
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), children_cpu_s());
         let out = env
             .command("sumo")
             .current_dir(&dir)
@@ -68,6 +98,7 @@ pub fn run(
             .output()
             .map_err(|e| RunError::Io { path: env.bin("sumo"), msg: e.to_string() })?;
         plain.push(t0.elapsed().as_secs_f64());
+        plain_cpu.push(children_cpu_s() - c0);
         let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
         let num = |key: &str| text.lines().find_map(|l| l.trim().strip_prefix(key)).and_then(|s| s.trim().trim_end_matches('s').parse::<f64>().ok());
         if let (Some(ups), Some(dur)) = (num("UPS:"), num("Duration:")) {
@@ -81,6 +112,10 @@ pub fn run(
         simulated_s: simulated,
         repeats: repeats.max(1),
         ratio: mq / mp,
+        cpu_ratio: crate::util::median(&pipe_cpu) / crate::util::median(&plain_cpu),
+        api_calls_per_step: calls_per_step,
+        plain_cpu_s: plain_cpu,
+        pipeline_cpu_s: pipe_cpu,
         vehicle_steps,
         mean_vehicles: vehicle_steps / (simulated / crate::netgen::STEP_S).max(1.0),
         plain_vehicle_steps_per_s: vehicle_steps / mp,

@@ -64,6 +64,11 @@ pub struct Progress {
     pub limit_s: f64,
     pub kept: [u64; 2],
     pub wanted: usize,
+    /// Steps simulated and calls into the simulator's API so far (see `bench-sim`).
+    #[serde(default)]
+    pub steps: u64,
+    #[serde(default)]
+    pub api_calls: u64,
 }
 
 /// Reads route id -> edges from a routes file.
@@ -162,13 +167,15 @@ pub fn run_domain(
     let mut obs: Vec<Observation> = Vec::new();
     let mut t;
     let mut next_report = 0.0;
+    let mut steps = 0u64;
     let stopped = loop {
         t = sim.step()?;
+        steps += 1;
         obs.clear();
         sim.observe(&mut obs)?;
         ex.step(t, &obs);
         if t >= next_report {
-            progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
+            progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want, steps, api_calls: sim.api_calls() });
             next_report = t + 10.0;
             if !sim.demand_left()? {
                 break "demand_exhausted";
@@ -181,8 +188,9 @@ pub fn run_domain(
             break "time_limit";
         }
     };
+    let api_calls = sim.api_calls();
     sim.close()?;
-    progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
+    progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want, steps, api_calls });
     let (samples, counts) = ex.into_samples();
     // The replay config ends where the run stopped.
     std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;

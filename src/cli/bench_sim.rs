@@ -31,11 +31,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     eprintln!("bench-sim: {domain}, {} repetition(s) of plain sumo and the pipeline ...", a.repeats);
     let r = simbench::run(&exe, &suite, &domain, &a.preset, &a.nets, work.path(), a.repeats)?;
     println!("domain {}: {:.0} s simulated, {:.0} vehicles on the road on average, {:.2e} vehicle-steps", r.domain, r.simulated_s, r.mean_vehicles, r.vehicle_steps);
-    println!("{:<28} {:>10} {:>18}", "", "wall s", "vehicle-steps/s");
+    let med = ctsdg_sim::util::median;
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
-    println!("{:<28} {:>10} {:>18.0}   ({})", "plain sumo (no client)", fmt(&[r.plain_s.iter().cloned().fold(f64::NAN, f64::min)]), r.plain_vehicle_steps_per_s, fmt(&r.plain_s));
-    println!("{:<28} {:>10} {:>18.0}   ({})", "simulate + extract", fmt(&[r.pipeline_s.iter().cloned().fold(f64::NAN, f64::min)]), r.pipeline_vehicle_steps_per_s, fmt(&r.pipeline_s));
-    println!("ratio (median pipeline / median plain): {:.3}x   samples found: {}", r.ratio, r.samples_found);
+    println!("{:<24} {:>14} {:>12} {:>16}   (wall s each; cpu s each)", "", "median wall s", "median cpu s", "vehicle-steps/s");
+    println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "plain sumo (no client)", med(&r.plain_s), med(&r.plain_cpu_s), r.plain_vehicle_steps_per_s, fmt(&r.plain_s), fmt(&r.plain_cpu_s));
+    println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "simulate + extract", med(&r.pipeline_s), med(&r.pipeline_cpu_s), r.pipeline_vehicle_steps_per_s, fmt(&r.pipeline_s), fmt(&r.pipeline_cpu_s));
+    println!("ratio pipeline / plain: wall {:.3}x, cpu {:.3}x   libsumo calls per step: {:.1}   samples found: {}", r.ratio, r.cpu_ratio, r.api_calls_per_step, r.samples_found);
     if let Some(p) = a.json {
         ctsdg_sim::util::write_atomic(&p, (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
     }

@@ -64,6 +64,8 @@ fn quiet_stdout<T>(f: impl FnOnce() -> T) -> Result<T, SimError> {
 #[derive(Default)]
 pub struct Libsumo {
     f: Option<Funcs>,
+    /// libsumo functions called so far (a cost measure for `bench-sim`).
+    calls: u64,
 }
 
 fn py_err(call: &str, py: Python<'_>, e: PyErr) -> SimError {
@@ -115,7 +117,12 @@ pub struct LaneVehicle {
 
 impl Libsumo {
     pub fn new() -> Libsumo {
-        Libsumo { f: None }
+        Libsumo { f: None, calls: 0 }
+    }
+
+    /// libsumo functions called so far.
+    pub fn calls(&self) -> u64 {
+        self.calls
     }
     fn f(&self) -> Result<&Funcs, SimError> {
         self.f.as_ref().ok_or(SimError::NotStarted)
@@ -140,6 +147,7 @@ impl Libsumo {
     /// Advances one step (the caller counts steps: time is the step count times the
     /// step length, no `getTime` call).
     pub fn step(&mut self) -> Result<(), SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| {
             f.step.bind(py).call1((0.0,)).map_err(|e| py_err("simulation.step", py, e))?;
@@ -151,21 +159,25 @@ impl Libsumo {
     /// skipping those whose position along the lane is below the lane's given
     /// minimum, metres.
     pub fn vehicles_on_lanes(&mut self, lanes: &[(String, f64)], out: &mut Vec<LaneVehicle>) -> Result<(), SimError> {
-        let f = self.f()?;
+        let f = self.f.as_ref().ok_or(SimError::NotStarted)?;
+        let calls = &mut self.calls;
         Python::attach(|py| {
             let (lv, pos, spd, lpos) = (f.lane_vehicles.bind(py), f.position.bind(py), f.speed.bind(py), f.lane_pos.bind(py));
             for (i, (lane, min_pos)) in lanes.iter().enumerate() {
+                *calls += 1;
                 let ids = lv.call1((lane.as_str(),)).map_err(|e| py_err("lane.getLastStepVehicleIDs", py, e))?;
                 let ids = ids.cast::<PyTuple>().map_err(|_| SimError::Python { call: "lane.getLastStepVehicleIDs".into(), msg: "not a tuple".into() })?;
                 // libsumo lists a lane's vehicles from its start to its end: read from the
                 // front and stop at the first one before `min_pos`.
                 for id in ids.iter().rev() {
                     if *min_pos > 0.0 {
+                        *calls += 1;
                         let lp: f64 = lpos.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getLanePosition", py, e))?;
                         if lp < *min_pos {
                             break;
                         }
                     }
+                    *calls += 2;
                     let p = pos.call1((&id,)).map_err(|e| py_err("vehicle.getPosition", py, e))?;
                     let (x, y): (f64, f64) = p.extract().map_err(|e| py_err("vehicle.getPosition", py, e))?;
                     let v: f64 = spd.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getSpeed", py, e))?;
@@ -179,36 +191,42 @@ impl Libsumo {
 
     /// The route id of a vehicle.
     pub fn route_id(&mut self, veh: &str) -> Result<String, SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| f.route_id.bind(py).call1((veh,)).and_then(|r| r.extract()).map_err(|e| py_err("vehicle.getRouteID", py, e)))
     }
 
     /// Length of a vehicle, metres.
     pub fn length(&mut self, veh: &str) -> Result<f64, SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| f.length.bind(py).call1((veh,)).and_then(|r| r.extract()).map_err(|e| py_err("vehicle.getLength", py, e)))
     }
 
     /// Vehicles still to come or on the road; 0 once the demand is exhausted.
     pub fn min_expected(&mut self) -> Result<i64, SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| f.min_expected.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getMinExpectedNumber", py, e)))
     }
 
     /// Imposes a speed on a vehicle (m/s; negative hands control back to the model).
     pub fn set_speed(&mut self, veh: &str, v_mps: f64) -> Result<(), SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| f.set_speed.bind(py).call1((veh, v_mps)).map(|_| ()).map_err(|e| py_err("vehicle.setSpeed", py, e)))
     }
 
     /// Sets SUMO's speed mode bits of a vehicle (31 = default: regard right of way).
     pub fn set_speed_mode(&mut self, veh: &str, mode: i32) -> Result<(), SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| f.set_speed_mode.bind(py).call1((veh, mode)).map(|_| ()).map_err(|e| py_err("vehicle.setSpeedMode", py, e)))
     }
 
     /// Vehicles involved in a collision during the last step.
     pub fn colliding_vehicles(&mut self) -> Result<Vec<String>, SimError> {
+        self.calls += 1;
         let f = self.f()?;
         Python::attach(|py| f.colliding.bind(py).call0().and_then(|r| r.extract()).map_err(|e| py_err("simulation.getCollidingVehiclesIDList", py, e)))
     }

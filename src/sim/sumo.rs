@@ -225,4 +225,8 @@ impl Backend for Sumo {
     fn close(&mut self) -> Result<(), SimError> {
         self.lib.close()
     }
+
+    fn api_calls(&self) -> u64 {
+        self.lib.calls()
+    }
 }
