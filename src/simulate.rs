@@ -135,7 +135,9 @@ pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) 
     std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, end_s, seed)).map_err(|e| io(&cfg, e))?;
     let routes = read_routes(&dir.join(&rec.files.routes))?;
     let extraction = d.extract_config(preset);
-    let zone = SumoZone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
+    let net_path = dir.join(&rec.files.net);
+    let net = crate::netgen::netxml::Net::load(&net_path).map_err(|e| io(&net_path, e))?;
+    let zone = SumoZone::new(&net, &rec.geometry, &routes, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
     let run = SumoRun { cfg: cfg.clone(), step_s: netgen::STEP_S, extra: Vec::new() };
     Ok(RunDir { rec, cfg, seed, extraction, backend: Prepared::Sumo { run, zone } })
 }

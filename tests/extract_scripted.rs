@@ -139,3 +139,30 @@ fn a_stopped_vehicle_uses_the_speed_floor_in_its_tta() {
     assert_eq!((s[0].window_end_s, s[0].window_end_tta_s, s[0].label), (4.1, 2.0, Label::Pass));
     assert_eq!((s[0].t_cross_a_s, s[0].t_cross_b_s), (6.1, 8.1));
 }
+
+#[test]
+fn a_foe_crossing_between_rejects_the_pair() {
+    // f's route crosses the conflict area on neither path (turning traffic); it passes
+    // the point at 7.1 s, between a (6.1 s) and b (8.1 s). It never pairs.
+    let mut f = ScriptTrack::constant("f", PathId::B, 1, -70.0, 10.0);
+    f.foe = true;
+    let (s, c) = run(vec![ScriptTrack::constant("a", PathId::A, 1, -60.0, 10.0), ScriptTrack::constant("b", PathId::B, 1, -80.0, 10.0), f.clone()]);
+    assert!(s.is_empty(), "{s:?}");
+    assert_eq!((c.candidates, rejected(&c)), (1, [0, 0, 0, 1, 0]));
+    // Passing after b (9.1 s), it does not matter.
+    f.s0_m = -90.0;
+    let (s, _) = run(vec![ScriptTrack::constant("a", PathId::A, 1, -60.0, 10.0), ScriptTrack::constant("b", PathId::B, 1, -80.0, 10.0), f]);
+    assert_eq!(s.len(), 1);
+}
+
+#[test]
+fn a_vehicle_on_another_lane_is_neither_front_nor_third() {
+    // n drives on path B's second lane (d = 3.2 m, outside the conflict area's band)
+    // ahead of b and passes s = 0 at 7.1 s: b stays B's front vehicle, and n's passing
+    // is no crossing of the conflict point.
+    let mut n = ScriptTrack::constant("n", PathId::B, 1, -70.0, 10.0);
+    n.d_m = 3.2;
+    let (s, c) = run(vec![ScriptTrack::constant("a", PathId::A, 1, -60.0, 10.0), ScriptTrack::constant("b", PathId::B, 1, -80.0, 10.0), n]);
+    assert_eq!(s.len(), 1, "{c:?}");
+    assert_eq!((s[0].veh_b.as_str(), s[0].label), ("b", Label::Pass));
+}

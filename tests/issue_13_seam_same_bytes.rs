@@ -2,9 +2,12 @@
 //! extraction into the SUMO adapter (`sim::sumo`), and time now comes from the step
 //! count instead of `getTime`. The issue asks that this lose nothing: the same seeds
 //! give the same datasets, byte for byte. The hashes below are the files written by
-//! `ctsdg-sim simulate` with the pre-seam code (commit 92a3d50) on the paper domains
-//! (roundabout x 3, merge) and the rule sweep (crossing x 4 rules), with the tiny preset.
-//! A change that alters a dataset on purpose must say so and update them.
+//! `ctsdg-sim simulate` with the tiny preset on the paper domains (roundabout x 3,
+//! merge): those of the pre-seam code (commit 92a3d50); and on the rule sweep
+//! (crossing x 4 rules): those after the seam and issue 16's complete foe sets, which
+//! changed the crossings on purpose (turning traffic now counts as a third vehicle:
+//! `tests/issue_16_complete_foes.rs`). The seam itself left all eight identical. A
+//! change that alters a dataset on purpose must say so and update them.
 mod common;
 
 const GOLDEN: &[(&str, &str)] = &[
@@ -20,18 +23,18 @@ const GOLDEN: &[(&str, &str)] = &[
     ("ZS/domain.json", "6e9e6bde103fe4903150641cdcbe2a5ff04bfe2b38189844f242d147d7f89c48"),
     ("ZS/interactions.csv", "764a6d9f8c5cca17cac297784734c416d48c6402c935e4ec613d5568245e66fb"),
     ("ZS/windows.csv", "f705f32930b7f0d28fe1e561c548588f3c3fe1cdca87274c95c309b05c3c6a61"),
-    ("rule-allway_stop/domain.json", "3d0bd7ee024c91791b2cebd19cbe90bb8011baab3d6302a5eced9fadeb24ecba"),
-    ("rule-allway_stop/interactions.csv", "68b3f3ab155b5eb8a0a8c12649540c9f249e546c7cd0db949d5a54b8ca65b5a9"),
-    ("rule-allway_stop/windows.csv", "3e0b21b13795589077cadb5a6b9bfc1951d5a2d6ad5b954c1cff5ba16f764215"),
-    ("rule-priority/domain.json", "fa88f807ee52cf73a6fff23c4abc0cf12936c27d758d8df8ddf37539e5718acc"),
-    ("rule-priority/interactions.csv", "7abe32e14be9c0c715c15e50494334773a64e85d4430c253f9b37763d8e310b6"),
-    ("rule-priority/windows.csv", "1b4fa30bab67c6f8dd1491cdc0726205be27a4800662206a2a8bad129bcec65b"),
-    ("rule-stop/domain.json", "50cc18c433b4aec289d917296fd96e96c597e867347c45418991a382484d7264"),
-    ("rule-stop/interactions.csv", "fa73cb2a366239aff627d6572ea7cc9fc5379c0b3fc6d88b4e0e2d1ebe2f7ec1"),
-    ("rule-stop/windows.csv", "4d065b218d71eb47fb1f2a1d63341c84a0aa3d5284725f35acefa02bfa6ff406"),
-    ("rule-yield/domain.json", "711168454d098096a54f9ac00038292b08ae23aaeb109885e1fc5f4a9d16d9cf"),
-    ("rule-yield/interactions.csv", "e07166f5c9af4730adef16efa1c255faf3f5b6ffa22e71fb92c70ad146f5ca0c"),
-    ("rule-yield/windows.csv", "1ad3941658656ea2211261c1cd16e2edc9046dcf5307f4da7d0c146efbe760a8"),
+    ("rule-allway_stop/domain.json", "255d14f0da05246c60cc9a348a9621a45c53f2d12888c46584e986a490fbfc87"),
+    ("rule-allway_stop/interactions.csv", "c996a140370843bc22368fcdeb2f19f03a87aac1a1697db7d2269fd04e76f011"),
+    ("rule-allway_stop/windows.csv", "3a106d347a63d12e5e0bcdff008eaeae7af649474b6fe80dbe81967665221825"),
+    ("rule-priority/domain.json", "4510d7511939e8ef5a11c027f6f8110cbf7c578d1d642cbef9880b47d4a71135"),
+    ("rule-priority/interactions.csv", "528f8ea8e0b6d787373971844afeaabc06fcebaa820d856fe47efb02e2461418"),
+    ("rule-priority/windows.csv", "30955c3b44ff0cdfd7b0994c3e9b21aa8fb71bdddc04b514940722367435a80c"),
+    ("rule-stop/domain.json", "dfe6ce2288ecc6300e640545a5116c4caf94a4e7325d1ef54e361780c3d61694"),
+    ("rule-stop/interactions.csv", "cff7c920b0a962ab55223a4cfd1b524c4557a85cd613889f853429818fe0209d"),
+    ("rule-stop/windows.csv", "50ae3c4a1a8826ecea45e904cc27cb250cbd4a6b0918f6aed2aac259bde5bd04"),
+    ("rule-yield/domain.json", "905d0f0fa7934e30f11977cc1ef7810e8503064760ea4d3a6447b2d96993e177"),
+    ("rule-yield/interactions.csv", "2a4672a919028aad8366ff71f2862d6ef9b49dd30cfb43f2ed35cc21865b0645"),
+    ("rule-yield/windows.csv", "23279d30847d44f50148533895416b9cee09320fc0f0b0d34f2e49cd401e56d6"),
 ];
 
 fn sha256(bytes: &[u8]) -> String {

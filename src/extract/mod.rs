@@ -7,7 +7,9 @@
 //! - **candidate pair**: the front vehicle of path A and the front vehicle of path B,
 //!   both approaching (s < 0). "Front" means no other vehicle, of any route, is between
 //!   it and the conflict point on its path's lanes; a pair whose front is a vehicle that
-//!   does not follow the path is no candidate;
+//!   does not follow the path is no candidate. Vehicles are followed on every lane of
+//!   a path (across lane changes), but only those within the conflict area's lateral
+//!   band (|d| <= [`CONFLICT_RADIUS_M`]) can be the front vehicle or cross the point;
 //! - **window**: the last [`WINDOW_STEPS`] steps ending at the first step at which the
 //!   earlier vehicle's time-to-arrival (TTA = -s / max(v, `tta_speed_floor_mps`)) is at
 //!   most `trigger_tta_s` (a pair that only becomes a candidate later than
@@ -15,9 +17,10 @@
 //!   per sample;
 //! - **filters** ([`ExtractConfig`]): interactive (the two reach the conflict point
 //!   at most `max_arrival_gap_s` apart), both observed on their path over the whole
-//!   window, no third
-//!   vehicle crossing the conflict point between the two, resolved within
-//!   `max_resolve_s`;
+//!   window, no third vehicle crossing the conflict point between the two (a vehicle
+//!   of either path, or a foe: a vehicle whose route crosses the conflict area on
+//!   neither path, such as turning traffic or another approach of a crossing),
+//!   resolved within `max_resolve_s`;
 //! - **label**: `pass` if A crosses the conflict point (s reaches 0, interpolated
 //!   between steps) before B, else `yield`. A is always the vehicle on path A, the
 //!   lower-priority approach (minor road, roundabout entry, merging ramp); for rules
@@ -37,7 +40,7 @@
 //!   step; the same for the first vehicle, as the baseline of slowing without a foe.
 use crate::dataset::{Label, Sample, WindowStep, WINDOW_STEPS};
 use crate::math::Vec2;
-use crate::sim::{Observation, PathId};
+use crate::sim::{Observation, PathId, CONFLICT_RADIUS_M};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -138,6 +141,8 @@ struct Obs {
 struct Track {
     path: Option<PathId>,
     hist: VecDeque<Obs>,
+    /// A foe's last observation on its own route (see [`Observation::foe`]).
+    foe_last: Option<Obs>,
     crossed_at: Option<f64>,
     seen_step: u64,
 }
@@ -281,7 +286,7 @@ impl Extractor {
         for st in obs {
             if !self.tracks.contains_key(&st.id) {
                 self.counts.vehicles_seen += 1;
-                self.tracks.insert(st.id.clone(), Track { path: st.route_path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), crossed_at: None, seen_step: 0 });
+                self.tracks.insert(st.id.clone(), Track { path: st.route_path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), foe_last: None, crossed_at: None, seen_step: 0 });
             }
             let tr = self.tracks.get_mut(&st.id).unwrap();
             let continuous = tr.seen_step + 1 == self.step_no;
@@ -289,10 +294,26 @@ impl Extractor {
                 continue; // a backend reported the vehicle twice: keep the first
             }
             tr.seen_step = self.step_no;
+            // A foe (a route crossing the conflict area on neither path) crossing the
+            // point is a third vehicle for every pending pair.
+            if let Some(f) = st.foe {
+                let now = Obs { t, s: f.s_m, d: f.d_m, v: st.speed_mps };
+                if let Some(prev) = tr.foe_last.filter(|_| continuous) {
+                    if prev.s < 0.0 && now.s >= 0.0 && tr.crossed_at.is_none() {
+                        let tc = prev.t + (t - prev.t) * (-prev.s) / (now.s - prev.s);
+                        tr.crossed_at = Some(tc);
+                        self.crossings.push_back((tc, st.id.clone()));
+                    }
+                }
+                tr.foe_last = Some(now);
+            }
             for p in PathId::BOTH {
                 let Some(on) = st.on_path[p as usize] else { continue };
                 let (s, d) = (on.s_m, on.d_m);
-                if s < 0.0 && front[p as usize].as_ref().is_none_or(|(fs, _)| s > *fs) {
+                // Only a vehicle in the conflict area's lateral band can be the front
+                // vehicle or cross the point (not one on another lane of the path).
+                let in_band = d.abs() <= CONFLICT_RADIUS_M;
+                if in_band && s < 0.0 && front[p as usize].as_ref().is_none_or(|(fs, _)| s > *fs) {
                     front[p as usize] = Some((s, st.id.clone()));
                 }
                 if tr.path != Some(p) {
@@ -302,7 +323,7 @@ impl Extractor {
                     tr.hist.clear();
                 }
                 if let Some(prev) = tr.hist.back().copied() {
-                    if prev.s < 0.0 && s >= 0.0 && tr.crossed_at.is_none() {
+                    if in_band && prev.s < 0.0 && s >= 0.0 && tr.crossed_at.is_none() {
                         let tc = prev.t + (t - prev.t) * (-prev.s) / (s - prev.s);
                         tr.crossed_at = Some(tc);
                         self.crossings.push_back((tc, st.id.clone()));

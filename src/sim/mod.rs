@@ -26,6 +26,14 @@ pub enum SimError {
     NotStarted,
 }
 
+/// The conflict area is the part of the road within this lateral distance of the
+/// conflict point, metres: a vehicle whose centre passes within it (a car's body,
+/// half-width about 0.9 m, then overlaps the disk of half a lane width, 1.6 m, around
+/// the point) crosses the conflict point. A route crosses the conflict area when its
+/// centre line passes within it; a vehicle on another lane of a multi-lane path
+/// (|d| about a lane width) does not.
+pub const CONFLICT_RADIUS_M: f64 = 2.5;
+
 /// One of a domain's two reference paths: A is the lower-priority approach (minor
 /// road, roundabout entry, merging ramp), B the other.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Hash, PartialOrd, Ord)]
@@ -63,6 +71,10 @@ pub struct Observation {
     /// Frenét `(s, d)` on each reference path (indexed by [`PathId`]) whose lanes the
     /// vehicle is on now; `None` where it is not on that path's lanes.
     pub on_path: [Option<OnPath>; 2],
+    /// For a vehicle whose route follows neither path but crosses the conflict area
+    /// (turning traffic, the other approaches of a crossing): its Frenét `(s, d)` on
+    /// its own route, with `s = 0` where the route passes closest to the conflict point.
+    pub foe: Option<OnPath>,
 }
 
 /// Which simulator runs a domain (scenario field `backend`, default `"sumo"`).
@@ -93,8 +105,9 @@ pub trait Backend {
     /// Advances one step; returns the new simulation time, seconds.
     fn step(&mut self) -> Result<f64, SimError>;
     /// Appends the vehicles near the conflict zone at the current step to `out`: every
-    /// vehicle on either reference path's lanes from the observation distance upstream
-    /// of the conflict point to just past it.
+    /// vehicle on any lane of either reference path, or on a route that crosses the
+    /// conflict area, from the observation distance upstream of the conflict point to
+    /// just past it.
     fn observe(&mut self, out: &mut Vec<Observation>) -> Result<(), SimError>;
     /// Whether vehicles are still to come or on the road (false once the demand is
     /// exhausted).

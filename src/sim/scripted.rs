@@ -31,13 +31,16 @@ pub struct ScriptTrack {
     pub hidden_steps: Vec<u64>,
     /// It leaves the road once past this `s`, metres.
     pub exit_s_m: f64,
+    /// Its route crosses the conflict area but follows neither path (turning traffic):
+    /// reported as a foe ([`Observation::foe`]), not on `path`'s lanes.
+    pub foe: bool,
 }
 
 impl ScriptTrack {
     /// A vehicle on `path` (its route follows it) entering at `enter_step` at `s0_m`
     /// with constant speed `v_mps`, leaving 50 m past the conflict point.
     pub fn constant(id: &str, path: PathId, enter_step: u64, s0_m: f64, v_mps: f64) -> ScriptTrack {
-        ScriptTrack { id: id.into(), path, route_path: Some(path), enter_step, s0_m, d_m: 0.0, speeds_mps: vec![v_mps], hidden_steps: Vec::new(), exit_s_m: 50.0 }
+        ScriptTrack { id: id.into(), path, route_path: Some(path), enter_step, s0_m, d_m: 0.0, speeds_mps: vec![v_mps], hidden_steps: Vec::new(), exit_s_m: 50.0, foe: false }
     }
 }
 
@@ -112,9 +115,15 @@ impl Backend for Scripted {
                 PathId::A => (Vec2::new(v.s, t.d_m), 0.0),
                 PathId::B => (Vec2::new(-t.d_m, v.s), 90.0),
             };
-            let mut on_path = [None, None];
-            on_path[t.path as usize] = Some(OnPath { s_m: v.s, d_m: t.d_m });
-            out.push(Observation { id: t.id.clone(), route_path: t.route_path, pos, speed_mps: speed, heading_deg, length_m: 5.0, on_path });
+            let here = Some(OnPath { s_m: v.s, d_m: t.d_m });
+            let (mut on_path, mut foe) = ([None, None], None);
+            if t.foe {
+                foe = here;
+            } else {
+                on_path[t.path as usize] = here;
+            }
+            let route_path = if t.foe { None } else { t.route_path };
+            out.push(Observation { id: t.id.clone(), route_path, pos, speed_mps: speed, heading_deg, length_m: 5.0, on_path, foe });
         }
         Ok(())
     }
