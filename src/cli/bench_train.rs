@@ -59,12 +59,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let paths = ctsdg_sim::model::speed::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
     println!();
     println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, input tensor built beforehand)");
-    println!("| batch | model::fast windows/s | candle windows/s | ratio | max abs diff |");
-    println!("| --- | --- | --- | --- | --- |");
+    println!("| batch | model::fast windows/s | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
     for r in &paths {
         println!(
-            "| {} | {:.0} | {:.0} | {:.2}x | {:.1e} |",
-            r.batch, r.fast_windows_per_s, r.candle_windows_per_s, r.fast_windows_per_s / r.candle_windows_per_s, r.max_abs_diff
+            "| {} | {:.0} | {:.0} | {:.2}x | {:.0} | {:.2}x | {:.1e} |",
+            r.batch,
+            r.fast_windows_per_s,
+            r.fast_unblocked_windows_per_s,
+            r.fast_windows_per_s / r.fast_unblocked_windows_per_s,
+            r.candle_windows_per_s,
+            r.fast_windows_per_s / r.candle_windows_per_s,
+            r.max_abs_diff
         );
     }
     let mut runs = Vec::new();

@@ -23,6 +23,8 @@ const H: usize = H_DIM;
 const G: usize = 3 * H_DIM;
 /// Fused width of the encoder's first layer (`F`) and a GRU projection (`G`).
 const FG: usize = FEAT_DIM + 3 * H_DIM;
+/// Windows run side by side through each layer (see `Dense::apply_b`).
+const BLOCK: usize = 4;
 
 /// A dense layer `y = x W + b` with `W` row-major `[IN, OUT]`.
 #[derive(Clone)]
@@ -66,14 +68,20 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
         Self::from_blocks(&[(&l.w, Some(&l.b), OUT)])
     }
 
-    /// `x W + b`; with `FMA` as fused multiply-adds (only where the CPU has them:
-    /// elsewhere `mul_add` is a slow library call).
+    /// `x W + b` for `B` inputs at once (with `FMA` as fused multiply-adds, only where
+    /// the CPU has them: elsewhere `mul_add` is a slow library call): the `B` accumulators are independent, so the
+    /// multiply-adds of different inputs overlap instead of waiting on each other
+    /// (one input alone is a chain of `IN` dependent multiply-adds), and each weight
+    /// row is loaded once for all `B`.
     #[inline(always)]
-    fn apply<const FMA: bool>(&self, x: &[f32; IN]) -> [f32; OUT] {
-        let mut y = self.b;
-        for (xk, row) in x.iter().zip(self.w.iter()) {
-            for (yj, wj) in y.iter_mut().zip(row) {
-                *yj = if FMA { xk.mul_add(*wj, *yj) } else { *yj + xk * wj };
+    fn apply_b<const FMA: bool, const B: usize>(&self, x: &[[f32; IN]; B]) -> [[f32; OUT]; B] {
+        let mut y = [self.b; B];
+        for (k, row) in self.w.iter().enumerate() {
+            for b in 0..B {
+                let xk = x[b][k];
+                for (yj, wj) in y[b].iter_mut().zip(row) {
+                    *yj = if FMA { xk.mul_add(*wj, *yj) } else { *yj + xk * wj };
+                }
             }
         }
         y
@@ -81,9 +89,11 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
 }
 
 #[inline(always)]
-fn relu<const N: usize>(mut v: [f32; N]) -> [f32; N] {
-    for x in &mut v {
-        *x = x.max(0.0);
+fn relu_b<const N: usize, const B: usize>(mut v: [[f32; N]; B]) -> [[f32; N]; B] {
+    for row in &mut v {
+        for x in row {
+            *x = x.max(0.0);
+        }
     }
     v
 }
@@ -138,8 +148,8 @@ impl<const IN: usize> Mlp<IN> {
         Ok(Mlp { l1: Dense::lin(&m.l1)?, l2: Dense::lin(&m.l2)? })
     }
     #[inline(always)]
-    fn apply<const FMA: bool>(&self, x: &[f32; IN]) -> [f32; F] {
-        relu(self.l2.apply::<FMA>(&relu(self.l1.apply::<FMA>(x))))
+    fn apply_b<const FMA: bool, const B: usize>(&self, x: &[[f32; IN]; B]) -> [[f32; F]; B] {
+        relu_b(self.l2.apply_b::<FMA, B>(&relu_b(self.l1.apply_b::<FMA, B>(x))))
     }
 }
 
@@ -183,6 +193,16 @@ impl FastCtsdg {
     /// # Panics
     /// If `x` does not hold `WINDOW_STEPS * n` rows of `N_FEATURES` values.
     pub fn predict(&self, x: &[f32], n: usize) -> Vec<f32> {
+        self.dispatch::<BLOCK>(x, n)
+    }
+
+    /// As [`FastCtsdg::predict`], one window at a time through every layer (the path
+    /// before blocking; `bench-train` times both side by side).
+    pub fn predict_one_at_a_time(&self, x: &[f32], n: usize) -> Vec<f32> {
+        self.dispatch::<1>(x, n)
+    }
+
+    fn dispatch<const BL: usize>(&self, x: &[f32], n: usize) -> Vec<f32> {
         assert_eq!(x.len(), WINDOW_STEPS * n * N_FEATURES, "fast path: input of {} values for {n} windows", x.len());
         let mut out = vec![0f32; 2 * n];
         #[cfg(target_arch = "x86_64")]
@@ -190,76 +210,96 @@ impl FastCtsdg {
             if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU has AVX-512F and FMA (checked on the line above), the
                 // only requirement of calling a function compiled for them.
-                unsafe { self.predict_avx512(x, n, &mut out) };
+                unsafe { self.predict_avx512::<BL>(x, n, &mut out) };
                 return out;
             }
             if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
                 // SAFETY: as above, for AVX2 and FMA.
-                unsafe { self.predict_avx2(x, n, &mut out) };
+                unsafe { self.predict_avx2::<BL>(x, n, &mut out) };
                 return out;
             }
         }
-        self.predict_into::<false>(x, n, &mut out);
+        self.predict_into::<false, BL>(x, n, &mut out);
         out
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    fn predict_avx512(&self, x: &[f32], n: usize, out: &mut [f32]) {
-        self.predict_into::<true>(x, n, out)
+    fn predict_avx512<const BL: usize>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.predict_into::<true, BL>(x, n, out)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn predict_avx2(&self, x: &[f32], n: usize, out: &mut [f32]) {
-        self.predict_into::<true>(x, n, out)
+    fn predict_avx2<const BL: usize>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.predict_into::<true, BL>(x, n, out)
     }
 
     #[inline(always)]
-    fn predict_into<const FMA: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
-        for (i, o) in out.chunks_exact_mut(2).enumerate() {
-            let p = self.window::<FMA>(|t| {
-                let r = (t * n + i) * N_FEATURES;
-                [x[r], x[r + 1], x[r + 2], x[r + 3]]
-            });
-            o.copy_from_slice(&p);
+    fn predict_into<const FMA: bool, const BL: usize>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        let row = |i: usize, t: usize| {
+            let r = (t * n + i) * N_FEATURES;
+            [x[r], x[r + 1], x[r + 2], x[r + 3]]
+        };
+        // Windows in blocks of `BL` (independent chains that overlap), the rest one by
+        // one.
+        let full = n / BL * BL;
+        for i0 in (0..full).step_by(BL) {
+            let p = self.windows::<FMA, BL>(|b, t| row(i0 + b, t));
+            for (b, pb) in p.iter().enumerate() {
+                out[2 * (i0 + b)..2 * (i0 + b) + 2].copy_from_slice(pb);
+            }
+        }
+        for i in full..n {
+            let p = self.windows::<FMA, 1>(|_, t| row(i, t));
+            out[2 * i..2 * i + 2].copy_from_slice(&p[0]);
         }
     }
 
-    /// One window, its step `t` given by `row(t)`: `[p_yield, p_pass]`.
+    /// `B` windows at once, step `t` of window `b` given by `row(b, t)`: `[p_yield,
+    /// p_pass]` of each.
     #[inline(always)]
-    fn window<const FMA: bool>(&self, row: impl Fn(usize) -> [f32; N_FEATURES]) -> [f32; 2] {
-        let mut h = [0f32; H];
+    fn windows<const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> [f32; N_FEATURES]) -> [[f32; 2]; B] {
+        let mut h = [[0f32; H]; B];
         for t in 0..WINDOW_STEPS {
-            let px = self.phi_x.apply::<FMA>(&row(t));
-            let gx = self.on_x.apply::<FMA>(&px);
-            let hh = self.on_h.apply::<FMA>(&h);
-            let mut e1 = [0f32; F];
-            for j in 0..F {
-                e1[j] = (gx[j] + hh[j]).max(0.0);
+            let xs: [[f32; N_FEATURES]; B] = std::array::from_fn(|b| row(b, t));
+            let px = self.phi_x.apply_b::<FMA, B>(&xs);
+            let gx = self.on_x.apply_b::<FMA, B>(&px);
+            let hh = self.on_h.apply_b::<FMA, B>(&h);
+            let mut e1 = [[0f32; F]; B];
+            for b in 0..B {
+                for j in 0..F {
+                    e1[b][j] = (gx[b][j] + hh[b][j]).max(0.0);
+                }
             }
-            let e2 = relu(self.enc1.apply::<FMA>(&e1));
-            let z = self.enc_mean.apply::<FMA>(&e2);
-            let pz = self.phi_z.apply::<FMA>(&z);
-            let gz = self.rnn_z.apply::<FMA>(&pz);
-            let mut r = [0f32; H];
-            let mut u = [0f32; H];
-            let mut c = [0f32; H];
-            for k in 0..H {
-                r[k] = sigmoid(gz[k] + gx[F + k] + hh[F + k]);
-                u[k] = sigmoid(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
-            }
-            for k in 0..H {
-                c[k] = tanh_approx(gz[2 * H + k] + gx[F + 2 * H + k] + r[k] * hh[F + 2 * H + k]);
-            }
-            for k in 0..H {
-                h[k] = c[k] + u[k] * (h[k] - c[k]);
+            let e2 = relu_b(self.enc1.apply_b::<FMA, B>(&e1));
+            let z = self.enc_mean.apply_b::<FMA, B>(&e2);
+            let pz = self.phi_z.apply_b::<FMA, B>(&z);
+            let gz = self.rnn_z.apply_b::<FMA, B>(&pz);
+            for b in 0..B {
+                let (gz, gx, hh, h) = (&gz[b], &gx[b], &hh[b], &mut h[b]);
+                let mut r = [0f32; H];
+                let mut u = [0f32; H];
+                let mut c = [0f32; H];
+                for k in 0..H {
+                    r[k] = sigmoid(gz[k] + gx[F + k] + hh[F + k]);
+                    u[k] = sigmoid(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
+                }
+                for k in 0..H {
+                    c[k] = tanh_approx(gz[2 * H + k] + gx[F + 2 * H + k] + r[k] * hh[F + 2 * H + k]);
+                }
+                for k in 0..H {
+                    h[k] = c[k] + u[k] * (h[k] - c[k]);
+                }
             }
         }
-        let logits = self.cls2.apply::<FMA>(&relu(self.cls1.apply::<FMA>(&h)));
-        let m = logits[0].max(logits[1]);
-        let (a, b) = ((logits[0] - m).exp(), (logits[1] - m).exp());
-        [a / (a + b), b / (a + b)]
+        let logits = self.cls2.apply_b::<FMA, B>(&relu_b(self.cls1.apply_b::<FMA, B>(&h)));
+        std::array::from_fn(|b| {
+            let l = logits[b];
+            let m = l[0].max(l[1]);
+            let (p, q) = ((l[0] - m).exp(), (l[1] - m).exp());
+            [p / (p + q), q / (p + q)]
+        })
     }
 }
 
@@ -300,8 +340,8 @@ mod tests {
             let xs = tensor_vec(&x).unwrap();
             // The dispatched path (SIMD where the CPU has it) and the portable one.
             let mut portable = vec![0f32; 2 * n];
-            fast.predict_into::<false>(&xs, n, &mut portable);
-            for (path, got) in [("dispatched", fast.predict(&xs, n)), ("portable", portable)] {
+            fast.predict_into::<false, BLOCK>(&xs, n, &mut portable);
+            for (path, got) in [("dispatched", fast.predict(&xs, n)), ("portable", portable), ("one at a time", fast.predict_one_at_a_time(&xs, n))] {
                 let mut worst = 0f32;
                 for i in 0..n {
                     for c in 0..2 {

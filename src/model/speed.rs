@@ -91,6 +91,8 @@ pub struct InferenceComparison {
     pub fast_windows_per_s: f64,
     /// Candle's `Vrnn::forward` + classifier + softmax, windows per second.
     pub candle_windows_per_s: f64,
+    /// `model::fast` one window at a time through every layer (before blocking).
+    pub fast_unblocked_windows_per_s: f64,
     /// Largest absolute difference of the two paths' probabilities.
     pub max_abs_diff: f32,
 }
@@ -117,7 +119,7 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
         };
         let max_abs_diff = fast.predict(&xs, b).iter().zip(candle()?).map(|(a, c)| (a - c).abs()).fold(0f32, f32::max);
         let reps = (windows_per_round / b).max(3);
-        let (mut best_fast, mut best_candle) = (f64::INFINITY, f64::INFINITY);
+        let (mut best_fast, mut best_candle, mut best_one) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for _ in 0..rounds {
             let t0 = Instant::now();
             for _ in 0..reps {
@@ -126,12 +128,17 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
             best_fast = best_fast.min(t0.elapsed().as_secs_f64());
             let t0 = Instant::now();
             for _ in 0..reps {
+                std::hint::black_box(fast.predict_one_at_a_time(std::hint::black_box(&xs), b));
+            }
+            best_one = best_one.min(t0.elapsed().as_secs_f64());
+            let t0 = Instant::now();
+            for _ in 0..reps {
                 std::hint::black_box(candle()?);
             }
             best_candle = best_candle.min(t0.elapsed().as_secs_f64());
         }
         let w = (reps * b) as f64;
-        out.push(InferenceComparison { batch: b, fast_windows_per_s: w / best_fast, candle_windows_per_s: w / best_candle, max_abs_diff });
+        out.push(InferenceComparison { batch: b, fast_windows_per_s: w / best_fast, candle_windows_per_s: w / best_candle, fast_unblocked_windows_per_s: w / best_one, max_abs_diff });
     }
     Ok(out)
 }
