@@ -14,6 +14,7 @@ pub mod dataset;
 pub mod extract;
 pub mod math;
 pub mod model;
+pub mod nn;
 pub mod netgen;
 pub mod pyenv;
 pub mod report;

@@ -7,7 +7,7 @@ mod bench_support;
 use bench_support::*;
 use ctsdg_sim::bench::{plan, BenchConfig};
 use ctsdg_sim::dataset::{Label, Sample};
-use ctsdg_sim::model::data::holdout_split;
+use ctsdg_sim::nn::data::holdout_split;
 use rand::SeedableRng;
 
 fn samples(n_yield: usize, n_pass: usize) -> Vec<Sample> {

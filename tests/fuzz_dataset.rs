@@ -49,7 +49,7 @@ fn set_cell(text: &str, row: f64, col: f64, cell: &str) -> String {
 }
 
 fn write_valid(dir: &Path) {
-    let samples = ctsdg_sim::model::synthetic::synthetic_domain("D", 0, 6, 11);
+    let samples = ctsdg_sim::nn::synthetic::synthetic_domain("D", 0, 6, 11);
     std::fs::create_dir_all(dir).unwrap();
     ctsdg_sim::dataset::write_domain(dir, &samples).unwrap();
 }

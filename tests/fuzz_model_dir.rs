@@ -6,7 +6,8 @@
 //! probabilities, or gives one error naming the directory or the file, never a panic.
 mod fuzz_support;
 use ctsdg_sim::model::store::{TrainedModel, CONFIG_FILE, NORMALIZER_FILE, WEIGHTS_FILE};
-use ctsdg_sim::model::train::{train, NoProgress, TrainSpec};
+use ctsdg_sim::model::train::{NoProgress, TrainSpec};
+use ctsdg_sim::model::train;
 use ctsdg_sim::model::TrainOptions;
 use fuzz_support::*;
 use proptest::prelude::*;
@@ -17,7 +18,7 @@ use std::sync::OnceLock;
 fn saved() -> &'static [(tempfile::TempDir, PathBuf)] {
     static DIRS: OnceLock<Vec<(tempfile::TempDir, PathBuf)>> = OnceLock::new();
     DIRS.get_or_init(|| {
-        let samples = ctsdg_sim::model::synthetic::synthetic_domains(&["A", "B"], 24, 4);
+        let samples = ctsdg_sim::nn::synthetic::synthetic_domains(&["A", "B"], 24, 4);
         ["ctsdg", "erm"]
             .iter()
             .map(|m| {
@@ -95,7 +96,7 @@ proptest! {
         }
         match TrainedModel::load(&dir) {
             Ok(m) => {
-                let windows = vec![ctsdg_sim::model::synthetic::synthetic_domain("A", 0, 1, 9)[0].features(); 3];
+                let windows = vec![ctsdg_sim::nn::synthetic::synthetic_domain("A", 0, 1, 9)[0].features(); 3];
                 let p = m.predict_proba(&windows);
                 match p {
                     Ok(p) => prop_assert!(p.iter().all(|r| r.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x))), "{:?}", p),

@@ -4,7 +4,7 @@
 //! datasets" and "full training". Real binary, small synthetic data.
 mod bench_support;
 use ctsdg_sim::bench::BenchConfig;
-use ctsdg_sim::model::synthetic::synthetic_domains;
+use ctsdg_sim::nn::synthetic::synthetic_domains;
 use std::path::Path;
 use std::process::Command;
 

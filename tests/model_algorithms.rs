@@ -7,9 +7,9 @@ use ctsdg_sim::algorithms::erm::{Erm, ErmHparams};
 use ctsdg_sim::algorithms::{self, Algorithm, Batch, InputSpec, ALGORITHMS};
 use ctsdg_sim::algorithms::common::{ganin_lambda, grad_reverse};
 use ctsdg_sim::algorithms::irm::dummy_scale_grad;
-use ctsdg_sim::model::data::TrainData;
-use ctsdg_sim::model::losses::Metric;
-use ctsdg_sim::model::synthetic::synthetic_domains;
+use ctsdg_sim::nn::data::TrainData;
+use ctsdg_sim::nn::losses::Metric;
+use ctsdg_sim::nn::synthetic::synthetic_domains;
 use ctsdg_sim::model::train::{fit, validate, NoProgress};
 use ctsdg_sim::model::store::{TrainedModel, TrainingConfig, FORMAT_VERSION};
 use ctsdg_sim::model::{init_threads, TrainOptions};
@@ -228,11 +228,11 @@ fn without_l_con_the_match_function_stays_random() {
     let emb = full.embed(&d.train, &all).unwrap();
     let dim = CtsdgHparams::default().space.dim(2);
     assert_eq!(emb.len(), d.train.len() * dim, "embedded in the hyperparameter space");
-    let want = ctsdg_sim::model::matching::Matches::nearest(&emb, dim, &d.train.y, &d.train.domain, Metric::Cosine);
+    let want = ctsdg_sim::nn::matching::Matches::nearest(&emb, dim, &d.train.y, &d.train.domain, Metric::Cosine);
     assert_eq!(full.matches().unwrap(), &want);
 }
 
-fn assert_finite_grads(params: &ctsdg_sim::model::params::Params, grads: &candle_core::backprop::GradStore, what: &str) {
+fn assert_finite_grads(params: &ctsdg_sim::nn::params::Params, grads: &candle_core::backprop::GradStore, what: &str) {
     let mut n = 0;
     for (name, v) in params.vars() {
         if let Some(g) = grads.get(v.as_tensor()) {
@@ -346,7 +346,7 @@ fn algorithm_irm_dummy_scale_gradient_matches_autograd() {
     let f = Tensor::from_slice(&[0.5f32, -1.0, 2.0, 0.3, -0.7, -0.2, 1.5, 1.4], (4, 2), dev).unwrap();
     let y = Tensor::from_slice(&[1u32, 0, 0, 1], 4, dev).unwrap();
     let w = Var::from_tensor(&Tensor::ones((), candle_core::DType::F32, dev).unwrap()).unwrap();
-    let loss = ctsdg_sim::model::losses::cross_entropy(&f.broadcast_mul(w.as_tensor()).unwrap(), &y).unwrap();
+    let loss = ctsdg_sim::nn::losses::cross_entropy(&f.broadcast_mul(w.as_tensor()).unwrap(), &y).unwrap();
     let auto = loss.backward().unwrap().get(w.as_tensor()).unwrap().to_scalar::<f32>().unwrap();
     let closed = dummy_scale_grad(&f, &y).unwrap().to_scalar::<f32>().unwrap();
     assert!(auto.abs() > 1e-3 && (auto - closed).abs() < 1e-5, "autograd {auto} vs closed form {closed}");

@@ -5,7 +5,7 @@
 //! `l_con` stops improving (or exactly at `phase1_epochs` for `ctsdg-paper`); a
 //! reference rule is fitted without epochs.
 use ctsdg_sim::model::store::HISTORY_FILE;
-use ctsdg_sim::model::synthetic::synthetic_domains;
+use ctsdg_sim::nn::synthetic::synthetic_domains;
 use ctsdg_sim::model::train::{NoProgress, TrainSpec};
 use ctsdg_sim::model::{self, TrainOptions, TrainedModel};
 

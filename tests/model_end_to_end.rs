@@ -1,7 +1,7 @@
 //! CTSDG and ERM train end to end on a small synthetic three-domain dataset through
 //! the public API (leave-one-domain-out: FT-1,FT-2 -> FT-3), save, load, and score
 //! the unseen target domain.
-use ctsdg_sim::model::synthetic::synthetic_domains;
+use ctsdg_sim::nn::synthetic::synthetic_domains;
 use ctsdg_sim::model::train::{NoProgress, TrainSpec};
 use ctsdg_sim::model::{self, TrainOptions, TrainedModel};
 

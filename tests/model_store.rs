@@ -5,10 +5,10 @@
 //! dataset directory.
 use ctsdg_sim::algorithms;
 use ctsdg_sim::dataset::Sample;
-use ctsdg_sim::model::data::TrainData;
-use ctsdg_sim::model::normalizer::Normalizer;
+use ctsdg_sim::nn::data::TrainData;
+use ctsdg_sim::nn::normalizer::Normalizer;
 use ctsdg_sim::model::store::{CONFIG_FILE, NORMALIZER_FILE, WEIGHTS_FILE};
-use ctsdg_sim::model::synthetic::synthetic_domains;
+use ctsdg_sim::nn::synthetic::synthetic_domains;
 use ctsdg_sim::model::train::{NoProgress, TrainSpec};
 use ctsdg_sim::model::{self, TrainOptions, TrainedModel};
 use std::path::Path;

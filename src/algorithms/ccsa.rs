@@ -19,8 +19,8 @@
 //! | `margin` | 1.0 | separation margin on the representation distance (authors' code) | (0, 1000] |
 use super::common::{common_methods, start, scalar, FrontEnd, Trainer};
 use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::losses::cross_entropy;
-use crate::model::DEVICE;
+use crate::nn::losses::cross_entropy;
+use crate::nn::DEVICE;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 

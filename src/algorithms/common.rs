@@ -13,11 +13,11 @@
 //! negated, `lambda`-scaled gradient (Ganin & Lempitsky 2015), all in one backward
 //! pass and one optimiser step.
 use super::{rng_for, typed_hparams, AlgorithmError, Hparams, InputSpec};
-use crate::model::frontend::{Classifier, RecurrentEncoder};
-use crate::model::losses::cross_entropy;
-use crate::model::optim::{Adam, AdamConfig};
-use crate::model::params::{Linear, Params};
-use crate::model::DEVICE;
+use crate::nn::frontend::{Classifier, RecurrentEncoder};
+use crate::nn::losses::cross_entropy;
+use crate::nn::optim::{Adam, AdamConfig};
+use crate::nn::params::{Linear, Params};
+use crate::nn::DEVICE;
 use candle_core::{DType, Tensor};
 use rand::rngs::StdRng;
 use std::collections::HashMap;

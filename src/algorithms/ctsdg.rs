@@ -2,7 +2,7 @@
 //! paper-literal form `ctsdg-paper`, and its four ablations (supplement, "Ablation
 //! Study").
 //!
-//! Network: the VRNN of `model::vrnn` as the representation `q(x)` (its last hidden
+//! Network: the VRNN of `nn::vrnn` as the representation `q(x)` (its last hidden
 //! state), the hypothesis `phi` (16 -> 16 ReLU -> 2) and `h` = identity, so
 //! `phi(q(x))` are the class logits. Training follows Algorithm 1:
 //!
@@ -54,13 +54,13 @@
 //! | `contrastive` | true | `false`: ablation "w/o l_con" (no `l_con`, `Omega` stays random) | bool |
 //! | `metric` | `cosine` | `L_beta` and the contrastive similarity: `cosine`, `l1`, `l2` | enum |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::data::{windows_tensor, Split};
-use crate::model::frontend::{Classifier, FEAT_DIM};
-use crate::model::losses::{contrastive, cross_entropy, match_distance, Metric};
-use crate::model::matching::Matches;
-use crate::model::optim::{Adam, AdamConfig};
-use crate::model::params::Params;
-use crate::model::vrnn::{normal_noise, Vrnn, H_DIM, Z_DIM};
+use crate::nn::data::{windows_tensor, Split};
+use crate::nn::frontend::{Classifier, FEAT_DIM};
+use crate::nn::losses::{contrastive, cross_entropy, match_distance, Metric};
+use crate::nn::matching::Matches;
+use crate::nn::optim::{Adam, AdamConfig};
+use crate::nn::params::Params;
+use crate::nn::vrnn::{normal_noise, Vrnn, H_DIM, Z_DIM};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
@@ -202,7 +202,7 @@ pub struct Ctsdg {
     con_wait: usize,
     /// Plain-Rust copy of the prediction network that `predict` runs for every batch
     /// size (built on first use, dropped whenever the weights change).
-    fast: std::sync::OnceLock<crate::model::fast::FastCtsdg>,
+    fast: std::sync::OnceLock<crate::nn::fast::FastCtsdg>,
 }
 
 /// Registry constructor.
@@ -325,7 +325,7 @@ impl Ctsdg {
         let fa = logits.narrow(0, 0, b)?;
         let labels = batch.labels();
         let mut t = CtsdgTerms::default();
-        let mut total = Tensor::zeros((), candle_core::DType::F32, &crate::model::DEVICE)?;
+        let mut total = Tensor::zeros((), candle_core::DType::F32, &crate::nn::DEVICE)?;
         if let (Some(kl), Some(nll)) = (&pass.kl, &pass.nll) {
             let lv = (kl + nll)?;
             t.kl = kl.to_scalar::<f32>()? as f64;
@@ -431,12 +431,12 @@ impl Algorithm for Ctsdg {
         })
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
-        // Every batch size takes the plain-Rust path (model::fast): 4-8x faster than
+        // Every batch size takes the plain-Rust path (nn::fast): 4-8x faster than
         // candle's and equal to 1e-5 (tested there and below).
         let fast = match self.fast.get() {
             Some(f) => f,
             None => {
-                let f = crate::model::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
+                let f = crate::nn::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
                 self.fast.get_or_init(|| f)
             }
         };
@@ -466,7 +466,7 @@ mod tests {
         let a = Ctsdg::new("ctsdg", &InputSpec::default(), 2, CtsdgHparams::default(), 3).unwrap();
         let n = 7;
         let mut rng = rng_for(5, "x");
-        let x = crate::model::vrnn::normal_noise(WINDOW_STEPS * n, 4, &mut rng).unwrap();
+        let x = crate::nn::vrnn::normal_noise(WINDOW_STEPS * n, 4, &mut rng).unwrap();
         let fast = a.predict(&x, n).unwrap().to_vec2::<f32>().unwrap();
         let logits = a.phi.forward(&a.vrnn.forward(&x, n, None, false).unwrap().rep).unwrap();
         let slow = candle_nn::ops::softmax_last_dim(&logits).unwrap().to_vec2::<f32>().unwrap();

@@ -22,10 +22,10 @@
 //! | `kl_weight` | 1.0 | weight of the KL term (1: the ELBO) | [0, 100] |
 use super::common::{common_methods, start, scalar, Head, Trainer};
 use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::frontend::{Classifier, RecurrentEncoder};
-use crate::model::losses::{cross_entropy, kl_diag_gauss, softplus};
-use crate::model::vrnn::{normal_noise, MIN_STD};
-use crate::model::DEVICE;
+use crate::nn::frontend::{Classifier, RecurrentEncoder};
+use crate::nn::losses::{cross_entropy, kl_diag_gauss, softplus};
+use crate::nn::vrnn::{normal_noise, MIN_STD};
+use crate::nn::DEVICE;
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};

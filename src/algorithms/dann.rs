@@ -22,8 +22,8 @@
 //! | `disc_width` | 32 | discriminator hidden width (DomainBed: 256, too large here) | [1, 1024] |
 use super::common::{common_methods, ganin_lambda, require_default_spec, require_domains, scalar, DomainAdversary, FrontEnd, Trainer};
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::losses::cross_entropy;
-use crate::model::params::Params;
+use crate::nn::losses::cross_entropy;
+use crate::nn::params::Params;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 

@@ -10,10 +10,10 @@
 //! | `lr` | 1e-3 | Adam learning rate (as CTSDG) | (0, 1] |
 //! | `hidden` | 32 | GRU hidden size | [1, 1024] |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::frontend::{Classifier, RecurrentEncoder};
-use crate::model::losses::cross_entropy;
-use crate::model::optim::{Adam, AdamConfig};
-use crate::model::params::Params;
+use crate::nn::frontend::{Classifier, RecurrentEncoder};
+use crate::nn::losses::cross_entropy;
+use crate::nn::optim::{Adam, AdamConfig};
+use crate::nn::params::Params;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;

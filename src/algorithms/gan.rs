@@ -31,9 +31,9 @@
 //! | `l2_weight` | 1.0 | weight of the generator's L2 loss (Social GAN) | [0, 100] |
 use super::common::{common_methods, start, per_window, scalar, FrontEnd, Head, Trainer};
 use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::losses::{cross_entropy, softplus};
-use crate::model::params::Params;
-use crate::model::vrnn::normal_noise;
+use crate::nn::losses::{cross_entropy, softplus};
+use crate::nn::params::Params;
+use crate::nn::vrnn::normal_noise;
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};

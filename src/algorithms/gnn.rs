@@ -21,9 +21,9 @@
 use super::common::{common_methods, start, Trainer};
 use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::dataset::WINDOW_STEPS;
-use crate::model::frontend::{Classifier, RecurrentEncoder};
-use crate::model::losses::cross_entropy;
-use crate::model::params::{Mlp2, Params};
+use crate::nn::frontend::{Classifier, RecurrentEncoder};
+use crate::nn::losses::cross_entropy;
+use crate::nn::params::{Mlp2, Params};
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 

@@ -24,7 +24,7 @@
 //! | `irm_penalty_anneal_iters` | 500 | updates with weight 1 before `irm_lambda` (DomainBed) | [0, 1e9] |
 use super::common::{common_methods, start, groups, select_rows, zero, FrontEnd, Trainer};
 use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::losses::cross_entropy;
+use crate::nn::losses::cross_entropy;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 

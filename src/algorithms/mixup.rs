@@ -20,7 +20,7 @@
 //! | `mixup_alpha` | 0.2 | Beta(alpha, alpha) of the mixing weight (DomainBed) | (0, 100] |
 use super::common::{common_methods, start, groups, zero, FrontEnd, Trainer};
 use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::losses::cross_entropy;
+use crate::nn::losses::cross_entropy;
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;

@@ -53,8 +53,8 @@ pub mod physics;
 pub mod vrada;
 
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
-use crate::model::data::{Split, TrainData};
-use crate::model::{ModelError, Normalizer};
+use crate::nn::data::{Split, TrainData};
+use crate::nn::{NnError, Normalizer};
 use candle_core::Tensor;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -81,7 +81,7 @@ pub enum AlgorithmError {
     #[error("tensor operation failed: {0}")]
     Candle(candle_core::Error),
     #[error("{0}")]
-    Model(Box<ModelError>),
+    Nn(NnError),
 }
 
 // By hand rather than `#[from]`: the message already shows the cause, and a `#[from]`
@@ -92,9 +92,9 @@ impl From<candle_core::Error> for AlgorithmError {
     }
 }
 
-impl From<ModelError> for AlgorithmError {
-    fn from(e: ModelError) -> Self {
-        AlgorithmError::Model(Box::new(e))
+impl From<NnError> for AlgorithmError {
+    fn from(e: NnError) -> Self {
+        AlgorithmError::Nn(e)
     }
 }
 
@@ -130,11 +130,11 @@ impl Batch<'_> {
         self.idx.is_empty()
     }
     /// `[T * B, 4]`, time-major.
-    pub fn x(&self) -> Result<Tensor, ModelError> {
+    pub fn x(&self) -> Result<Tensor, NnError> {
         self.data.batch_x(self.idx)
     }
     /// `[B]` u32 classes.
-    pub fn y(&self) -> Result<Tensor, ModelError> {
+    pub fn y(&self) -> Result<Tensor, NnError> {
         self.data.batch_y(self.idx)
     }
     pub fn labels(&self) -> Vec<u32> {

@@ -37,9 +37,9 @@
 use super::{check, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::algorithms::common::require_default_spec;
 use crate::dataset::WINDOW_STEPS;
-use crate::model::data::{Split, TrainData};
-use crate::model::normalizer::Window;
-use crate::model::{Normalizer, DEVICE};
+use crate::nn::data::{Split, TrainData};
+use crate::nn::normalizer::Window;
+use crate::nn::{Normalizer, DEVICE};
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -279,7 +279,7 @@ mod tests {
 
     #[test]
     fn gap_tta_fits_the_best_gap_of_the_grid_and_keeps_it_through_its_state() {
-        let samples = crate::model::synthetic::synthetic_domains(&["A", "B"], 60, 2);
+        let samples = crate::nn::synthetic::synthetic_domains(&["A", "B"], 60, 2);
         let data = TrainData::from_samples(&samples, &["A".into(), "B".into()], 0.2, &mut crate::algorithms::rng_for(0, "split")).unwrap();
         let mut g = build("gap-tta", Rule::GapAcceptance, &InputSpec::default(), &serde_json::to_value(PhysicsHparams::default()).unwrap()).unwrap();
         g.fit_direct(&data).unwrap();

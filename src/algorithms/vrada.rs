@@ -1,7 +1,7 @@
 //! VRADA, variational recurrent adversarial deep domain adaptation (Purushotham et al.
 //! 2017), used for domain generalisation: without target data, its domain adversary
 //! tells the *source* domains apart. The representation is the colleague's VRNN of
-//! `model::vrnn` (the one CTSDG uses, so its recurrence is its own front end), read
+//! `nn::vrnn` (the one CTSDG uses, so its recurrence is its own front end), read
 //! as the last hidden state `h_T`; the classifier `phi` and a domain discriminator
 //! (`16 -> disc_width ReLU -> n_domains`) sit on it, the discriminator behind the
 //! gradient-reversal layer of `common` (Ganin's schedule, as DANN). Loss:
@@ -19,9 +19,9 @@
 //! | `disc_width` | 16 | discriminator hidden width (6,100 parameters with 2 domains) | [1, 1024] |
 use super::common::{common_methods, start, ganin_lambda, require_domains, scalar, DomainAdversary, Trainer};
 use super::{check, rng_for, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::frontend::Classifier;
-use crate::model::losses::cross_entropy;
-use crate::model::vrnn::{normal_noise, Vrnn, H_DIM, Z_DIM};
+use crate::nn::frontend::Classifier;
+use crate::nn::losses::cross_entropy;
+use crate::nn::vrnn::{normal_noise, Vrnn, H_DIM, Z_DIM};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};

@@ -202,7 +202,7 @@ fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let spec = &job.spec;
     let params = spec.in_domain.clone().ok_or_else(|| BenchError::Job("in-domain job without in_domain parameters".into()))?;
     let all = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
-    let h = crate::model::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split"))?;
+    let h = crate::nn::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split")).map_err(crate::model::ModelError::from)?;
     let pick = |idx: &[usize]| -> Vec<crate::dataset::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
     let (train, test) = (pick(&h.train), pick(&h.test));
     let record = HoldoutFile {

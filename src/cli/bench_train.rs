@@ -75,7 +75,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         jobs.push((dir.display().to_string(), a.source.clone(), samples));
     }
     if let Some(n) = a.synthetic_per_domain {
-        let samples = ctsdg_sim::model::synthetic::synthetic_domains(&["S-1", "S-2"], n, 0);
+        let samples = ctsdg_sim::nn::synthetic::synthetic_domains(&["S-1", "S-2"], n, 0);
         jobs.push((format!("synthetic ({n} per domain)"), vec!["S-1".to_string(), "S-2".to_string()], samples));
     }
     for (label, sources, samples) in &jobs {

@@ -1,37 +1,20 @@
-//! Neural predictors on candle (CPU): the building blocks (parameters with seeded
-//! initialisation, Adam, losses, the VRNN of the paper, a plain recurrent front end),
-//! the input normaliser, the shared training loop and the model directory on disk.
-//!
-//! Conventions used by every module here:
-//! - sequences are **time-major**: a batch of `B` windows of `T` steps with `F`
-//!   features is a `[T * B, F]` tensor whose rows `t * B .. (t + 1) * B` hold step `t`
-//!   (so one step is a contiguous `narrow`, and per-step layers run once on all steps);
-//! - linear weights are stored `[in, out]` (`y = x W + b`), not PyTorch's `[out, in]`;
-//! - all randomness (initial weights, noise, shuffles, matches) comes from seeded
-//!   [`rand::rngs::StdRng`]s, never from candle's unseedable CPU generator;
-//! - everything runs on one CPU thread ([`init_threads`]), which is both the fastest
-//!   setting for a model this small and what makes runs bit-for-bit reproducible.
+//! Trained predictors: the shared training loop (`train`, which knows no file), the
+//! trained model and its directory on disk (`store`), the speed benchmark (`speed`),
+//! and [`train()`], which runs the loop and assembles a [`TrainedModel`]. The network building blocks live in
+//! [`crate::nn`] and the methods in [`crate::algorithms`]; this module sits above both.
 
-pub mod data;
-pub mod fast;
-pub mod frontend;
-pub mod losses;
-pub mod matching;
-pub mod normalizer;
-pub mod optim;
-pub mod params;
 pub mod speed;
 pub mod store;
-pub mod synthetic;
 pub mod train;
-pub mod vrnn;
 
-pub use data::{Split, TrainData};
-pub use normalizer::Normalizer;
+pub use crate::nn::{init_threads, Normalizer, Split, TrainData, DEVICE};
 pub use store::{EvalReport, TrainedModel, TrainingConfig};
-pub use train::{train, Progress, TrainOptions, TrainReport};
+pub use train::{Progress, TrainOptions, TrainReport, TrainSpec};
 
+use crate::algorithms::{self, InputSpec};
+use crate::dataset::Sample;
 use std::path::PathBuf;
+use train::fit;
 
 /// Errors of the model layer.
 #[derive(Debug, thiserror::Error)]
@@ -49,6 +32,8 @@ pub enum ModelError {
     #[error("invalid option: {0}")]
     Config(String),
     #[error(transparent)]
+    Nn(#[from] crate::nn::NnError),
+    #[error(transparent)]
     Algorithm(#[from] crate::algorithms::AlgorithmError),
     #[error(transparent)]
     Dataset(#[from] crate::dataset::DatasetError),
@@ -62,23 +47,42 @@ impl From<candle_core::Error> for ModelError {
     }
 }
 
-/// The device every model runs on (CPU).
-pub const DEVICE: candle_core::Device = candle_core::Device::Cpu;
-
-/// Makes candle use one CPU thread (`RAYON_NUM_THREADS=1`, `CANDLE_NUM_THREADS=1`).
-///
-/// candle reads these once, when its thread pools are first used, so this must run
-/// before the first tensor operation of the process; training, evaluation and the
-/// benchmark call it on entry, and the binary calls it first thing in `main`, before any
-/// thread starts (`set_var` is unsound while another thread may read the environment),
-/// so that the later calls are no-ops. Set `CTSDG_KEEP_THREADS=1`
-/// to keep whatever the environment says instead.
-pub fn init_threads() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        if std::env::var_os("CTSDG_KEEP_THREADS").is_none() {
-            std::env::set_var("RAYON_NUM_THREADS", "1");
-            std::env::set_var("CANDLE_NUM_THREADS", "1");
-        }
-    });
+/// Trains `spec.method` on `samples` (source domains only): random validation split,
+/// normaliser fitted on the training part, the shared loop, and a model ready to save.
+/// Seeds: the split, the batch order and the algorithm (weights, noise, matches) each
+/// get a generator derived from `spec.seed`.
+pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) -> Result<TrainedModel, ModelError> {
+    init_threads();
+    spec.options.validate()?;
+    if spec.source_domains.is_empty() {
+        return Err(ModelError::Config("no source domains given".into()));
+    }
+    let entry = algorithms::find(&spec.method)?;
+    let hparams = entry.resolve_hparams(&spec.hparams);
+    let data = TrainData::from_samples(samples, &spec.source_domains, spec.options.val_fraction, &mut algorithms::rng_for(spec.seed, "split"))?;
+    let mut alg = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, spec.seed)?;
+    alg.check_budget(spec.options.max_epochs)?;
+    let report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
+    let config = TrainingConfig {
+        format_version: store::FORMAT_VERSION,
+        crate_version: env!("CARGO_PKG_VERSION").to_string(),
+        method: spec.method.clone(),
+        hparams: alg.hparams(),
+        seed: spec.seed,
+        source_domains: spec.source_domains.clone(),
+        options: spec.options.clone(),
+        input: InputSpec::default(),
+        n_params: alg.n_params(),
+        n_train: data.train.len(),
+        n_val: data.val.len(),
+        epochs_run: report.epochs_run,
+        best_epoch: report.best_epoch,
+        best_val_loss: report.best_val_loss,
+        best_val_acc: report.best_val_acc,
+        stopped_early: report.stopped_early,
+        converged: report.converged,
+        degenerate: report.degenerate,
+        wall_time_s: report.wall_time_s,
+    };
+    Ok(TrainedModel { algorithm: alg, normalizer: data.normalizer, config, report: Some(report) })
 }

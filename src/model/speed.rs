@@ -1,6 +1,6 @@
 //! Training and inference speed of the registry's algorithms on synthetic data: the
 //! numbers behind `ctsdg-sim bench-train`. Measures only; formatting is the caller's.
-use super::data::{windows_tensor, TrainData};
+use crate::nn::data::{windows_tensor, TrainData};
 use super::{init_threads, ModelError};
 use crate::algorithms::{self, Algorithm, Batch, InputSpec};
 use std::time::Instant;
@@ -30,7 +30,7 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 /// the phase for CTSDG) and prediction at `infer_batches`.
 pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value>, epoch: usize, batch_size: usize, steps: usize, warmup: usize, infer_batches: &[usize]) -> Result<SpeedReport, ModelError> {
     init_threads();
-    let samples = super::synthetic::synthetic_domains(&["A", "B"], 256, 1);
+    let samples = crate::nn::synthetic::synthetic_domains(&["A", "B"], 256, 1);
     let domains = vec!["A".to_string(), "B".to_string()];
     let data = TrainData::from_samples(&samples, &domains, 0.2, &mut algorithms::rng_for(0, "split"))?;
     let entry = algorithms::find(method)?;
@@ -99,14 +99,14 @@ pub struct InferenceComparison {
 /// weights) on synthetic windows at each batch size, best of `rounds` interleaved
 /// rounds of about `windows_per_round` windows each.
 pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: usize) -> Result<Vec<InferenceComparison>, ModelError> {
-    use super::frontend::Classifier;
-    use super::vrnn::{normal_noise, Vrnn, H_DIM};
+    use crate::nn::frontend::Classifier;
+    use crate::nn::vrnn::{normal_noise, Vrnn, H_DIM};
     init_threads();
     let mut rng = algorithms::rng_for(0, "bench-infer");
-    let mut p = super::params::Params::new();
+    let mut p = crate::nn::params::Params::new();
     let vrnn = Vrnn::new(&mut p, &mut rng)?;
     let phi = Classifier::new(&mut p, "phi", H_DIM, 2, &mut rng)?;
-    let fast = super::fast::FastCtsdg::new(&vrnn, &phi)?;
+    let fast = crate::nn::fast::FastCtsdg::new(&vrnn, &phi)?;
     let mut out = Vec::new();
     for &b in batches {
         let x = normal_noise(crate::dataset::WINDOW_STEPS * b, crate::dataset::N_FEATURES, &mut rng)?;

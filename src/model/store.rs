@@ -6,13 +6,13 @@
 //!   validation loss, sizes), enough to rebuild the network and trace the run;
 //! - `normalizer.json`: the input standardisation fitted on the training split;
 //! - `history.csv`: the per-epoch history of the run (written when the model was
-//!   just trained; see `model::train::write_history_csv`; not read back).
+//!   just trained; see [`write_history_csv`]; not read back).
 //!
 //! Loading rebuilds the network from `config.json` through the algorithm registry and
 //! overwrites its weights, so a loaded model predicts exactly what the trained one did.
-use super::data::windows_tensor;
-use super::normalizer::{Normalizer, Window};
-use super::train::{TrainOptions, TrainReport};
+use crate::nn::data::windows_tensor;
+use crate::nn::normalizer::{Normalizer, Window};
+use super::train::{EpochReport, TrainOptions, TrainReport};
 use super::{init_threads, ModelError};
 use crate::algorithms::{self, Algorithm, InputSpec};
 use crate::dataset::Sample;
@@ -162,7 +162,7 @@ impl TrainedModel {
         crate::util::write_atomic(&np, &norm).map_err(io_err(&np))?;
         if let Some(r) = &self.report {
             let hp = dir.join(HISTORY_FILE);
-            super::train::write_history_csv(&hp, &r.history).map_err(io_err(&hp))?;
+            write_history_csv(&hp, &r.history).map_err(io_err(&hp))?;
         }
         Ok(())
     }
@@ -202,4 +202,32 @@ impl TrainedModel {
         algorithm.load_state(&state).map_err(|msg| ModelError::BadFile { path: wp.clone(), msg: format!("does not fit method {}: {msg}", config.method) })?;
         Ok(TrainedModel { algorithm, normalizer, config, report: None })
     }
+}
+
+/// Writes `history` as CSV, atomically: one row per epoch with `epoch`, `phase`,
+/// `selects`, `val_loss`, `val_acc`, `best_val_loss`, then one column per loss name
+/// in the order the names first appear (empty where an epoch has no such loss, e.g.
+/// CTSDG's `con` in phase 2).
+pub fn write_history_csv(path: &std::path::Path, history: &[EpochReport]) -> std::io::Result<()> {
+    let mut names: Vec<&str> = Vec::new();
+    for r in history {
+        for (k, _) in &r.losses {
+            if !names.contains(&k.as_str()) {
+                names.push(k);
+            }
+        }
+    }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["epoch", "phase", "selects", "val_loss", "val_acc", "best_val_loss"];
+    header.extend(names.iter().copied());
+    w.write_record(&header)?;
+    for r in history {
+        let mut row = vec![r.epoch.to_string(), r.phase.clone(), r.selects.to_string(), r.val_loss.to_string(), r.val_acc.to_string(), r.best_val_loss.map_or(String::new(), |v| v.to_string())];
+        for n in &names {
+            row.push(r.losses.iter().find(|(k, _)| k == n).map_or(String::new(), |(_, v)| v.to_string()));
+        }
+        w.write_record(&row)?;
+    }
+    let bytes = w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
+    crate::util::write_atomic(path, &bytes)
 }

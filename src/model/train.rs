@@ -2,16 +2,14 @@
 //! validation after each epoch, model selection on the validation loss with early
 //! stopping, and progress reports. Algorithms only implement `Algorithm::update`;
 //! reference rules (`Algorithm::trains_by_epochs` false) are fitted in one pass and
-//! run no epoch. Every run records its per-epoch history (saved as `history.csv`
-//! beside the model) and two diagnoses: `converged` (stopped early, before the epoch
+//! run no epoch. Every run records its per-epoch history (which `model::store` saves
+//! as `history.csv` beside the model) and two diagnoses: `converged` (stopped early, before the epoch
 //! cap) and `degenerate` (the kept weights' validation accuracy is at most
 //! [`DEGENERATE_MARGIN`] above the validation split's majority-class share, the
 //! accuracy of a constant prediction: a collapsed run).
-use super::data::{windows_tensor, Split, TrainData};
-use super::store::{TrainedModel, TrainingConfig};
-use super::{init_threads, ModelError};
-use crate::algorithms::{self, Algorithm, Batch, InputSpec};
-use crate::dataset::Sample;
+use crate::nn::data::{windows_tensor, Split, TrainData};
+use super::ModelError;
+use crate::algorithms::{Algorithm, Batch};
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -122,34 +120,6 @@ pub fn majority_share(split: &Split) -> Option<f64> {
 pub fn is_degenerate(acc: Option<f64>, split: &Split) -> Option<bool> {
     let (acc, prior) = (acc?, majority_share(split)?);
     acc.is_finite().then_some(acc <= prior + DEGENERATE_MARGIN)
-}
-
-/// Writes `history` as CSV, atomically: one row per epoch with `epoch`, `phase`,
-/// `selects`, `val_loss`, `val_acc`, `best_val_loss`, then one column per loss name
-/// in the order the names first appear (empty where an epoch has no such loss, e.g.
-/// CTSDG's `con` in phase 2).
-pub fn write_history_csv(path: &std::path::Path, history: &[EpochReport]) -> std::io::Result<()> {
-    let mut names: Vec<&str> = Vec::new();
-    for r in history {
-        for (k, _) in &r.losses {
-            if !names.contains(&k.as_str()) {
-                names.push(k);
-            }
-        }
-    }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header = vec!["epoch", "phase", "selects", "val_loss", "val_acc", "best_val_loss"];
-    header.extend(names.iter().copied());
-    w.write_record(&header)?;
-    for r in history {
-        let mut row = vec![r.epoch.to_string(), r.phase.clone(), r.selects.to_string(), r.val_loss.to_string(), r.val_acc.to_string(), r.best_val_loss.map_or(String::new(), |v| v.to_string())];
-        for n in &names {
-            row.push(r.losses.iter().find(|(k, _)| k == n).map_or(String::new(), |(_, v)| v.to_string()));
-        }
-        w.write_record(&row)?;
-    }
-    let bytes = w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
-    crate::util::write_atomic(path, &bytes)
 }
 
 /// Validation cross-entropy (nats, mean) and accuracy of `alg` on `split`.
@@ -284,47 +254,7 @@ pub struct TrainSpec {
     /// Hyperparameter overrides on top of the method's defaults.
     pub hparams: serde_json::Map<String, serde_json::Value>,
     pub seed: u64,
-    /// Source domains; the samples given to [`train`] must all come from them.
+    /// Source domains; the samples given to [`super::train`] must all come from them.
     pub source_domains: Vec<String>,
     pub options: TrainOptions,
-}
-
-/// Trains `spec.method` on `samples` (source domains only): random validation split,
-/// normaliser fitted on the training part, the shared loop, and a model ready to save.
-/// Seeds: the split, the batch order and the algorithm (weights, noise, matches) each
-/// get a generator derived from `spec.seed`.
-pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) -> Result<TrainedModel, ModelError> {
-    init_threads();
-    spec.options.validate()?;
-    if spec.source_domains.is_empty() {
-        return Err(ModelError::Config("no source domains given".into()));
-    }
-    let entry = algorithms::find(&spec.method)?;
-    let hparams = entry.resolve_hparams(&spec.hparams);
-    let data = TrainData::from_samples(samples, &spec.source_domains, spec.options.val_fraction, &mut algorithms::rng_for(spec.seed, "split"))?;
-    let mut alg = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, spec.seed)?;
-    alg.check_budget(spec.options.max_epochs)?;
-    let report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
-    let config = TrainingConfig {
-        format_version: super::store::FORMAT_VERSION,
-        crate_version: env!("CARGO_PKG_VERSION").to_string(),
-        method: spec.method.clone(),
-        hparams: alg.hparams(),
-        seed: spec.seed,
-        source_domains: spec.source_domains.clone(),
-        options: spec.options.clone(),
-        input: InputSpec::default(),
-        n_params: alg.n_params(),
-        n_train: data.train.len(),
-        n_val: data.val.len(),
-        epochs_run: report.epochs_run,
-        best_epoch: report.best_epoch,
-        best_val_loss: report.best_val_loss,
-        best_val_acc: report.best_val_acc,
-        stopped_early: report.stopped_early,
-        converged: report.converged,
-        degenerate: report.degenerate,
-        wall_time_s: report.wall_time_s,
-    };
-    Ok(TrainedModel { algorithm: alg, normalizer: data.normalizer, config, report: Some(report) })
 }

@@ -25,7 +25,7 @@
 use super::frontend::{gru_bound, gru_update, FEAT_DIM};
 use super::losses::{gauss_nll, kl_diag_gauss, softplus};
 use super::params::{Linear, Mlp2, Params};
-use super::ModelError;
+use super::NnError;
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use candle_core::{DType, Tensor};
 use rand::rngs::StdRng;
@@ -76,7 +76,7 @@ pub struct VrnnPass {
 }
 
 impl Vrnn {
-    pub fn new(p: &mut Params, rng: &mut StdRng) -> Result<Vrnn, ModelError> {
+    pub fn new(p: &mut Params, rng: &mut StdRng) -> Result<Vrnn, NnError> {
         let phi_x = Mlp2::new(p, "vrnn.phi_x", N_FEATURES, FEAT_DIM, FEAT_DIM, rng)?;
         // The encoder's first layer is Linear(32, 16) split by input: PyTorch bound 1/sqrt(32).
         let b_enc = 1.0 / ((FEAT_DIM + H_DIM) as f64).sqrt();

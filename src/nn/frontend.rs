@@ -3,7 +3,7 @@
 //! (`phi_x` then a GRU, the "RNN layer in front" the paper gives every baseline) and
 //! the classifier head `phi`.
 use super::params::{Linear, Mlp2, Params};
-use super::ModelError;
+use super::NnError;
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
@@ -48,14 +48,14 @@ pub struct RecurrentEncoder {
 
 impl RecurrentEncoder {
     /// Parameters: `352 + 3 (16 H + H^2 + 2 H)`.
-    pub fn new(p: &mut Params, name: &str, hidden: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+    pub fn new(p: &mut Params, name: &str, hidden: usize, rng: &mut StdRng) -> Result<Self, NnError> {
         Self::with_input(p, name, N_FEATURES, hidden, rng)
     }
 
     /// The same front end over `in_dim` features per step (e.g. one vehicle's two
     /// features, for a graph node); `forward` then takes `[T * N, in_dim]`.
     /// Parameters: `16 in_dim + 288 + 3 (16 H + H^2 + 2 H)`.
-    pub fn with_input(p: &mut Params, name: &str, in_dim: usize, hidden: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+    pub fn with_input(p: &mut Params, name: &str, in_dim: usize, hidden: usize, rng: &mut StdRng) -> Result<Self, NnError> {
         let phi_x = Mlp2::new(p, &format!("{name}.phi_x"), in_dim, FEAT_DIM, FEAT_DIM, rng)?;
         let bound = gru_bound(hidden);
         let rnn_x = Linear {
@@ -95,7 +95,7 @@ pub struct Classifier {
 }
 
 impl Classifier {
-    pub fn new(p: &mut Params, name: &str, in_dim: usize, n_classes: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+    pub fn new(p: &mut Params, name: &str, in_dim: usize, n_classes: usize, rng: &mut StdRng) -> Result<Self, NnError> {
         Ok(Classifier { l1: p.linear(&format!("{name}.0"), in_dim, FEAT_DIM, rng)?, l2: p.linear(&format!("{name}.1"), FEAT_DIM, n_classes, rng)? })
     }
     /// # Shapes

@@ -176,7 +176,7 @@ pub fn match_distance(anchor: &Tensor, partner: &Tensor, has_partner: &[bool], m
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::DEVICE;
+    use crate::nn::DEVICE;
 
     fn t(v: &[f32]) -> Tensor {
         Tensor::from_slice(v, v.len(), &DEVICE).unwrap()

@@ -266,8 +266,8 @@ impl FastCtsdg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::params::Params;
-    use crate::model::vrnn::normal_noise;
+    use crate::nn::params::Params;
+    use crate::nn::vrnn::normal_noise;
 
     #[test]
     fn exp_approx_is_close_to_exp() {
@@ -287,7 +287,7 @@ mod tests {
     /// compute, for batch sizes on both sides of every loop boundary.
     #[test]
     fn fast_path_matches_candle() {
-        let mut rng = crate::algorithms::rng_for(11, "init");
+        let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(crate::util::derive_seed(11, "init"));
         let mut p = Params::new();
         let vrnn = Vrnn::new(&mut p, &mut rng).unwrap();
         let phi = Classifier::new(&mut p, "phi", H_DIM, 2, &mut rng).unwrap();

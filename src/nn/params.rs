@@ -4,7 +4,7 @@
 //! here from the caller's [`StdRng`] and handed to candle as plain data. Parameters
 //! keep their creation order, which fixes the order of optimiser state and of the
 //! names written to `weights.safetensors`.
-use super::{ModelError, DEVICE};
+use super::{NnError, DEVICE};
 use candle_core::{DType, Tensor, Var};
 use rand::rngs::StdRng;
 use rand::Rng;
@@ -23,14 +23,14 @@ impl Params {
 
     /// Adds a variable of `shape` drawn from U(-bound, bound) and returns its tensor
     /// (which shares storage with the variable, so it sees optimiser updates).
-    pub fn uniform(&mut self, name: &str, shape: &[usize], bound: f64, rng: &mut StdRng) -> Result<Tensor, ModelError> {
+    pub fn uniform(&mut self, name: &str, shape: &[usize], bound: f64, rng: &mut StdRng) -> Result<Tensor, NnError> {
         let n: usize = shape.iter().product();
         let data: Vec<f32> = (0..n).map(|_| rng.random_range(-bound..bound) as f32).collect();
         self.add(name, Tensor::from_vec(data, shape, &DEVICE)?)
     }
 
     /// Adds a variable holding `value`.
-    pub fn add(&mut self, name: &str, value: Tensor) -> Result<Tensor, ModelError> {
+    pub fn add(&mut self, name: &str, value: Tensor) -> Result<Tensor, NnError> {
         assert!(!self.vars.iter().any(|(n, _)| n == name), "duplicate parameter name {name}");
         let var = Var::from_tensor(&value.to_dtype(DType::F32)?)?;
         let t = var.as_tensor().clone();
@@ -40,7 +40,7 @@ impl Params {
 
     /// A dense layer `in_dim -> out_dim` with PyTorch's default initialisation:
     /// weight and bias from U(-1/sqrt(in_dim), 1/sqrt(in_dim)).
-    pub fn linear(&mut self, name: &str, in_dim: usize, out_dim: usize, rng: &mut StdRng) -> Result<Linear, ModelError> {
+    pub fn linear(&mut self, name: &str, in_dim: usize, out_dim: usize, rng: &mut StdRng) -> Result<Linear, NnError> {
         let bound = 1.0 / (in_dim as f64).sqrt();
         let w = self.uniform(&format!("{name}.w"), &[in_dim, out_dim], bound, rng)?;
         let b = self.uniform(&format!("{name}.b"), &[out_dim], bound, rng)?;
@@ -57,7 +57,7 @@ impl Params {
     }
 
     /// Deep copies of all values, by name (for checkpoints and saving).
-    pub fn snapshot(&self) -> Result<Vec<(String, Tensor)>, ModelError> {
+    pub fn snapshot(&self) -> Result<Vec<(String, Tensor)>, NnError> {
         self.vars.iter().map(|(n, v)| Ok((n.clone(), v.as_tensor().copy()?.detach()))).collect()
     }
 
@@ -111,7 +111,7 @@ pub struct Mlp2 {
 }
 
 impl Mlp2 {
-    pub fn new(p: &mut Params, name: &str, in_dim: usize, hidden: usize, out: usize, rng: &mut StdRng) -> Result<Self, ModelError> {
+    pub fn new(p: &mut Params, name: &str, in_dim: usize, hidden: usize, out: usize, rng: &mut StdRng) -> Result<Self, NnError> {
         Ok(Mlp2 { l1: p.linear(&format!("{name}.0"), in_dim, hidden, rng)?, l2: p.linear(&format!("{name}.1"), hidden, out, rng)? })
     }
     /// # Shapes

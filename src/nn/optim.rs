@@ -4,7 +4,7 @@
 //! a 5.8k-parameter model that overhead dominates, so the update runs on `Vec<f32>`
 //! and writes each variable back once.
 use super::params::Params;
-use super::{ModelError, DEVICE};
+use super::{NnError, DEVICE};
 use candle_core::backprop::GradStore;
 use candle_core::{Tensor, Var};
 
@@ -44,7 +44,7 @@ impl Adam {
 
     /// One update from the gradients of a backward pass. Variables without a gradient
     /// are left alone (as PyTorch does for `grad is None`).
-    pub fn step(&mut self, grads: &GradStore) -> Result<(), ModelError> {
+    pub fn step(&mut self, grads: &GradStore) -> Result<(), NnError> {
         self.step += 1;
         let c = self.cfg;
         let bc1 = 1.0 - c.beta1.powi(self.step);

@@ -2,7 +2,7 @@
 //! train and validation (the target domains never enter here), normalised, and
 //! gathered into time-major batch tensors.
 use super::normalizer::{Normalizer, Window};
-use super::{ModelError, DEVICE};
+use super::{NnError, DEVICE};
 use crate::dataset::{Sample, N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
@@ -31,12 +31,12 @@ impl Split {
     ///
     /// # Shapes
     /// `[WINDOW_STEPS * B, N_FEATURES]`, row `t * B + b` = step `t` of window `idx[b]`.
-    pub fn batch_x(&self, idx: &[usize]) -> Result<Tensor, ModelError> {
+    pub fn batch_x(&self, idx: &[usize]) -> Result<Tensor, NnError> {
         Ok(windows_tensor(idx.iter().map(|&i| &self.x[i]), idx.len())?)
     }
 
     /// Classes of `idx` as a `[B]` u32 tensor.
-    pub fn batch_y(&self, idx: &[usize]) -> Result<Tensor, ModelError> {
+    pub fn batch_y(&self, idx: &[usize]) -> Result<Tensor, NnError> {
         let y: Vec<u32> = idx.iter().map(|&i| self.y[i]).collect();
         Ok(Tensor::from_vec(y, idx.len(), &DEVICE)?)
     }
@@ -69,27 +69,27 @@ impl TrainData {
     /// Splits `samples` (all from `domains`) at random into train and a validation
     /// share `val_fraction` (at least one window each), fits the normaliser on the
     /// training part and normalises both.
-    pub fn from_samples(samples: &[Sample], domains: &[String], val_fraction: f64, rng: &mut StdRng) -> Result<TrainData, ModelError> {
+    pub fn from_samples(samples: &[Sample], domains: &[String], val_fraction: f64, rng: &mut StdRng) -> Result<TrainData, NnError> {
         if !(0.0..1.0).contains(&val_fraction) {
-            return Err(ModelError::Config(format!("val_fraction must be in [0, 1), got {val_fraction}")));
+            return Err(NnError::Config(format!("val_fraction must be in [0, 1), got {val_fraction}")));
         }
         if samples.len() < 2 {
-            return Err(ModelError::Data(format!("need at least 2 source samples, got {}", samples.len())));
+            return Err(NnError::Data(format!("need at least 2 source samples, got {}", samples.len())));
         }
         let mut order: Vec<usize> = (0..samples.len()).collect();
         order.shuffle(rng);
         let n_val = ((samples.len() as f64 * val_fraction).round() as usize).clamp(usize::from(val_fraction > 0.0), samples.len() - 1);
         let (val_idx, train_idx) = order.split_at(n_val);
-        let domain_of = |s: &Sample| -> Result<u32, ModelError> {
+        let domain_of = |s: &Sample| -> Result<u32, NnError> {
             domains
                 .iter()
                 .position(|d| *d == s.domain)
                 .map(|p| p as u32)
-                .ok_or_else(|| ModelError::Data(format!("sample {} is from domain '{}', not a source domain", s.sample_id, s.domain)))
+                .ok_or_else(|| NnError::Data(format!("sample {} is from domain '{}', not a source domain", s.sample_id, s.domain)))
         };
         let raw_train: Vec<Window> = train_idx.iter().map(|&i| samples[i].features()).collect();
         let normalizer = Normalizer::fit(&raw_train);
-        let make = |idx: &[usize]| -> Result<Split, ModelError> {
+        let make = |idx: &[usize]| -> Result<Split, NnError> {
             let mut s = Split::default();
             for &i in idx {
                 s.x.push(normalizer.apply(&samples[i].features()));
@@ -114,12 +114,12 @@ pub struct Holdout {
 /// class (rounded, at least one sample of a class in each part when the class has two
 /// or more) and a test part holding the rest, so both parts keep the domain's class
 /// balance. The same `rng` state gives the same split.
-pub fn holdout_split(samples: &[Sample], train_fraction: f64, rng: &mut StdRng) -> Result<Holdout, ModelError> {
+pub fn holdout_split(samples: &[Sample], train_fraction: f64, rng: &mut StdRng) -> Result<Holdout, NnError> {
     if !(train_fraction > 0.0 && train_fraction < 1.0) {
-        return Err(ModelError::Config(format!("train_fraction must be in (0, 1), got {train_fraction}")));
+        return Err(NnError::Config(format!("train_fraction must be in (0, 1), got {train_fraction}")));
     }
     if samples.len() < 2 {
-        return Err(ModelError::Data(format!("need at least 2 samples to hold some out, got {}", samples.len())));
+        return Err(NnError::Data(format!("need at least 2 samples to hold some out, got {}", samples.len())));
     }
     let (mut train, mut test) = (Vec::new(), Vec::new());
     for class in [0usize, 1] {
@@ -130,7 +130,7 @@ pub fn holdout_split(samples: &[Sample], train_fraction: f64, rng: &mut StdRng) 
         test.extend_from_slice(&idx[n_train..]);
     }
     if test.is_empty() {
-        return Err(ModelError::Data("the held-out part is empty (too few samples per class)".into()));
+        return Err(NnError::Data("the held-out part is empty (too few samples per class)".into()));
     }
     train.sort_unstable();
     test.sort_unstable();
