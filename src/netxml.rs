@@ -1,6 +1,8 @@
 //! Reads a built `.net.xml` (lanes, connections, junctions) and measures what the
 //! tests and `nets show` check: reference-path polylines through the internal lanes,
 //! the conflict point, the intersect angle, speed limits and link states.
+//! A leaf (it needs only `math`): `netgen` measures the nets it builds with it, the SUMO
+//! adapter and the closed loop read reference paths from it.
 use crate::math::{angle_between_deg, first_crossing, Vec2};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;

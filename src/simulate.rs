@@ -5,7 +5,8 @@
 //! `net.net.xml`, `routes.rou.xml`): `sumo -c sim.sumocfg` replays the same vehicles.
 use crate::dataset;
 use crate::extract::{Counts, ExtractConfig, Extractor};
-use crate::netgen::{self, netxml::Geometry, DomainRecord};
+use crate::netgen::{self, DomainRecord};
+use crate::netxml::Geometry;
 use crate::scenario::{Domain, Preset};
 use crate::sim::sumo::{Sumo, SumoRun, SumoZone};
 use crate::sim::{Backend, Observation, SimError};
@@ -123,7 +124,7 @@ pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) 
     std::fs::copy(net_dir.join(&rec.files.net), dir.join(&rec.files.net)).map_err(|e| io(&net_dir.join(&rec.files.net), e))?;
     let mut long = d.clone();
     long.duration_s = preset.time_limit_s;
-    let routes_xml = netgen::xml_routes(&long, &d.topology.build(d));
+    let routes_xml = netgen::xml_routes(&long, &d.topology.build(&d.topology_params()));
     std::fs::write(dir.join(&rec.files.routes), routes_xml).map_err(|e| io(&dir.join(&rec.files.routes), e))?;
     let seed = netgen::sumo_seed(d);
     let cfg = dir.join(netgen::CFG_FILE);

@@ -90,8 +90,8 @@ impl Default for ExtractConfig {
 }
 
 impl ExtractConfig {
-    pub fn validate(&self) -> Result<(), crate::scenario::FieldError> {
-        use crate::scenario::check_range;
+    pub fn validate(&self) -> Result<(), crate::validate::FieldError> {
+        use crate::validate::check_range;
         check_range("extraction.trigger_tta_s", self.trigger_tta_s, 0.1, 30.0)?;
         check_range("extraction.trigger_tolerance_s", self.trigger_tolerance_s, 0.0, self.trigger_tta_s)?;
         check_range("extraction.tta_speed_floor_mps", self.tta_speed_floor_mps, 0.1, 10.0)?;

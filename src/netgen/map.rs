@@ -1,6 +1,6 @@
 //! A picture of a built network: every lane in grey, reference path A in red, path B in
 //! blue, the conflict point as a black ring. Written as SVG and PNG (plotters).
-use super::netxml::{Geometry, Net};
+use crate::netxml::{Geometry, Net};
 use crate::scenario::Domain;
 use plotters::coord::Shift;
 use plotters::prelude::*;

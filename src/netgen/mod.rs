@@ -7,7 +7,7 @@
 //! The directory is built beside its final place and renamed, so a failed build leaves
 //! nothing half-written.
 pub mod map;
-pub mod netxml;
+pub use crate::netxml;
 
 use crate::pyenv::{EnvError, SumoEnv};
 use crate::scenario::Domain;
@@ -207,7 +207,7 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
     std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
     let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(&parent).map_err(|e| io(&parent, e))?;
     let dir = tmp.path();
-    let plain = d.topology.build(d);
+    let plain = d.topology.build(&d.topology_params());
     let write = |name: &str, text: &str| std::fs::write(dir.join(name), text).map_err(|e| io(&dir.join(name), e));
     write("net.nod.xml", &xml_nodes(&plain))?;
     write("net.edg.xml", &xml_edges(&plain))?;

@@ -10,7 +10,10 @@ mod sweep;
 
 pub use drivers::{DriverParam, DriverPopulation, Dist, Drawn, DRIVER_PARAMS, LAT_ALIGNMENT_KEYWORDS};
 
-use crate::topology::TopologySpec;
+pub use crate::topology::Rule;
+pub use crate::validate::{check_range, FieldError};
+
+use crate::topology::{TopologyParams, TopologySpec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -22,27 +25,6 @@ pub struct ScenarioError {
     pub domain: Option<String>,
     pub field: String,
     pub msg: String,
-}
-
-/// A field-level problem found during validation, before the file and domain are attached.
-#[derive(Debug)]
-pub struct FieldError {
-    pub field: String,
-    pub msg: String,
-}
-
-impl FieldError {
-    pub fn new(field: impl Into<String>, msg: impl Into<String>) -> Self {
-        FieldError { field: field.into(), msg: msg.into() }
-    }
-}
-
-/// Checks `lo <= v <= hi` (and finiteness), naming the field.
-pub fn check_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
-    if !v.is_finite() || v < lo || v > hi {
-        return Err(FieldError::new(field, format!("must be in [{lo}, {hi}], got {v}")));
-    }
-    Ok(())
 }
 
 /// Speed with an explicit unit, written `"25 mph"`, `"40 km/h"` or `"11 m/s"`.
@@ -96,49 +78,6 @@ impl From<Speed> for String {
             SpeedUnit::Mps => "m/s",
         };
         format!("{} {u}", s.value)
-    }
-}
-
-/// Right-of-way rule at the conflict junction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Rule {
-    /// Yield sign on the minor approach (SUMO node `priority`, minor link state `m`).
-    Yield,
-    /// Stop sign on the minor approach (`priority_stop`, link state `s`).
-    Stop,
-    /// All-way stop (`allway_stop`, link state `w`): first come, first served.
-    AllwayStop,
-    /// Zipper merge (`zipper`, link state `Z`): alternate merging.
-    Zipper,
-    /// Priority to the right, no signs (`right_before_left`, link state `=`).
-    Priority,
-}
-
-impl Rule {
-    /// SUMO node type implementing the rule.
-    pub fn sumo_node_type(self) -> &'static str {
-        match self {
-            Rule::Yield => "priority",
-            Rule::Stop => "priority_stop",
-            Rule::AllwayStop => "allway_stop",
-            Rule::Zipper => "zipper",
-            Rule::Priority => "right_before_left",
-        }
-    }
-    /// Link state expected on the lower-priority (A) approach's link.
-    pub fn minor_link_state(self) -> char {
-        match self {
-            Rule::Yield => 'm',
-            Rule::Stop => 's',
-            Rule::AllwayStop => 'w',
-            Rule::Zipper => 'Z',
-            Rule::Priority => '=',
-        }
-    }
-    /// Whether both approaches have equal priority (A is then fixed by geometry).
-    pub fn equal_priority(self) -> bool {
-        matches!(self, Rule::AllwayStop | Rule::Zipper | Rule::Priority)
     }
 }
 
@@ -231,6 +170,17 @@ pub struct Domain {
 }
 
 impl Domain {
+    /// The road parameters its topology builds from.
+    pub fn topology_params(&self) -> TopologyParams {
+        TopologyParams {
+            intersect_angle_deg: self.intersect_angle_deg,
+            path_length_m: self.path_length_m,
+            speed_limit_mps: self.speed_limit_mps,
+            rule: self.rule,
+            turn_shares: self.demand.turn_shares.clone(),
+        }
+    }
+
     /// The extraction settings of this domain under `preset`: the preset's, with the
     /// domain's overrides applied.
     pub fn extract_config(&self, preset: &Preset) -> crate::extract::ExtractConfig {

@@ -13,7 +13,7 @@ use super::libsumo::{LaneVehicle, Libsumo};
 use super::{Backend, Observation, OnPath, PathId, SimError};
 use crate::math::frenet::FrenetPath;
 use crate::math::Vec2;
-use crate::netgen::netxml::{Geometry, RefPath};
+use crate::netxml::{Geometry, RefPath};
 use std::collections::HashMap;
 use std::path::PathBuf;
 

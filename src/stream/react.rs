@@ -5,7 +5,7 @@
 //! [`Backend::take_control`]). Also reads the safety and delay outputs (SSM device,
 //! tripinfo) that compare the two modes.
 use crate::extract::{Extractor, LivePair};
-use crate::netgen::netxml::RefPath;
+use crate::netxml::RefPath;
 use crate::sim::{Backend, SimError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;

@@ -4,7 +4,8 @@
 //! path B the major road eastbound straight through.
 use super::{node, rule_not_allowed, shares, PlainEdge, PlainNet, RouteDef, Topology};
 use crate::math::dir_deg;
-use crate::scenario::{check_range, Domain, FieldError, Rule};
+use super::{Rule, TopologyParams};
+use crate::validate::{check_range, FieldError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,7 +52,7 @@ impl Topology for CrossingSpec {
         Ok(())
     }
 
-    fn build(&self, d: &Domain) -> PlainNet {
+    fn build(&self, d: &TopologyParams) -> PlainNet {
         let theta = d.intersect_angle_deg;
         let len = d.path_length_m;
         let mut nodes = vec![node("c", crate::math::Vec2::zeros(), d.rule.sumo_node_type())];

@@ -5,7 +5,8 @@
 //! and main approach lengths are the domain's path length.
 use super::{node, rule_not_allowed, PlainEdge, PlainNet, RouteDef, Topology};
 use crate::math::{dir_deg, Vec2};
-use crate::scenario::{check_range, Domain, FieldError, Rule};
+use super::{Rule, TopologyParams};
+use crate::validate::{check_range, FieldError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,7 +55,7 @@ impl Topology for MergeSpec {
         Ok(())
     }
 
-    fn build(&self, d: &Domain) -> PlainNet {
+    fn build(&self, d: &TopologyParams) -> PlainNet {
         let len = d.path_length_m;
         let ramp_dir = dir_deg(d.intersect_angle_deg);
         let nodes = vec![

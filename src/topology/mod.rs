@@ -1,10 +1,10 @@
 //! Road topologies: each file turns a topology's parameters (plus the domain's
-//! intersect angle, path length, speed limit and rule) into a plain network
+//! intersect angle, path length, speed limit and rule: [`TopologyParams`]) into a plain network
 //! ([`PlainNet`]: nodes, edges, routes and the two interacting reference paths) that
 //! `netgen` writes as SUMO plain XML. Adding a topology is one new file implementing
 //! [`Topology`] and one variant of [`TopologySpec`].
 //!
-//! **Intersect angle**, as built and as measured (`netgen::netxml`): the angle between
+//! **Intersect angle**, as built and as measured (`netxml`): the angle between
 //! the two paths' headings where they enter the conflict junction, i.e. between the
 //! final segments of their approach lanes. On a crossing this equals the crossing
 //! angle; on a merge and a roundabout entry (where SUMO's internal lanes bend so that
@@ -12,13 +12,15 @@
 mod crossing;
 mod merge;
 mod roundabout;
+mod rule;
 
 pub use crossing::CrossingSpec;
 pub use merge::MergeSpec;
 pub use roundabout::RoundaboutSpec;
+pub use rule::Rule;
 
 use crate::math::Polyline;
-use crate::scenario::{Domain, FieldError, Rule};
+use crate::validate::FieldError;
 use serde::{Deserialize, Serialize};
 
 /// A junction of the plain network.
@@ -71,14 +73,30 @@ pub struct PlainNet {
     pub path_b: Vec<String>,
 }
 
+/// The road parameters of a domain that a topology builds from (the rest of a
+/// `scenario::Domain`, drivers, demand rates, durations, is none of its business).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopologyParams {
+    /// Angle between the two paths where they meet, degrees (module doc).
+    pub intersect_angle_deg: f64,
+    /// Length of each reference path's approach, metres.
+    pub path_length_m: f64,
+    /// Speed limit on every road, m/s.
+    pub speed_limit_mps: f64,
+    /// Right-of-way rule at the conflict junction.
+    pub rule: Rule,
+    /// `demand.turn_shares` of the scenario file, if given.
+    pub turn_shares: Option<Vec<f64>>,
+}
+
 /// What every topology provides.
 pub trait Topology {
     /// Names of the turns a `demand.turn_shares` entry refers to, in order.
     fn turn_names(&self) -> Vec<String>;
     /// Rejects parameters this topology cannot build, naming the field.
     fn validate(&self, intersect_angle_deg: f64, path_length_m: f64, rule: Rule) -> Result<(), FieldError>;
-    /// Builds the plain network of a validated domain.
-    fn build(&self, d: &Domain) -> PlainNet;
+    /// Builds the plain network of a validated domain's road parameters.
+    fn build(&self, d: &TopologyParams) -> PlainNet;
 }
 
 /// `[domain.topology]`, selected by `kind`.
@@ -114,14 +132,14 @@ impl TopologySpec {
     pub fn validate(&self, angle: f64, len: f64, rule: Rule) -> Result<(), FieldError> {
         self.get().validate(angle, len, rule)
     }
-    pub fn build(&self, d: &Domain) -> PlainNet {
+    pub fn build(&self, d: &TopologyParams) -> PlainNet {
         self.get().build(d)
     }
 }
 
 /// Turn shares of a domain, or `default` if the file gives none.
-pub(crate) fn shares(d: &Domain, default: Vec<f64>) -> Vec<f64> {
-    d.demand.turn_shares.clone().unwrap_or(default)
+pub(crate) fn shares(d: &TopologyParams, default: Vec<f64>) -> Vec<f64> {
+    d.turn_shares.clone().unwrap_or(default)
 }
 
 /// Rejects a rule the topology cannot implement.

@@ -8,7 +8,8 @@
 //! both ends, so that the ring's heading at the junction is exactly its tangent.
 use super::{node, round_cm, rule_not_allowed, shares, PlainEdge, PlainNet, RouteDef, Topology};
 use crate::math::{dir_deg, Vec2};
-use crate::scenario::{check_range, Domain, FieldError, Rule};
+use super::{Rule, TopologyParams};
+use crate::validate::{check_range, FieldError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,7 +92,7 @@ impl Topology for RoundaboutSpec {
         }
     }
 
-    fn build(&self, d: &Domain) -> PlainNet {
+    fn build(&self, d: &TopologyParams) -> PlainNet {
         let (legs, c) = self.sorted_legs();
         let n = legs.len();
         let r = self.radius_m;
