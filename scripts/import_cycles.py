@@ -169,7 +169,8 @@ def main():
                     if b in comp:
                         print(f"  {a} -> {b}   ({ex})")
     if not found:
-        print(f"no import cycles among {len(top)} top-level modules and their submodules")
+        tops = {m[0] for m in modules}
+        print(f"no import cycles among {len(tops)} top-level modules and {len(modules) - len(tops)} submodules")
     return 1 if found else 0
 
 

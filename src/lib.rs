@@ -27,3 +27,4 @@ pub mod stream;
 pub mod topology;
 pub mod util;
 pub mod validate;
+pub mod worker;

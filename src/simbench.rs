@@ -54,7 +54,7 @@ pub fn run(
     for _ in 0..repeats.max(1) {
         // The pipeline first: it writes the sumocfg (and routes) that plain sumo replays.
         let t0 = Instant::now();
-        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, |_, _| {});
+        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, 1, &|| false, |_, _| {});
         pipe.push(t0.elapsed().as_secs_f64());
         let rec = r.into_iter().next().unwrap()?;
         found = rec.counts.found.iter().sum();

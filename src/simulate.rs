@@ -1,6 +1,6 @@
 //! Dataset runs: one domain simulated in-process with extraction ([`run_domain`]),
-//! and several domains at once in worker processes ([`run_pool`]; libsumo holds one
-//! simulation per process). Each run writes `<out>/<domain>/` with `interactions.csv`,
+//! and several domains at once in `sim-worker` processes of the shared pool
+//! ([`run_pool`], [`crate::worker`]; libsumo holds one simulation per process). Each run writes `<out>/<domain>/` with `interactions.csv`,
 //! `windows.csv`, `domain.json` and a self-contained replay (`sim.sumocfg`,
 //! `net.net.xml`, `routes.rou.xml`): `sumo -c sim.sumocfg` replays the same vehicles.
 use crate::dataset;
@@ -12,7 +12,6 @@ use crate::sim::sumo::{Sumo, SumoRun, SumoZone};
 use crate::sim::{Backend, Observation, SimError};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
@@ -237,9 +236,35 @@ pub struct Job {
     pub net_dir: PathBuf,
 }
 
-/// Runs `jobs` in up to `workers` processes of `exe` (the `ctsdg-sim` binary, invoked
-/// as `exe sim-worker <net_dir> --out <out> --preset <name> --preset-json <json>`).
-/// `on_msg` sees every message; results come back in job order.
+/// A `sim-worker` process's task: simulate the domain whose net is in `net_dir` into
+/// `out/<domain>/` with extraction preset `preset` (named `preset_name`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimTask {
+    pub net_dir: PathBuf,
+    pub out: PathBuf,
+    pub preset_name: String,
+    pub preset: Preset,
+}
+
+impl crate::worker::Task for SimTask {
+    type Msg = WorkerMsg;
+    type Output = DatasetRecord;
+    const SUBCOMMAND: &'static str = "sim-worker";
+    fn outcome(msg: &WorkerMsg) -> Option<Result<DatasetRecord, String>> {
+        match msg {
+            WorkerMsg::Progress(_) => None,
+            WorkerMsg::Done(r) => Some(Ok((**r).clone())),
+            WorkerMsg::Failed(e) => Some(Err(e.clone())),
+        }
+    }
+}
+
+/// Runs `jobs` in up to `workers` `sim-worker` processes of `exe` (the `ctsdg-sim`
+/// binary; see [`crate::worker`]), trying each domain up to `max_attempts` times and
+/// stopping when `stop()` turns true. `on_msg` sees every message; results come back
+/// in job order.
+#[allow(clippy::too_many_arguments)]
 pub fn run_pool(
     exe: &Path,
     jobs: &[Job],
@@ -247,78 +272,33 @@ pub fn run_pool(
     preset_name: &str,
     preset: &Preset,
     workers: usize,
+    max_attempts: u32,
+    stop: &(dyn Fn() -> bool + Sync),
     mut on_msg: impl FnMut(usize, &WorkerMsg),
 ) -> Vec<Result<DatasetRecord, RunError>> {
-    let (tx, rx) = std::sync::mpsc::channel::<(usize, Option<WorkerMsg>)>();
-    let mut results: Vec<Option<Result<DatasetRecord, RunError>>> = (0..jobs.len()).map(|_| None).collect();
-    let preset_json = serde_json::to_string(preset).unwrap();
-    let mut next = 0;
-    let mut running = 0;
-    let spawn = |i: usize, tx: std::sync::mpsc::Sender<(usize, Option<WorkerMsg>)>| -> Result<(), RunError> {
-        let mut child = std::process::Command::new(exe)
-            .arg("sim-worker")
-            .arg(&jobs[i].net_dir)
-            .arg("--out")
-            .arg(out)
-            .args(["--preset", preset_name, "--preset-json", &preset_json])
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .map_err(|e| io(exe, e))?;
-        let stdout = child.stdout.take().unwrap();
-        let stderr = child.stderr.take().unwrap();
-        std::thread::spawn(move || {
-            let err_thread = std::thread::spawn(move || {
-                let mut s = String::new();
-                let _ = std::io::Read::read_to_string(&mut std::io::BufReader::new(stderr), &mut s);
-                s
-            });
-            let mut finished = false;
-            for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
-                if let Ok(m) = serde_json::from_str::<WorkerMsg>(&line) {
-                    finished |= !matches!(m, WorkerMsg::Progress(_));
-                    let _ = tx.send((i, Some(m)));
-                }
-            }
-            let status = child.wait();
-            let errtext = err_thread.join().unwrap_or_default();
-            if !finished {
-                let msg = format!("exited with {:?}: {}", status.map(|s| s.code()), errtext.trim().lines().last().unwrap_or(""));
-                let _ = tx.send((i, Some(WorkerMsg::Failed(msg))));
-            }
-            let _ = tx.send((i, None));
-        });
-        Ok(())
-    };
-    while next < jobs.len() || running > 0 {
-        while running < workers.max(1) && next < jobs.len() {
-            if let Err(e) = spawn(next, tx.clone()) {
-                results[next] = Some(Err(e));
-            } else {
-                running += 1;
-            }
-            next += 1;
+    use crate::worker::{Event, Outcome, PoolOptions};
+    let tasks: Vec<SimTask> = jobs.iter().map(|j| SimTask { net_dir: j.net_dir.clone(), out: out.to_path_buf(), preset_name: preset_name.to_string(), preset: preset.clone() }).collect();
+    let opts = PoolOptions { exe, workers, max_attempts, stop };
+    // Whether the current attempt of each domain has said how it ended.
+    let mut said = vec![false; jobs.len()];
+    let outcomes = crate::worker::run(&opts, &tasks, |ev| match ev {
+        Event::Started { idx, .. } => said[idx] = false,
+        Event::Msg { idx, msg } => {
+            said[idx] |= !matches!(msg, WorkerMsg::Progress(_));
+            on_msg(idx, msg);
         }
-        if running == 0 {
-            continue;
-        }
-        let Ok((i, msg)) = rx.recv() else { break };
-        match msg {
-            None => running -= 1,
-            Some(m) => {
-                on_msg(i, &m);
-                match m {
-                    WorkerMsg::Done(r) => results[i] = Some(Ok(*r)),
-                    WorkerMsg::Failed(msg) => results[i] = Some(Err(RunError::Worker { domain: jobs[i].domain.clone(), msg })),
-                    WorkerMsg::Progress(_) => {}
-                }
-            }
-        }
-    }
-    results
+        // A worker that died without its last word: say so like a worker that did.
+        Event::Finished { idx, outcome: Outcome::Failed { error, .. } } if !said[idx] => on_msg(idx, &WorkerMsg::Failed(error.clone())),
+        _ => {}
+    });
+    outcomes
         .into_iter()
-        .enumerate()
-        .map(|(i, r)| r.unwrap_or_else(|| Err(RunError::Worker { domain: jobs[i].domain.clone(), msg: "no result".into() })))
+        .zip(jobs)
+        .map(|(o, j)| match o {
+            Outcome::Ok(r) => Ok(r),
+            Outcome::Failed { error, .. } => Err(RunError::Worker { domain: j.domain.clone(), msg: error }),
+            Outcome::Unfinished => Err(RunError::Worker { domain: j.domain.clone(), msg: "interrupted".into() }),
+        })
         .collect()
 }
 

@@ -54,7 +54,7 @@ fn check(text: &str, path: &Path) -> Result<(), TestCaseError> {
             prop_assert!(!suite.domains.is_empty());
             for d in &suite.domains {
                 prop_assert!(d.intersect_angle_deg.is_finite() && d.path_length_m.is_finite() && d.speed_limit_mps.is_finite(), "{}", d.name);
-                let plain = d.topology.build(d);
+                let plain = d.topology.build(&d.topology_params());
                 let routes = ctsdg_sim::netgen::xml_routes(d, &plain);
                 prop_assert!(routes.contains("<routes"), "{}", d.name);
             }

@@ -29,5 +29,5 @@ fn the_checker_finds_a_planted_cycle() {
     assert!(!out.status.success(), "{text}");
     assert!(text.contains("cycle among top-level modules: a <-> b"), "{text}");
     assert!(text.contains("cycle among sibling submodules: a::x <-> a::y"), "{text}");
-    assert!(!text.contains(" c"), "c imports b one way only: {text}");
+    assert!(!text.lines().any(|l| l.contains("<-> c") || l.trim_start().starts_with("c ->")), "c imports b one way only: {text}");
 }

@@ -109,28 +109,15 @@ pub fn ensure(
     if !stale.is_empty() {
         let env = crate::pyenv::SumoEnv::discover().map_err(|e| BenchError::Simulation(e.to_string()))?;
         let jobs = simulate::ensure_nets(&env, nets_root, suite, &stale).map_err(|e| BenchError::Simulation(e.to_string()))?;
-        let mut todo = jobs;
-        for attempt in 1..=2 {
-            let results = simulate::run_pool(exe, &todo, data_dir, preset_name, preset, workers.min(todo.len()).max(1), |i, m| on_msg(&todo[i].domain, m));
-            let mut again = Vec::new();
-            for (j, r) in todo.iter().zip(results) {
-                match r {
-                    Ok(_) => {
-                        status.simulated.push(j.domain.clone());
-                        status.failed.remove(&j.domain);
-                    }
-                    Err(e) => {
-                        status.failed.insert(j.domain.clone(), e.to_string());
-                        if attempt == 1 {
-                            again.push(j.clone());
-                        }
-                    }
+        let workers = workers.min(jobs.len()).max(1);
+        let results = simulate::run_pool(exe, &jobs, data_dir, preset_name, preset, workers, 2, &super::stop_requested, |i, m| on_msg(&jobs[i].domain, m));
+        for (j, r) in jobs.iter().zip(results) {
+            match r {
+                Ok(_) => status.simulated.push(j.domain.clone()),
+                Err(e) => {
+                    status.failed.insert(j.domain.clone(), e.to_string());
                 }
             }
-            if again.is_empty() || super::stop_requested() {
-                break;
-            }
-            todo = again;
         }
     }
     for d in domains {

@@ -61,13 +61,8 @@ pub enum BenchCmd {
 
 #[derive(clap::Args)]
 pub struct WorkerArgs {
-    /// Job directory (holding job.json).
-    pub dir: PathBuf,
-    #[arg(long, default_value_t = 1)]
-    pub attempt: u32,
-    /// Exit when stdin closes (the parent died).
-    #[arg(long)]
-    pub watch_stdin: bool,
+    /// The task as JSON (`ctsdg_sim::worker::WorkerArgs` of a `JobTask`), or `@FILE`.
+    pub args: String,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -201,17 +196,14 @@ fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
 }
 
 pub fn worker(a: WorkerArgs) -> anyhow::Result<()> {
-    if a.watch_stdin {
-        std::thread::spawn(|| {
-            let mut sink = Vec::new();
-            let _ = std::io::Read::read_to_end(&mut std::io::stdin(), &mut sink);
-            eprintln!("bench-worker: parent closed stdin; exiting");
-            std::process::exit(3);
-        });
-    }
-    let r = bench::run_worker(&a.dir, a.attempt).with_context(|| format!("job {}", a.dir.display()))?;
-    if let Some(o) = &r.offline {
-        println!("{} {} seed {}: accuracy {:.4} ({} windows), {} epochs, {:.1} s", r.split, r.method, r.seed_index, o.accuracy, o.n, o.epochs_run, o.train_s);
-    }
-    Ok(())
+    let args = ctsdg_sim::worker::WorkerArgs::<bench::runner::JobTask>::parse(&a.args)?;
+    let dir = args.task.dir;
+    ctsdg_sim::worker::serve(|emit: &mut dyn FnMut(&bench::JobResult)| {
+        let r = bench::run_worker(&dir, args.attempt).with_context(|| format!("job {}", dir.display()))?;
+        if let Some(o) = &r.offline {
+            eprintln!("{} {} seed {}: accuracy {:.4} ({} windows), {} epochs, {:.1} s", r.split, r.method, r.seed_index, o.accuracy, o.n, o.epochs_run, o.train_s);
+        }
+        emit(&r);
+        Ok(())
+    })
 }

@@ -2,7 +2,7 @@
 //! worker processes, with a progress bar per domain and a summary table.
 //! `sim-worker` (hidden) is one such process.
 use ctsdg_sim::pyenv::SumoEnv;
-use ctsdg_sim::scenario::{self, Preset};
+use ctsdg_sim::scenario;
 use ctsdg_sim::simulate::{self, WorkerMsg};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -40,13 +40,8 @@ pub struct Args {
 
 #[derive(clap::Args)]
 pub struct WorkerArgs {
-    pub net_dir: PathBuf,
-    #[arg(long)]
-    pub out: PathBuf,
-    #[arg(long)]
-    pub preset: String,
-    #[arg(long)]
-    pub preset_json: String,
+    /// The task as JSON (`ctsdg_sim::worker::WorkerArgs` of a `SimTask`), or `@FILE`.
+    pub args: String,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -79,7 +74,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .collect();
     let exe = std::env::current_exe()?;
     let mut plain = SimProgress::new("simulate", jobs.iter().map(|j| j.domain.clone()).collect());
-    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, |i, m| {
+    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, 1, &|| false, |i, m| {
         plain.on_msg(i, m);
         match m {
             WorkerMsg::Progress(p) => {
@@ -134,16 +129,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
 }
 
 pub fn worker(a: WorkerArgs) -> anyhow::Result<()> {
-    let preset: Preset = serde_json::from_str(&a.preset_json)?;
-    let emit = |m: &WorkerMsg| println!("{}", serde_json::to_string(m).unwrap());
-    match simulate::run_domain(&a.net_dir, &a.out, &a.preset, &preset, |p| emit(&WorkerMsg::Progress(p.clone()))) {
-        Ok(r) => {
-            emit(&WorkerMsg::Done(Box::new(r)));
-            Ok(())
+    let args = ctsdg_sim::worker::WorkerArgs::<simulate::SimTask>::parse(&a.args)?;
+    let t = args.task;
+    ctsdg_sim::worker::serve(|emit: &mut dyn FnMut(&WorkerMsg)| {
+        match simulate::run_domain(&t.net_dir, &t.out, &t.preset_name, &t.preset, |p| emit(&WorkerMsg::Progress(p.clone()))) {
+            Ok(r) => {
+                emit(&WorkerMsg::Done(Box::new(r)));
+                Ok(())
+            }
+            Err(e) => {
+                emit(&WorkerMsg::Failed(e.to_string()));
+                Err(e.into())
+            }
         }
-        Err(e) => {
-            emit(&WorkerMsg::Failed(e.to_string()));
-            Err(e.into())
-        }
-    }
+    })
 }
