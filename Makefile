@@ -1,14 +1,15 @@
 # The two commands of the README:
 #   make run    build, create the pinned Python environment if missing, run the quick paper suite
 #               (nets, datasets, every method x split x seed; tables and plots in results/paper-quick/)
-#   make test   build and run every test (real netconvert, real SUMO, real training)
+#   make test   build and run every test (real netconvert, real SUMO, real training), then
+#               the one-node Slurm cluster test (scripts/slurm_cluster_test.sh, as root)
 VENV := .venv
 PY := $(VENV)/bin/python
 export PYO3_PYTHON := $(abspath $(PY))
 BIN := target/release/ctsdg-sim
 CARGO_NEXTEST := $(shell cargo nextest --version >/dev/null 2>&1 && echo yes)
 
-.PHONY: run test venv build
+.PHONY: run test test-slurm venv build
 run: build
 	$(BIN) bench scenarios/paper.toml --out results/paper-quick
 
@@ -17,6 +18,13 @@ ifneq ($(CARGO_NEXTEST),yes)
 	cargo install cargo-nextest --locked
 endif
 	cargo nextest run --release --no-fail-fast
+	$(MAKE) test-slurm
+
+# Starts a one-node Slurm cluster (installing Debian's packages if missing), runs a tiny
+# grid through --executor slurm, compares its tables with the local executor's, and
+# stops the daemons it started. Fails (never skips) when Slurm cannot be installed.
+test-slurm: build
+	scripts/slurm_cluster_test.sh $(BIN)
 
 build: venv
 	cargo build --release

@@ -20,6 +20,7 @@ pub mod data;
 pub mod job;
 pub mod plan;
 pub mod runner;
+pub mod slurm;
 
 pub use config::{BenchConfig, ConfigError, SplitSpec};
 pub use job::{JobResult, Status};
@@ -49,6 +50,8 @@ pub enum BenchError {
     Job(String),
     #[error("{dir} holds data of another preset or suite ({found}), not {wanted}: give another --data directory, choose that preset with --data-preset, or pass --force to overwrite it")]
     ForeignData { dir: PathBuf, wanted: String, found: String },
+    #[error("slurm: {0}")]
+    Slurm(String),
     #[error("interrupted: {done} of {total} jobs are done; run the same command again to resume")]
     Interrupted { done: usize, total: usize },
 }
@@ -66,7 +69,7 @@ pub fn stop_requested() -> bool {
 }
 
 /// How to run a benchmark.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunOptions {
     pub scenario: PathBuf,
     pub out: PathBuf,
@@ -187,10 +190,27 @@ pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
     Ok(plan)
 }
 
-/// Runs (or resumes) a benchmark: datasets, then every job not yet done. Tables are
-/// left to `report::collect`.
-pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<RunSummary, BenchError> {
-    let t0 = std::time::Instant::now();
+/// A grid ready to run: datasets current, `bench.json` and the pending jobs' `job.json`
+/// written.
+#[derive(Debug)]
+pub struct Prepared {
+    pub jobs: Vec<PlannedJob>,
+    /// Jobs to run, in plan order, each with its directory and `job.json`.
+    pub pending: Vec<runner::Pending>,
+    /// Jobs done before (their `done` marker exists).
+    pub skipped: usize,
+    /// Lines the results log should hold and may not, in plan order: done jobs' results
+    /// (a kill may have lost the line) and the failures of jobs whose dataset failed.
+    pub to_record: Vec<JobResult>,
+    /// How many of `to_record` are such failures.
+    pub failed_now: usize,
+    pub plan_path: PathBuf,
+}
+
+/// Steps 1 to 3 of a run: datasets (simulated in worker processes when stale), the
+/// plan (`bench.json`) and the job directories of the jobs not done. Writes nothing to
+/// `results.jsonl` (see [`Prepared::to_record`]).
+pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Prepared, BenchError> {
     let suite = crate::scenario::load(&opts.scenario)?;
     let cfg = BenchConfig::load_presets(&suite, opts.preset.as_deref(), opts.train_preset.as_deref())?;
     let sweep = config::sweep_info(&suite)?;
@@ -239,10 +259,10 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
 
     // 3. Resume: done jobs are skipped (and their line restored if a kill lost it).
     let results_path = opts.out.join(RESULTS_FILE);
-    let mut log = ResultsLog::open(&results_path)?;
     let recorded: HashSet<String> =
         read_results(&results_path)?.into_iter().filter(|r| r.status == Status::Ok).map(|r| r.key).collect();
     let mut pending = Vec::new();
+    let mut to_record = Vec::new();
     let mut skipped = 0;
     let mut failed_now = 0;
     for PlannedJob { key, spec } in &jobs {
@@ -250,14 +270,14 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
         if job::is_done(&dir) {
             skipped += 1;
             if !recorded.contains(key) {
-                log.append(&job::read_result(&dir)?)?;
+                to_record.push(job::read_result(&dir)?);
             }
             continue;
         }
         // A domain whose simulation failed fails its jobs, recorded like any failure.
         if let Some((d, e)) = spec.source.iter().chain(&spec.target).find_map(|d| status.failed.get(d).map(|e| (d, e))) {
             failed_now += 1;
-            log.append(&JobResult {
+            to_record.push(JobResult {
                 key: key.clone(),
                 kind: spec.kind,
                 split: spec.split.clone(),
@@ -269,7 +289,7 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
                 wall_s: 0.0,
                 offline: None,
                 closed_loop: None,
-            })?;
+            });
             continue;
         }
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
@@ -284,11 +304,24 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
         crate::util::write_atomic(&jp, &serde_json::to_vec_pretty(&jf).expect("job serialises")).map_err(io(&jp))?;
         pending.push(runner::Pending { key: key.clone(), dir, label: format!("{} {} seed {}", spec.split, spec.method, spec.seed_index) });
     }
-    on_event(BenchEvent::Planned { total: jobs.len(), done: skipped });
+    Ok(Prepared { jobs, pending, skipped, to_record, failed_now, plan_path })
+}
+
+/// Runs (or resumes) a benchmark: datasets, then every job not yet done. Tables are
+/// left to `report::collect`.
+pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<RunSummary, BenchError> {
+    let t0 = std::time::Instant::now();
+    let p = prepare(opts, &mut on_event)?;
+    let results_path = opts.out.join(RESULTS_FILE);
+    let mut log = ResultsLog::open(&results_path)?;
+    for r in &p.to_record {
+        log.append(r)?;
+    }
+    on_event(BenchEvent::Planned { total: p.jobs.len(), done: p.skipped });
 
     // 4. The pool.
     let mut append_err = None;
-    let sum = runner::run(&opts.exe, &pending, opts.workers, |ev| {
+    let sum = runner::run(&opts.exe, &p.pending, opts.workers, |ev| {
         if let runner::PoolEvent::Finished { result, .. } = &ev {
             if let Err(e) = log.append(result) {
                 append_err.get_or_insert(e);
@@ -301,15 +334,15 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     }
     compact_results(&results_path)?;
     if stop_requested() || sum.unfinished > 0 {
-        return Err(BenchError::Interrupted { done: skipped + sum.ok, total: jobs.len() });
+        return Err(BenchError::Interrupted { done: p.skipped + sum.ok, total: p.jobs.len() });
     }
     Ok(RunSummary {
-        total: jobs.len(),
-        skipped,
+        total: p.jobs.len(),
+        skipped: p.skipped,
         ran_ok: sum.ok,
-        failed: sum.failed + failed_now,
+        failed: sum.failed + p.failed_now,
         wall_s: t0.elapsed().as_secs_f64(),
-        plan: plan_path,
+        plan: p.plan_path,
     })
 }
 

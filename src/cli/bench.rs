@@ -48,6 +48,17 @@ pub struct Args {
     /// Do not collect tables and plots at the end.
     #[arg(long)]
     pub no_collect: bool,
+    /// Where the jobs run: worker processes here, or Slurm jobs (`sbatch`).
+    #[arg(long, value_enum, default_value = "local")]
+    pub executor: Executor,
+    #[command(flatten)]
+    pub slurm: super::bench_slurm::SlurmArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Executor {
+    Local,
+    Slurm,
 }
 
 #[derive(clap::Subcommand)]
@@ -55,6 +66,17 @@ pub enum BenchCmd {
     /// Write tables (README.md, tables/) and plots (plots/) of a benchmark directory.
     Collect {
         /// A directory written by `bench`.
+        dir: PathBuf,
+    },
+    /// Done, running, pending and failed jobs of a benchmark directory (from the job
+    /// directories, and from squeue/sacct when present).
+    Status {
+        /// A directory written by `bench`.
+        dir: PathBuf,
+    },
+    /// Cancel the Slurm jobs submitted for a benchmark directory (`scancel`).
+    Cancel {
+        /// A directory written by `bench --executor slurm`.
         dir: PathBuf,
     },
 }
@@ -66,9 +88,19 @@ pub struct WorkerArgs {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    if let Some(BenchCmd::Collect { dir }) = a.cmd {
-        return collect(&dir);
+    match a.cmd {
+        Some(BenchCmd::Collect { dir }) => return collect(&dir),
+        Some(BenchCmd::Status { dir }) => return super::bench_slurm::status(&dir),
+        Some(BenchCmd::Cancel { dir }) => return super::bench_slurm::cancel(&dir),
+        None => {}
     }
+    let slurm = match a.executor {
+        Executor::Slurm => Some(a.slurm.options()),
+        Executor::Local => {
+            a.slurm.reject_without_slurm()?;
+            None
+        }
+    };
     let scenario = a.suite.expect("clap requires the suite");
     let suite = ctsdg_sim::scenario::load(&scenario)?;
     let data_preset = a.preset.clone().or(a.data_preset.clone());
@@ -98,6 +130,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         nets_root: a.nets.clone(),
         exe: std::env::current_exe()?,
     };
+    if let Some(s) = slurm {
+        return super::bench_slurm::submit_and_watch(&opts, &s, a.slurm.no_wait, a.no_collect);
+    }
     let sim_bar = ProgressBar::new_spinner();
     sim_bar.set_style(ProgressStyle::with_template("{spinner} simulating [{elapsed_precise}] {msg}").expect("valid template"));
     let mut bar = Progress::new("bench", "jobs", "[{elapsed_precise}] [{bar:30}] {pos}/{len} jobs  {msg}  ETA {eta}");
@@ -177,7 +212,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
+pub fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
+    // A Slurm run's jobs left their results in their own files: fold them in first.
+    if dir.join(bench::slurm::SLURM_DIR).is_dir() {
+        bench::slurm::merge_job_results(dir).with_context(|| format!("merging the job results of {}", dir.display()))?;
+    }
     let c = report::collect(dir).with_context(|| format!("collecting {}", dir.display()))?;
     for w in &c.warnings {
         eprintln!("note: {w}");

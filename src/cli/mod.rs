@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod bench;
+mod bench_slurm;
 mod bench_train;
 mod evaluate;
 mod nets;
@@ -46,6 +47,9 @@ enum Cmd {
     /// One benchmark job's process (used by `bench`).
     #[command(hide = true)]
     BenchWorker(bench::WorkerArgs),
+    /// What the scripts of `bench --executor slurm` run.
+    #[command(hide = true, subcommand)]
+    BenchSlurm(bench_slurm::SlurmWorkerCmd),
     /// Time training steps and inference of CTSDG and ERM (and optionally full runs).
     BenchTrain(bench_train::Args),
 }
@@ -74,6 +78,7 @@ pub fn main() -> ExitCode {
         Cmd::BenchTrain(a) => bench_train::run(a),
         Cmd::Bench(a) => bench::run(a),
         Cmd::BenchWorker(a) => bench::worker(a),
+        Cmd::BenchSlurm(c) => bench_slurm::worker(c),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
