@@ -79,7 +79,7 @@ pub fn run(
     for _ in 0..repeats.max(1) {
         // The pipeline first: it writes the sumocfg (and routes) that plain sumo replays.
         let (t0, c0) = (Instant::now(), children_cpu_s());
-        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, |_, m| {
+        let r = simulate::run_pool(exe, &jobs, work, preset, &p, 1, 1, &|| false, |_, m| {
             if let simulate::WorkerMsg::Progress(pr) = m {
                 calls_per_step = pr.api_calls as f64 / pr.steps.max(1) as f64;
             }

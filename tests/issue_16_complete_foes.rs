@@ -86,7 +86,7 @@ fn check_no_third_vehicle(dir: &std::path::Path) -> usize {
 /// The SUMO adapter's zone of a dataset directory (its net, routes and geometry).
 fn zone(dir: &std::path::Path) -> ctsdg_sim::sim::sumo::SumoZone {
     let rec = ctsdg_sim::simulate::load_record(dir).unwrap();
-    let net = ctsdg_sim::netgen::netxml::Net::load(&dir.join("net.net.xml")).unwrap();
+    let net = ctsdg_sim::netxml::Net::load(&dir.join("net.net.xml")).unwrap();
     let routes = ctsdg_sim::simulate::read_routes(&dir.join("routes.rou.xml")).unwrap();
     ctsdg_sim::sim::sumo::SumoZone::new(&net, &rec.geometry, &routes, 200.0)
 }

@@ -14,7 +14,7 @@ use super::libsumo::{LaneVehicle, Libsumo};
 use super::{Backend, Observation, OnPath, PathId, SimError, CONFLICT_RADIUS_M};
 use crate::math::frenet::FrenetPath;
 use crate::math::Vec2;
-use crate::netgen::netxml::{Geometry, Net, RefPath};
+use crate::netxml::{Geometry, Net, RefPath};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
