@@ -1,8 +1,9 @@
 //! Dataset runs: one domain simulated in-process with extraction ([`run_domain`]),
 //! and several domains at once in `sim-worker` processes of the shared pool
-//! ([`run_pool`], [`crate::worker`]; libsumo holds one simulation per process). Each run writes `<out>/<domain>/` with `interactions.csv`,
-//! `windows.csv`, `domain.json` and a self-contained replay (`sim.sumocfg`,
-//! `net.net.xml`, `routes.rou.xml`): `sumo -c sim.sumocfg` replays the same vehicles.
+//! ([`run_pool`], [`crate::worker`]; libsumo holds one simulation per process). Each
+//! run writes `<out>/<domain>/` with `interactions.csv`, `windows.csv`, `domain.json`
+//! and a self-contained replay (`sim.sumocfg`, `net.net.xml`, `routes.rou.xml`):
+//! `sumo -c sim.sumocfg` replays the same vehicles.
 use crate::dataset;
 use crate::extract::{Counts, ExtractConfig, Extractor};
 use crate::netgen::{self, DomainRecord};

@@ -1,4 +1,4 @@
-//! One job, run in a worker process (`ctsdg-sim bench-worker <job dir>`): read
+//! One job, run in a worker process (`ctsdg-sim bench-worker <json of its JobTask>`): read
 //! `job.json`, do the work of its kind (offline: train on the sources, score the
 //! targets; in-domain: train and score on the two parts of a held-out split of one
 //! domain; closed loop: stream the model in SUMO), write the model, `result.json` and

@@ -87,7 +87,7 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct InferenceComparison {
     pub batch: usize,
-    /// `model::fast` (what `Algorithm::predict` runs), windows per second.
+    /// `nn::fast` (what `Algorithm::predict` runs), windows per second.
     pub fast_windows_per_s: f64,
     /// Candle's `Vrnn::forward` + classifier + softmax, windows per second.
     pub candle_windows_per_s: f64,
