@@ -59,7 +59,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let paths = ctsdg_sim::model::speed::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
     println!();
     println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, input tensor built beforehand)");
-    println!("| batch | model::fast windows/s | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
+    println!("| batch | nn::fast windows/s | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
     println!("| --- | --- | --- | --- | --- | --- | --- |");
     for r in &paths {
         println!(

@@ -91,7 +91,7 @@ pub struct InferenceComparison {
     pub fast_windows_per_s: f64,
     /// Candle's `Vrnn::forward` + classifier + softmax, windows per second.
     pub candle_windows_per_s: f64,
-    /// `model::fast` one window at a time through every layer (before blocking).
+    /// `nn::fast` one window at a time through every layer (before blocking).
     pub fast_unblocked_windows_per_s: f64,
     /// Largest absolute difference of the two paths' probabilities.
     pub max_abs_diff: f32,
