@@ -7,6 +7,7 @@ use crate::dataset;
 use crate::extract::{Counts, ExtractConfig, Extractor};
 use crate::netgen::{self, netxml::Geometry, DomainRecord};
 use crate::scenario::{Domain, Preset};
+use crate::sim::highway_env::{HighwayEnv, HwyRun, HwyZone};
 use crate::sim::sumo::{Sumo, SumoRun, SumoZone};
 use crate::sim::{Backend, Observation, SimError};
 use serde::{Deserialize, Serialize};
@@ -92,6 +93,7 @@ pub struct RunDir {
 /// A backend ready to start on a run directory.
 pub enum Prepared {
     Sumo { run: SumoRun, zone: SumoZone },
+    HighwayEnv { run: HwyRun, zone: HwyZone },
 }
 
 impl RunDir {
@@ -109,6 +111,7 @@ impl RunDir {
                 run.extra.extend(sumo_extra.iter().cloned());
                 Ok(Box::new(Sumo::start(&run, zone.clone())?))
             }
+            Prepared::HighwayEnv { run, zone } => Ok(Box::new(HighwayEnv::start(run, zone.clone(), netgen::STEP_S)?)),
         }
     }
 }
@@ -118,6 +121,9 @@ impl RunDir {
 /// ending at `end_s`, and builds the extraction zone.
 pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) -> Result<RunDir, RunError> {
     let rec = DomainRecord::load(net_dir)?;
+    if rec.domain.backend == crate::sim::BackendKind::HighwayEnv {
+        return prepare_highway_env(rec, net_dir, dir, preset);
+    }
     let d = &rec.domain;
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     std::fs::copy(net_dir.join(&rec.files.net), dir.join(&rec.files.net)).map_err(|e| io(&net_dir.join(&rec.files.net), e))?;
@@ -133,6 +139,21 @@ pub fn prepare_run_dir(net_dir: &Path, dir: &Path, preset: &Preset, end_s: f64) 
     let zone = SumoZone::new(&rec.geometry, &routes, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
     let run = SumoRun { cfg: cfg.clone(), step_s: netgen::STEP_S, extra: Vec::new() };
     Ok(RunDir { rec, cfg, seed, extraction, backend: Prepared::Sumo { run, zone } })
+}
+
+/// A highway-env run directory: the domain's `road.json` with vehicles arriving until
+/// the preset's time limit (so that runs of different lengths see the same vehicles).
+fn prepare_highway_env(rec: DomainRecord, net_dir: &Path, dir: &Path, preset: &Preset) -> Result<RunDir, RunError> {
+    let d = &rec.domain;
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let mut rf = netgen::highway_env::load_road(net_dir)?;
+    rf.demand_end_s = preset.time_limit_s;
+    let cfg = crate::sim::highway_env::road_path(dir);
+    crate::util::write_atomic(&cfg, (serde_json::to_string_pretty(&rf).unwrap() + "\n").as_bytes()).map_err(|e| io(&cfg, e))?;
+    let extraction = d.extract_config(preset);
+    let zone = HwyZone::new(&rec.geometry, crate::extract::observe_distance_m(&extraction, d.speed_limit_mps));
+    let seed = rf.seed;
+    Ok(RunDir { rec, cfg: cfg.clone(), seed, extraction, backend: Prepared::HighwayEnv { run: HwyRun { road: cfg }, zone } })
 }
 
 /// Samples wanted per class for a domain under a preset.
@@ -184,8 +205,11 @@ pub fn run_domain(
     sim.close()?;
     progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want });
     let (samples, counts) = ex.into_samples();
-    // The replay config ends where the run stopped.
-    std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
+    // The replay config ends where the run stopped (a highway-env run keeps its road
+    // file: its demand lasts until the preset's time limit).
+    if rec.domain.backend.is_sumo() {
+        std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
+    }
     dataset::write_domain(dir, &samples)?;
     let lateral = dataset::LateralSpread::of(&samples);
     let out = DatasetRecord {

@@ -62,21 +62,34 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
 
 fn show(a: ShowArgs) -> anyhow::Result<()> {
     let rec = DomainRecord::load(&a.dir)?;
-    let net = Net::load(&a.dir.join(&rec.files.net))?;
     let d = &rec.domain;
-    let g = net
-        .geometry(&rec.geometry.conflict_node, &rec.geometry.path_a.edges, &rec.geometry.path_b.edges)
-        .with_context(|| format!("measuring {}", a.dir.display()))?;
+    let hwy = d.backend == ctsdg_sim::sim::BackendKind::HighwayEnv;
+    let g = if hwy {
+        netgen::highway_env::measure(&a.dir, &rec).with_context(|| format!("measuring {}", a.dir.display()))?
+    } else {
+        let net = Net::load(&a.dir.join(&rec.files.net))?;
+        net.geometry(&rec.geometry.conflict_node, &rec.geometry.path_a.edges, &rec.geometry.path_b.edges)
+            .with_context(|| format!("measuring {}", a.dir.display()))?
+    };
     println!("domain        {} (suite {})", d.name, rec.suite);
     if let Some(desc) = &d.description {
         println!("description   {desc}");
     }
     println!("topology      {} {}", d.topology.kind(), serde_json::to_string(&d.topology)?);
-    println!("rule          {:?} (node type {})", d.rule, d.rule.sumo_node_type());
+    if hwy {
+        println!("backend       highway-env (yield points in {})", netgen::highway_env::ROAD_FILE);
+        println!("rule          {:?}", d.rule);
+    } else {
+        println!("rule          {:?} (node type {})", d.rule, d.rule.sumo_node_type());
+    }
     println!("speed limit   {} = {:.2} m/s", String::from(d.speed_limit), d.speed_limit_mps);
     println!("demand        {} veh/h per approach, turn shares {:?}", d.demand.veh_per_hour, d.demand.turn_shares);
     println!("drivers       {} types: {}", d.drivers.types, serde_json::to_string(&d.drivers.params)?);
-    println!("duration      {} s, seed {}, SUMO {}", d.duration_s, d.seed, rec.sumo_version);
+    if hwy {
+        println!("duration      {} s, seed {}, {}", d.duration_s, d.seed, rec.sumo_version);
+    } else {
+        println!("duration      {} s, seed {}, SUMO {}", d.duration_s, d.seed, rec.sumo_version);
+    }
     println!("measured from {}:", rec.files.net);
     println!("  conflict point   ({:.2}, {:.2}) at junction {} ({})", g.conflict_x_m, g.conflict_y_m, g.conflict_node, if g.merging { "merge" } else { "crossing" });
     println!("  intersect angle  {:.1} deg (scenario {:.1})", g.intersect_angle_deg, d.intersect_angle_deg);

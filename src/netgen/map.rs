@@ -8,6 +8,15 @@ use std::path::Path;
 
 /// Draws the map of `net` to `svg` and `png`.
 pub fn draw(net: &Net, g: &Geometry, d: &Domain, svg: &Path, png: &Path) -> Result<(), String> {
+    let mut lanes: Vec<_> = net.lanes.values().collect();
+    lanes.sort_by(|a, b| a.id.cmp(&b.id));
+    let lines: Vec<(String, Vec<crate::math::Vec2>)> = lanes.iter().map(|l| (l.id.clone(), l.shape.clone())).collect();
+    draw_lanes(&lines, g, d, svg, png)
+}
+
+/// Draws lanes given as (lane id, centre line), in the given order; ids starting with
+/// `:` are junction-internal lanes (drawn lighter).
+pub fn draw_lanes(net: &[(String, Vec<crate::math::Vec2>)], g: &Geometry, d: &Domain, svg: &Path, png: &Path) -> Result<(), String> {
     let size = (900u32, 900u32);
     {
         let root = SVGBackend::new(svg, size).into_drawing_area();
@@ -22,16 +31,14 @@ pub fn draw(net: &Net, g: &Geometry, d: &Domain, svg: &Path, png: &Path) -> Resu
     Ok(())
 }
 
-fn paint<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, net: &Net, g: &Geometry, d: &Domain) -> Result<(), Box<dyn std::error::Error>>
+fn paint<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, lanes: &[(String, Vec<crate::math::Vec2>)], g: &Geometry, d: &Domain) -> Result<(), Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let mut lanes: Vec<_> = net.lanes.values().collect();
-    lanes.sort_by(|a, b| a.id.cmp(&b.id));
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for l in &lanes {
-        for p in &l.shape {
+    for (_, shape) in lanes {
+        for p in shape {
             x0 = x0.min(p.x);
             x1 = x1.max(p.x);
             y0 = y0.min(p.y);
@@ -57,9 +64,9 @@ where
         .y_label_area_size(45)
         .build_cartesian_2d((cx - span / 2.0)..(cx + span / 2.0), (cy - span / 2.0)..(cy + span / 2.0))?;
     chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").light_line_style(WHITE).draw()?;
-    for l in &lanes {
-        let style = if l.edge.starts_with(':') { RGBColor(200, 200, 200) } else { RGBColor(150, 150, 150) };
-        chart.draw_series(LineSeries::new(l.shape.iter().map(|p| (p.x, p.y)), style.stroke_width(6)))?;
+    for (id, shape) in lanes {
+        let style = if id.starts_with(':') { RGBColor(200, 200, 200) } else { RGBColor(150, 150, 150) };
+        chart.draw_series(LineSeries::new(shape.iter().map(|p| (p.x, p.y)), style.stroke_width(6)))?;
     }
     for (path, color, label) in [(&g.path_a, RED, "path A (lower priority)"), (&g.path_b, BLUE, "path B")] {
         chart

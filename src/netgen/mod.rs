@@ -6,6 +6,8 @@
 //! picture (`map.svg`, `map.png`). The same domain and seed give byte-identical files.
 //! The directory is built beside its final place and renamed, so a failed build leaves
 //! nothing half-written.
+pub mod highway_env;
+pub mod hwy_road;
 pub mod map;
 pub mod netxml;
 
@@ -201,6 +203,9 @@ pub fn xml_sumocfg(net: &str, routes: &str, end_s: f64, seed: u32) -> String {
 
 /// Builds one domain's directory under `root/<suite>/<name>`. Returns its path.
 pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Result<PathBuf, NetgenError> {
+    if d.backend == crate::sim::BackendKind::HighwayEnv {
+        return highway_env::build_domain(env, root, suite, d);
+    }
     let io = |path: &Path, cause| NetgenError::Io { domain: d.name.clone(), path: path.to_path_buf(), cause };
     let final_dir = domain_dir(root, suite, &d.name);
     let parent = final_dir.parent().unwrap().to_path_buf();

@@ -205,6 +205,9 @@ pub struct DomainSpec {
     /// Extraction settings overriding the preset's for this domain.
     #[serde(default)]
     pub extraction: ExtractionOverride,
+    /// Simulator running the domain: `"sumo"` (default) or `"highway-env"`.
+    #[serde(default)]
+    pub backend: crate::sim::BackendKind,
 }
 
 /// A validated domain (SI units).
@@ -228,6 +231,10 @@ pub struct Domain {
     /// the records of domains without overrides are unchanged).
     #[serde(default, skip_serializing_if = "ExtractionOverride::is_empty")]
     pub extraction: ExtractionOverride,
+    /// Simulator running the domain (absent from records when it is SUMO, so SUMO
+    /// domains' records are unchanged).
+    #[serde(default, skip_serializing_if = "crate::sim::BackendKind::is_sumo")]
+    pub backend: crate::sim::BackendKind,
 }
 
 impl Domain {
@@ -493,6 +500,9 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
         }
     }
     s.topology.validate(s.paths.intersect_angle_deg, s.paths.length_m, s.rule)?;
+    if s.backend == crate::sim::BackendKind::HighwayEnv {
+        crate::netgen::highway_env::check_expressible(&s.topology, s.rule, &s.drivers)?;
+    }
     let seed = s.seed.unwrap_or_else(|| crate::util::derive_seed(suite.seed, &s.name));
     Ok(Domain {
         speed_limit_mps: s.speed_limit.mps(),
@@ -509,5 +519,6 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
         seed,
         samples_per_class: s.samples_per_class,
         extraction: s.extraction,
+        backend: s.backend,
     })
 }

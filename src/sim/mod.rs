@@ -7,6 +7,7 @@
 //! through libsumo ([`libsumo`]) and [`scripted::Scripted`] replays hand-written tracks
 //! (SUMO-free tests of extraction). Python errors become [`SimError`]s here and never
 //! leak further.
+pub mod highway_env;
 pub mod libsumo;
 pub mod scripted;
 pub mod sumo;
