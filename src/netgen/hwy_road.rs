@@ -300,6 +300,9 @@ fn roundabout(d: &Domain, t: &crate::topology::RoundaboutSpec) -> Result<Road, S
     let hw = LANE_WIDTH_M / 2.0;
     // Ring nodes: (angle, node id), diverge points `d{i}` and merge points `m{i}`.
     let mut ring_nodes: Vec<(f64, String, usize)> = Vec::new();
+    // Per leg: where its entry crosses its exit movement (arc along the entry
+    // connector, arc along the exit fillet + exit), if it does.
+    let mut crossings: Vec<Option<(f64, f64)>> = Vec::new();
     for (i, &a) in legs.iter().enumerate() {
         let p = r * dir_deg(a);
         let outward = dir_deg(a);
@@ -320,24 +323,47 @@ fn roundabout(d: &Domain, t: &crate::topology::RoundaboutSpec) -> Result<Road, S
         } else {
             outward
         };
-        // Entry: the lane runs hw to the right of the leg's centre line through p.
-        let q_in = p + hw * right(heading);
+        // Entry: the lane runs hw to the right of the leg's centre line through p (on
+        // a skewed leg, entry and exit are separate roads through p: no offset, so
+        // that they diverge from p and never cross).
+        let off = if skew { 0.0 } else { hw };
+        let q_in = p + off * right(heading);
+        // Exit first: the entry's stop line must lie before any crossing with it.
+        let q_out = p + off * right(exit_dir);
+        let (fo, l1, t_out) = ring_fillet(r, q_out, exit_dir, true).map_err(|e| format!("leg {i} exit: {e}"))?;
+        let (po0, po1) = cw_phases(fo, t_out, l1);
+        b.arc(&format!(":r{i}_out"), &format!("d{i}"), &format!("o{i}"), fo, FILLET_M, po0, po1, true);
+        b.straight(&format!("out{i}"), &format!("o{i}"), &format!("x{i}"), l1, q_out + t.approach_length_m * exit_dir);
+        ring_nodes.push((ang(t_out), format!("d{i}"), i));
         let (f, l0, t_ring) = ring_fillet(r, q_in, heading, false).map_err(|e| format!("leg {i} entry: {e}"))?;
         let start = q_in - len * heading;
-        if (l0 - q_in).dot(&heading) < -(len - 10.0) {
-            return Err(format!("leg {i}: the entry is too short for its fillet"));
-        }
-        b.straight(&format!("in{i}"), &format!("e{i}"), &format!("s{i}"), start, l0);
         let (p0, p1) = cw_phases(f, l0, t_ring);
-        b.arc(&format!(":r{i}_in"), &format!("s{i}"), &format!("m{i}"), f, FILLET_M, p0, p1, true);
+        let fillet = LaneShape::Arc { center: a2(f), radius_m: FILLET_M, start_rad: p0, end_rad: p1 };
+        // Where the entry (its last 60 m and the fillet) crosses the exit movement (the
+        // exit fillet and the exit's first 30 m), if it does (a skewed entry can).
+        let mut entry_line = vec![l0 - 60.0 * heading];
+        entry_line.extend(fillet.points());
+        let mut exit_line = LaneShape::Arc { center: a2(fo), radius_m: FILLET_M, start_rad: po0, end_rad: po1 }.points();
+        exit_line.push(l1 + 30.0 * exit_dir);
+        let crossing = crate::math::first_crossing(&entry_line, &exit_line);
+        // The stop line: the fillet's start, or 6 m before the crossing (a straight
+        // piece of the junction up to the fillet).
+        let stop = match crossing {
+            Some((_, sa, _)) if sa < 60.0 + 3.0 => l0 - (60.0 - sa + 6.0) * heading,
+            _ => l0,
+        };
+        if (stop - start).dot(&heading) < 10.0 {
+            return Err(format!("leg {i}: the entry is too short for its junction"));
+        }
+        b.straight(&format!("in{i}"), &format!("e{i}"), &format!("s{i}"), start, stop);
+        if stop != l0 {
+            b.straight(&format!(":r{i}_in.0"), &format!("s{i}"), &format!("s{i}.1"), stop, l0);
+            b.arc(&format!(":r{i}_in.1"), &format!("s{i}.1"), &format!("m{i}"), f, FILLET_M, p0, p1, true);
+        } else {
+            b.arc(&format!(":r{i}_in"), &format!("s{i}"), &format!("m{i}"), f, FILLET_M, p0, p1, true);
+        }
         ring_nodes.push((ang(t_ring), format!("m{i}"), i));
-        // Exit.
-        let q_out = p + hw * right(exit_dir);
-        let (f, l1, t_ring) = ring_fillet(r, q_out, exit_dir, true).map_err(|e| format!("leg {i} exit: {e}"))?;
-        let (p0, p1) = cw_phases(f, t_ring, l1);
-        b.arc(&format!(":r{i}_out"), &format!("d{i}"), &format!("o{i}"), f, FILLET_M, p0, p1, true);
-        b.straight(&format!("out{i}"), &format!("o{i}"), &format!("x{i}"), l1, q_out + t.approach_length_m * exit_dir);
-        ring_nodes.push((ang(t_ring), format!("d{i}"), i));
+        crossings.push(crossing.map(|(_, sa, sb)| ((stop - l0).norm() + sa - 60.0, sb)));
     }
     // Ring pieces between consecutive nodes, counter-clockwise from each leg's diverge
     // point: d_i -> m_i is inside leg i's junction (`:r{i}_ring`), m_i -> d_{i+1} is
@@ -380,14 +406,25 @@ fn roundabout(d: &Domain, t: &crate::topology::RoundaboutSpec) -> Result<Road, S
     }
     let prev = |k: usize| (k + n - 1) % n;
     let lanes = b.lanes;
-    let sign = if d.rule == Rule::Stop { true } else { false };
+    let sign = d.rule == Rule::Stop;
     let yields = (0..n)
         .map(|i| {
-            // Entry i merges at m_i with ring traffic coming through `:r{i}_ring`.
-            let conn = lane_of(&lanes, &format!(":r{i}_in"));
+            // Entry i merges at m_i with ring traffic coming through `:r{i}_ring`, and
+            // may cross the traffic leaving at its own leg.
+            let conn: Vec<&Lane> = connector_edges(&lanes, &format!(":r{i}_in")).iter().map(|e| lane_of(&lanes, e)).collect();
+            let conn_len: f64 = conn.iter().map(|l| l.shape.length_m()).sum();
+            let mut own: Vec<String> = conn.iter().map(|l| l.id.clone()).collect();
+            own.push(format!("in{i}_0"));
             let ring = lane_of(&lanes, &format!(":r{i}_ring"));
-            let foes = upstream_foes(&lanes, &ring.id, ring.shape.length_m(), &ring.id, &[conn.id.clone(), format!("in{i}_0")]);
-            YieldPoint { lane: conn.id.clone(), stop: sign, conflicts: vec![Conflict { at_m: r6(conn.shape.length_m()), foes }] }
+            let foes = upstream_foes(&lanes, &ring.id, ring.shape.length_m(), &ring.id, &own);
+            let mut conflicts = vec![Conflict { at_m: r6(conn_len), foes }];
+            if let Some((at, on_exit)) = crossings[i] {
+                let fil = lane_of(&lanes, &format!(":r{i}_out"));
+                let fl = fil.shape.length_m();
+                let (lane, off) = if on_exit <= fl { (fil.id.clone(), on_exit) } else { (format!("out{i}_0"), on_exit - fl) };
+                conflicts.push(Conflict { at_m: r6(at.max(0.0)), foes: upstream_foes(&lanes, &lane, off, &fil.id, &own) });
+            }
+            YieldPoint { lane: conn[0].id.clone(), stop: sign, conflicts }
         })
         .collect();
     Ok(Road {

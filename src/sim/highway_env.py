@@ -72,6 +72,63 @@ class Driver(IDMVehicle):
         self.waited = 0.0
         self.still = 0.0
 
+    def on_state_update(self):
+        # The closest lane among the plan's lanes around the current one (highway-env
+        # searches every lane of the network: the measured hot spot).
+        if not hasattr(self, "plan"):
+            return super().on_state_update()
+        k = self.plan_k()
+        best, best_d = self.lane_index, math.inf
+        for idx in self.plan[max(k - 1, 0):k + 2]:
+            d = self.sim.lanes[idx].distance_with_heading(self.position, self.heading)
+            if d < best_d:
+                best, best_d = idx, d
+        self.lane_index = best
+        self.lane = self.sim.lanes[best]
+
+    def leader(self, k):
+        """The nearest vehicle ahead along the plan (this lane and the next two), and
+        its distance (centre to centre). Vehicles on a lane that merges into one of
+        these lanes count once they are closer to the merge point, if they have the
+        right to be there (not waiting at a yield line)."""
+        lane = self.sim.lanes[self.plan[k]]
+        s_me = lane.local_coordinates(self.position)[0]
+        offs = {}
+        ends = {}
+        acc = 0.0
+        for idx in self.plan[k:k + 3]:
+            offs[idx] = acc
+            acc += self.sim.lanes[idx].length
+            ends[idx[1]] = acc
+        best, best_d = None, math.inf
+        for other in self.sim.road.vehicles:
+            if other is self:
+                continue
+            oi = other.lane_index
+            o = offs.get(oi)
+            if o is not None:
+                d = o + other.lane.local_coordinates(other.position)[0] - s_me
+            else:
+                end = ends.get(oi[1])
+                if end is None or (oi in self.sim.yields and oi not in other.passed and not other.controlled):
+                    continue
+                d = end - (other.lane.length - other.lane.local_coordinates(other.position)[0]) - s_me
+            if 0 <= d < best_d:
+                best, best_d = other, d
+        return best, best_d
+
+    def idm(self, front, d):
+        """IDM acceleration towards the target speed behind `front`, `d` metres ahead
+        (centre to centre, along the plan)."""
+        v0 = self.target_speed
+        if self.lane is not None and self.lane.speed_limit is not None:
+            v0 = min(v0, self.lane.speed_limit)
+        v = max(self.speed, 0.0)
+        acc = self.COMFORT_ACC_MAX * (1 - (v / max(v0, 0.1)) ** self.DELTA)
+        if front is not None:
+            acc -= self.COMFORT_ACC_MAX * (self.desired_gap(self, front) / max(d, 0.1)) ** 2
+        return acc
+
     # The plan index of the lane the vehicle is steering to.
     def plan_k(self):
         try:
@@ -147,7 +204,7 @@ class Driver(IDMVehicle):
         gap = self.accept_gap * (1 - self.impatience * min(self.waited / 10.0, 1.0))
         for conf in yp["conflicts"]:
             d_me = d_stop + conf["at_m"]
-            t_clear = time_to_cover(d_me + LENGTH + 1.0, self.speed, a, self.desired)
+            t_clear = time_to_cover(d_me + LENGTH + 1.0, self.speed, a, min(self.desired, yp["v_max"]))
             foes = conf["foes"]
             for other in self.sim.road.vehicles:
                 if other is self:
@@ -178,8 +235,8 @@ class Driver(IDMVehicle):
             self.target_speed = self.override
         else:
             self.target_speed = min(self.desired, self.lookahead_limit(k))
-        front, _ = self.road.neighbour_vehicles(self, self.lane_index)
-        acc = self.acceleration(ego_vehicle=self, front_vehicle=front)
+        front, d = self.leader(k)
+        acc = self.idm(front, d)
         if not self.controlled:
             acc = min(acc, self.yield_acc(k, dt))
         if self.dawdle > 0:
@@ -212,14 +269,15 @@ class Sim:
         self.lanes = {idx: net.get_lane(idx) for idx in self.by_id.values()}
         self.rng = random.Random(cfg["seed"])
         import numpy as np
-        self.road = Road(network=net, vehicles=[], np_random=np.random.RandomState(cfg["seed"] % (2 ** 32)), record_history=False, neighbour_vehicles_connected_lanes=True)
+        self.road = Road(network=net, vehicles=[], np_random=np.random.RandomState(cfg["seed"] % (2 ** 32)), record_history=False, neighbour_vehicles_connected_lanes=False)
         self.yields = {}
         for y in cfg["yields"]:
             confs = []
             for c in y["conflicts"]:
                 foes = {self.by_id[f["lane"]]: (f["offset_m"], self.by_id[f["via"]]) for f in c["foes"]}
                 confs.append({"at_m": c["at_m"], "foes": foes})
-            self.yields[self.by_id[y["lane"]]] = {"stop": y["stop"], "conflicts": confs}
+            idx = self.by_id[y["lane"]]
+            self.yields[idx] = {"stop": y["stop"], "conflicts": confs, "v_max": net.get_lane(idx).speed_limit}
         self.drivers = cfg["drivers"]
         self.route_paths = cfg["route_paths"]
         self.demand_end = cfg["demand_end_s"]
