@@ -138,6 +138,17 @@ fn rule_the_topology_cannot_build() {
 }
 
 #[test]
+fn unknown_backend() {
+    let m = err_of(&GOOD.replace("rule = \"zipper\"", "rule = \"zipper\"\nbackend = \"carla\""));
+    assert_names(&m, "B", "backend");
+    assert!(m.contains("sumo") && m.contains("highway-env"), "{m}");
+    // A rule highway-env cannot express.
+    let m = err_of(&GOOD.replace("rule = \"zipper\"", "rule = \"zipper\"\nbackend = \"highway-env\""));
+    assert_names(&m, "B", "rule");
+    assert!(m.contains("highway-env"), "{m}");
+}
+
+#[test]
 fn duplicate_domain_name() {
     let m = err_of(&GOOD.replace("name = \"B\"", "name = \"A\""));
     assert_names(&m, "A", "name");

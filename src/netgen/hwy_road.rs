@@ -470,7 +470,7 @@ fn merge(d: &Domain, t: &crate::topology::MergeSpec) -> Road {
     let ramp_dir = dir_deg(th);
     // The junction spans J metres on either side of the merge point, enough for the
     // two lanes to be clear of each other where they enter it.
-    let j = (LANE_WIDTH_M * 1.25 / th.to_radians().sin()).clamp(10.0, 40.0).min(len - 10.0);
+    let j = (2.6 / th.to_radians().sin()).clamp(6.0, 40.0).min(len - 10.0);
     let mut b = Builder { lanes: Vec::new(), v: d.speed_limit_mps };
     b.straight("main_in", "main0", "jm", Vec2::new(-len, 0.0), Vec2::new(-j, 0.0));
     b.straight("ramp_in", "ramp0", "jr", -len * ramp_dir, -j * ramp_dir);
