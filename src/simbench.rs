@@ -90,3 +90,75 @@ pub fn run(
         pipeline_s: pipe,
     })
 }
+
+/// Steps per second of the highway-env backend (pyo3, one Python call per step,
+/// observations into Rust, Frenét projection and streaming extraction) against plain
+/// highway-env stepping the same road with the same seed on the Python side
+/// (`road.act(); road.step(dt)` plus demand, no observations), alternated.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct HwyBenchReport {
+    pub domain: String,
+    pub steps: u64,
+    pub repeats: usize,
+    /// Wall times of plain highway-env stepping, seconds.
+    pub plain_s: Vec<f64>,
+    /// Wall times of the backend with extraction, seconds.
+    pub backend_s: Vec<f64>,
+    pub plain_steps_per_s: f64,
+    pub backend_steps_per_s: f64,
+    /// Median backend time / median plain time.
+    pub ratio: f64,
+    /// Vehicles on the road at the end of the plain run.
+    pub vehicles_at_end: usize,
+    /// Observations reported per step, on average (vehicles on the zone's lanes).
+    pub mean_observed: f64,
+}
+
+/// Runs the highway-env benchmark on `domain` (a highway-env domain of `suite`).
+pub fn run_highway_env(suite: &Suite, domain: &str, nets_root: &Path, work: &Path, steps: u64, repeats: usize) -> Result<HwyBenchReport, RunError> {
+    let env = SumoEnv::discover().map_err(crate::sim::SimError::from)?;
+    let d = suite.domain(domain).ok_or_else(|| RunError::Io { path: suite.file.clone(), msg: format!("no domain '{domain}'") })?;
+    if d.backend != crate::sim::BackendKind::HighwayEnv {
+        return Err(RunError::Io { path: suite.file.clone(), msg: format!("domain '{domain}' does not run in highway-env (backend = \"highway-env\")") });
+    }
+    let jobs = simulate::ensure_nets(&env, nets_root, suite, &[d])?;
+    let mut preset = crate::scenario::Preset::builtin("quick").unwrap();
+    preset.time_limit_s = steps as f64 * crate::netgen::STEP_S + 10.0;
+    let rd = simulate::prepare_run_dir(&jobs[0].net_dir, work, &preset, preset.time_limit_s)?;
+    let crate::simulate::Prepared::HighwayEnv { run, zone } = &rd.backend else { unreachable!("a highway-env domain") };
+    let (mut plain, mut backend) = (Vec::new(), Vec::new());
+    let (mut at_end, mut observed) = (0, 0u64);
+    for _ in 0..repeats.max(1) {
+        let mut sim = crate::sim::highway_env::HighwayEnv::start(run, zone.clone(), crate::netgen::STEP_S)?;
+        let t0 = Instant::now();
+        at_end = sim.run_plain(steps)?;
+        plain.push(t0.elapsed().as_secs_f64());
+        let mut sim = rd.start(&[])?;
+        let mut ex = crate::extract::Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, usize::MAX);
+        let mut obs = Vec::new();
+        observed = 0;
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            let t = sim.step()?;
+            obs.clear();
+            sim.observe(&mut obs)?;
+            observed += obs.len() as u64;
+            ex.step(t, &obs);
+        }
+        backend.push(t0.elapsed().as_secs_f64());
+        sim.close()?;
+    }
+    let (mp, mb) = (crate::util::median(&plain), crate::util::median(&backend));
+    Ok(HwyBenchReport {
+        domain: d.name.clone(),
+        steps,
+        repeats: repeats.max(1),
+        plain_steps_per_s: steps as f64 / mp,
+        backend_steps_per_s: steps as f64 / mb,
+        ratio: mb / mp,
+        vehicles_at_end: at_end,
+        mean_observed: observed as f64 / steps.max(1) as f64,
+        plain_s: plain,
+        backend_s: backend,
+    })
+}
