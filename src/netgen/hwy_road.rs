@@ -49,12 +49,13 @@ impl LaneShape {
             LaneShape::Arc { radius_m, start_rad, end_rad, .. } => radius_m * (end_rad - start_rad).abs(),
         }
     }
-    /// The centre line as a polyline (arcs sampled at most 1 m apart).
+    /// The centre line as a polyline (arcs sampled at most 1 m and 6 degrees apart).
     pub fn points(&self) -> Vec<Vec2> {
         match self {
             LaneShape::Straight { start, end } => vec![v(*start), v(*end)],
             LaneShape::Arc { center, radius_m, start_rad, end_rad } => {
-                let n = ((radius_m * (end_rad - start_rad).abs()).ceil() as usize).max(2);
+                let sweep = (end_rad - start_rad).abs();
+                let n = ((radius_m * sweep).ceil() as usize).max((sweep.to_degrees() / 6.0).ceil() as usize).max(2);
                 (0..=n).map(|k| v(*center) + *radius_m * unit(start_rad + (end_rad - start_rad) * k as f64 / n as f64)).collect()
             }
         }
@@ -179,7 +180,7 @@ impl Builder {
         // Intersection X of the two lines: a + t*ha = b - u*hb.
         let d = b - a;
         let t = (d.x * hb.y - d.y * hb.x) / cross;
-        let u = (d.x * ha.y - d.y * ha.x) / cross;
+        let u = (ha.x * d.y - ha.y * d.x) / cross;
         let x = a + t * ha;
         let k = t.min(u);
         if k <= 0.5 {
@@ -605,4 +606,53 @@ fn crossing_yields(lanes: &[Lane], ranks: &BTreeMap<String, u8>, stop: bool) -> 
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn domain(topology: &str, angle: f64, len: f64) -> Domain {
+        let text = format!(
+            "[suite]\nname = \"t\"\n[[domain]]\nname = \"D\"\nbackend = \"highway-env\"\nspeed_limit = \"25 mph\"\nrule = \"yield\"\nduration_s = 100\n\
+             paths = {{ intersect_angle_deg = {angle}, length_m = {len} }}\ntopology = {topology}\ndemand = {{ veh_per_hour = 100 }}\ndrivers = {{ tau = 1.0 }}\n"
+        );
+        crate::scenario::parse(&text, std::path::Path::new("t.toml")).unwrap().domains.remove(0)
+    }
+
+    /// Every route is one continuous, smooth line: each lane starts where the previous
+    /// one ends, heading on (a kink would make highway-env's steering controller cut
+    /// corners and its lane search jump).
+    #[test]
+    fn routes_are_continuous_and_smooth() {
+        let cases = [
+            ("{ kind = \"roundabout\", radius_m = 22, legs_deg = [0, 90, 180, 270], approach_length_m = 80 }", 45.0, 80.0),
+            ("{ kind = \"roundabout\", radius_m = 22, legs_deg = [0, 90, 180, 270], approach_length_m = 80 }", 90.0, 80.0),
+            ("{ kind = \"roundabout\", radius_m = 22, legs_deg = [0, 90, 180, 270], approach_length_m = 80 }", 120.0, 40.0),
+            ("{ kind = \"roundabout\", radius_m = 30, legs_deg = [10, 130, 250], approach_length_m = 60 }", 70.0, 60.0),
+            ("{ kind = \"merge\" }", 10.0, 200.0),
+            ("{ kind = \"crossing\" }", 70.0, 80.0),
+            ("{ kind = \"crossing\" }", 30.0, 80.0),
+        ];
+        for (topo, angle, len) in cases {
+            let d = domain(topo, angle, len);
+            let road = build(&d).unwrap();
+            for r in &road.routes {
+                let lanes: Vec<&Lane> = r.edges.iter().map(|e| lane_of(&road.lanes, e)).collect();
+                for w in lanes.windows(2) {
+                    let (a, b) = (w[0].shape.points(), w[1].shape.points());
+                    let gap = (a[a.len() - 1] - b[0]).norm();
+                    assert!(gap < 0.01, "{topo} {angle}: route {} jumps {gap} m from {} to {}", r.id, w[0].id, w[1].id);
+                    let ha = (a[a.len() - 1] - a[a.len() - 2]).normalize();
+                    let hb = (b[1] - b[0]).normalize();
+                    let kink = crate::math::angle_between_deg(ha, hb);
+                    assert!(kink < 3.5, "{topo} {angle}: route {} kinks {kink} deg from {} to {}", r.id, w[0].id, w[1].id);
+                    assert_eq!(w[0].to, w[1].from, "{topo}: nodes of {} and {}", w[0].id, w[1].id);
+                }
+            }
+            let g = crate::netgen::highway_env::geometry(&road, d.speed_limit_mps, d.rule).unwrap();
+            assert!((g.intersect_angle_deg - angle).abs() < 2.0, "{topo}: measured {} for {angle}", g.intersect_angle_deg);
+            assert!(!road.yields.is_empty() && road.yields.iter().all(|y| y.lane.starts_with(':') && y.conflicts.iter().all(|c| !c.foes.is_empty())));
+        }
+    }
 }
