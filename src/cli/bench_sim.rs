@@ -1,4 +1,5 @@
-//! `bench-sim`: throughput of simulate-and-extract against plain SUMO.
+//! `bench-sim`: throughput of simulate-and-extract against plain SUMO, or
+//! (`--highway-env`) of the highway-env backend against plain highway-env.
 use ctsdg_sim::{scenario, simbench};
 use std::path::PathBuf;
 
@@ -21,9 +22,19 @@ pub struct Args {
     /// Also write the report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Measure the highway-env backend instead (default domain: HE-FT-2 of
+    /// scenarios/sim-shift.toml when --scenario is not given).
+    #[arg(long)]
+    pub highway_env: bool,
+    /// Steps per repetition (highway-env only).
+    #[arg(long, default_value_t = 6000)]
+    pub steps: u64,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if a.highway_env {
+        return run_highway_env(a);
+    }
     let suite = scenario::load(&a.scenario)?;
     let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
     let work = tempfile::tempdir()?;
@@ -37,6 +48,28 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "plain sumo (no client)", med(&r.plain_s), med(&r.plain_cpu_s), r.plain_vehicle_steps_per_s, fmt(&r.plain_s), fmt(&r.plain_cpu_s));
     println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "simulate + extract", med(&r.pipeline_s), med(&r.pipeline_cpu_s), r.pipeline_vehicle_steps_per_s, fmt(&r.pipeline_s), fmt(&r.pipeline_cpu_s));
     println!("ratio pipeline / plain: wall {:.3}x, cpu {:.3}x   libsumo calls per step: {:.1}   samples found: {}", r.ratio, r.cpu_ratio, r.api_calls_per_step, r.samples_found);
+    if let Some(p) = a.json {
+        ctsdg_sim::util::write_atomic(&p, (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
+    }
+    Ok(())
+}
+
+fn run_highway_env(mut a: Args) -> anyhow::Result<()> {
+    if a.scenario == PathBuf::from("scenarios/bench-sim.toml") {
+        a.scenario = PathBuf::from("scenarios/sim-shift.toml");
+        a.domain.get_or_insert_with(|| "HE-FT-2".into());
+    }
+    let suite = scenario::load(&a.scenario)?;
+    let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
+    let work = tempfile::tempdir()?;
+    eprintln!("bench-sim --highway-env: {domain}, {} step(s), {} repetition(s) of plain highway-env and the backend ...", a.steps, a.repeats);
+    let r = simbench::run_highway_env(&suite, &domain, &a.nets, work.path(), a.steps, a.repeats)?;
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
+    println!("domain {}: {} steps of 0.1 s, {} vehicles on the road at the end, {:.1} observed per step", r.domain, r.steps, r.vehicles_at_end, r.mean_observed);
+    println!("{:<40} {:>12}   wall s", "", "steps/s");
+    println!("{:<40} {:>12.0}   ({})", "plain highway-env (road.act + road.step)", r.plain_steps_per_s, fmt(&r.plain_s));
+    println!("{:<40} {:>12.0}   ({})", "backend + extraction (pyo3)", r.backend_steps_per_s, fmt(&r.backend_s));
+    println!("ratio (median backend / median plain): {:.3}x", r.ratio);
     if let Some(p) = a.json {
         ctsdg_sim::util::write_atomic(&p, (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
     }

@@ -5,6 +5,7 @@
 //! Layout of a file (see `scenarios/paper.toml` and the README for every field):
 //! `[suite]` (name, seed), `[[domain]]` tables, and `[[sweep]]` tables that expand a
 //! `base` domain over a list or range of values of one field.
+pub mod backend;
 mod drivers;
 mod sweep;
 
@@ -144,6 +145,9 @@ pub struct DomainSpec {
     /// Extraction settings overriding the preset's for this domain.
     #[serde(default)]
     pub extraction: ExtractionOverride,
+    /// Simulator running the domain: `"sumo"` (default) or `"highway-env"`.
+    #[serde(default)]
+    pub backend: crate::sim::BackendKind,
 }
 
 /// A validated domain (SI units).
@@ -167,6 +171,10 @@ pub struct Domain {
     /// the records of domains without overrides are unchanged).
     #[serde(default, skip_serializing_if = "ExtractionOverride::is_empty")]
     pub extraction: ExtractionOverride,
+    /// Simulator running the domain (absent from records when it is SUMO, so SUMO
+    /// domains' records are unchanged).
+    #[serde(default, skip_serializing_if = "crate::sim::BackendKind::is_sumo")]
+    pub backend: crate::sim::BackendKind,
 }
 
 impl Domain {
@@ -443,6 +451,9 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
         }
     }
     s.topology.validate(s.paths.intersect_angle_deg, s.paths.length_m, s.rule)?;
+    if s.backend == crate::sim::BackendKind::HighwayEnv {
+        backend::check_expressible(&s.topology, s.rule, &s.drivers)?;
+    }
     let seed = s.seed.unwrap_or_else(|| crate::util::derive_seed(suite.seed, &s.name));
     Ok(Domain {
         speed_limit_mps: s.speed_limit.mps(),
@@ -459,5 +470,6 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
         seed,
         samples_per_class: s.samples_per_class,
         extraction: s.extraction,
+        backend: s.backend,
     })
 }
