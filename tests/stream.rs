@@ -111,4 +111,7 @@ fn always_pass_reactive_vehicles_cause_conflicts_that_default_behaviour_does_not
     assert!(r.collision_vehicles > 0 || r.ttc_below_1_5_s > 0, "always-pass caused no conflict: {r:?}");
     assert!(r.go_decisions > 0 && r.wait_decisions == 0);
     assert!(d.mean_time_loss_s.is_some() && r.mean_time_loss_s.is_some());
+    // The footprint collisions include every one SUMO itself reported in the zone.
+    assert!(r.collision_vehicles >= r.backend_collision_vehicles, "{r:?}");
+    assert!(d.vehicle_hours > 0.0 && (r.collisions_per_veh_h - r.collision_vehicles as f64 / r.vehicle_hours).abs() < 1e-9);
 }

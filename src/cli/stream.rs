@@ -30,6 +30,10 @@ pub struct Args {
     /// Write every predicted window to live_windows.csv.
     #[arg(long)]
     pub record_windows: bool,
+    /// Also write SUMO's own SSM device and tripinfo output (ssm-<mode>.xml,
+    /// tripinfo-<mode>.xml) beside the measures computed from the tracks, to compare.
+    #[arg(long)]
+    pub sumo_ssm: bool,
     /// Output directory (default results/stream/<suite>/<domain>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -60,7 +64,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &[domain])?;
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/stream/{}/{}", suite.name, domain.name)));
     eprintln!("stream {}: {} s with {} predictor(s){} ...", domain.name, a.duration, predictors.len(), if a.react { ", then reactive" } else { "" });
-    let opts = StreamOptions { duration_s: a.duration, react: a.react, record_windows: a.record_windows };
+    let opts = StreamOptions { duration_s: a.duration, react: a.react, record_windows: a.record_windows, sumo_ssm: a.sumo_ssm };
     let s = stream::run(&jobs[0].net_dir, &out, &preset, &mut predictors, &opts)?;
     print!("{}", stream::markdown(&s));
     println!("\nwritten to {}", out.display());

@@ -28,7 +28,7 @@ pub enum SimError {
 
 /// One of a domain's two reference paths: A is the lower-priority approach (minor
 /// road, roundabout entry, merging ramp), B the other.
-#[derive(Clone, Copy, PartialEq, Eq, Debug, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum PathId {
     A = 0,
     B = 1,

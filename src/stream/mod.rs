@@ -19,6 +19,7 @@ pub mod metrics;
 pub mod plot;
 pub mod react;
 pub mod bench;
+pub mod ssm;
 
 use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
 use crate::extract::{ExtractConfig, Extractor};
@@ -97,6 +98,10 @@ pub struct StreamOptions {
     pub react: bool,
     /// Write every predicted window to `live_windows.csv`.
     pub record_windows: bool,
+    /// Also run SUMO's own SSM device and tripinfo output (`ssm-<mode>.xml`,
+    /// `tripinfo-<mode>.xml`), to compare with the measures computed here
+    /// ([`ssm`]); ignored by other backends. The results never depend on it.
+    pub sumo_ssm: bool,
 }
 
 /// Timing of the predictors in the loop.
@@ -166,11 +171,13 @@ fn run_mode(
     let mode = if reactive { "react" } else { "default" };
     let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, usize::MAX);
     let mut extra: Vec<String> = Vec::new();
-    if opts.react {
+    if opts.sumo_ssm {
         let abs = |name: String| std::path::absolute(dir.join(name)).unwrap_or_default().display().to_string();
         let (ssm, trip) = (abs(format!("ssm-{mode}.xml")), abs(format!("tripinfo-{mode}.xml")));
-        extra.extend(["--device.ssm.probability", "1", "--device.ssm.measures", "TTC PET", "--device.ssm.file", &ssm, "--tripinfo-output", &trip].map(String::from));
+        extra.extend(["--device.ssm.probability", "1", "--device.ssm.measures", "TTC PET", "--device.ssm.file", &ssm, "--tripinfo-output", &trip, "--tripinfo-output.write-unfinished", "true"].map(String::from));
     }
+    let g = &rd.rec.geometry;
+    let mut safety = ssm::Ssm::new(ssm::SsmConfig::default(), g.merging, [g.path_a.approach_speed_mps, g.path_b.approach_speed_mps]);
     let mut sim = rd.start(&extra)?;
     let mut obs: Vec<Observation> = Vec::new();
     let mut reactor = reactive.then(|| react::Reactor::new(&rd.rec.geometry.path_a));
@@ -184,7 +191,6 @@ fn run_mode(
     let mut dropped = 0;
     let mut timing = Timing::default();
     let mut lat = Vec::new();
-    let mut seen_a: HashSet<String> = HashSet::new();
     let mut collided: HashSet<String> = HashSet::new();
     let mut n_pairs_total = 0usize;
     let mut non_finite: HashSet<(String, String)> = HashSet::new();
@@ -194,6 +200,7 @@ fn run_mode(
         obs.clear();
         sim.observe(&mut obs)?;
         ex.step(t, &obs);
+        safety.step(t, &obs);
         timing.steps += 1;
         let mut pairs = ex.live_pairs(t);
         pairs.retain(|p| {
@@ -230,9 +237,6 @@ fn run_mode(
                 }
             }
             p0 = outs.swap_remove(0);
-        }
-        for (a, _, _) in ex.path_a_vehicles() {
-            seen_a.insert(a);
         }
         if let Some(r) = reactor.as_mut() {
             r.act(sim.as_mut(), &ex, &pairs, &p0)?;
@@ -281,7 +285,12 @@ fn run_mode(
     timing.latency_us_p99 = metrics::percentile(&lat, 99.0);
     timing.windows_per_s = if timing.predict_s > 0.0 { timing.windows as f64 / timing.predict_s } else { 0.0 };
     timing.mean_live_pairs = if timing.steps_with_pairs > 0 { n_pairs_total as f64 / timing.steps_with_pairs as f64 } else { 0.0 };
-    let mut outcome = react::read_outcome(mode, &dir.join(format!("ssm-{mode}.xml")), &dir.join(format!("tripinfo-{mode}.xml")), &seen_a, collided.len());
+    safety.finish();
+    let safety_json = dir.join(format!("safety-{mode}.json"));
+    let doc = serde_json::json!({ "config": ssm::SsmConfig::default(), "encounters": safety.encounters, "vehicles": safety.delays });
+    crate::util::write_atomic(&safety_json, (serde_json::to_string_pretty(&doc).unwrap() + "\n").as_bytes()).map_err(|e| io(&safety_json, e))?;
+    let backend_collisions = collided.iter().filter(|v| safety.seen().contains(*v)).count();
+    let mut outcome = react::ModeOutcome::from_ssm(mode, &safety.summary(), backend_collisions);
     if let Some(r) = &reactor {
         outcome.controlled_vehicles = r.reactive.len();
         outcome.go_decisions = r.go_decisions;
@@ -355,12 +364,13 @@ pub fn markdown(s: &StreamSummary) -> String {
         t.latency_us_p50, t.latency_us_p99, t.windows_per_s, t.mean_live_pairs, t.max_live_pairs, 100.0 * t.predict_s / t.loop_s.max(1e-9)
     ));
     if s.modes.len() > 1 {
-        m.push_str("\n| mode | path-A vehicles (controlled) | collisions (vehicles) | SSM conflicts | TTC < 1.5 s | min TTC (s) | PET < 1 s | min PET (s) | mean time loss (s) |\n|---|---|---|---|---|---|---|---|---|\n");
+        m.push_str("\nSafety and delay, computed from the observed tracks (module `stream::ssm`): collisions = vehicles whose footprints overlapped; encounters with a path-A vehicle; time loss over the observed stretch, unfinished trips included.\n\n");
+        m.push_str("| mode | path-A vehicles (controlled) | vehicle-h | collisions (vehicles) | per veh-h | simulator-reported | encounters | TTC < 1.5 s | per veh-h | min TTC (s) | PET < 1 s | min PET (s) | time loss A (s) | time loss all (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for o in &s.modes {
             let f = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
             m.push_str(&format!(
-                "| {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} |\n",
-                o.mode, o.path_a_vehicles, o.controlled_vehicles, o.collision_vehicles, o.ssm_conflicts, o.ttc_below_1_5_s, f(o.min_ttc_s), o.pet_below_1_s, f(o.min_pet_s), f(o.mean_time_loss_s)
+                "| {} | {} ({}) | {:.2} | {} | {:.1} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {} |\n",
+                o.mode, o.path_a_vehicles, o.controlled_vehicles, o.vehicle_hours, o.collision_vehicles, o.collisions_per_veh_h, o.backend_collision_vehicles, o.encounters, o.ttc_below_1_5_s, o.ttc_below_1_5_per_veh_h, f(o.min_ttc_s), o.pet_below_1_s, f(o.min_pet_s), f(o.mean_time_loss_s), f(o.mean_time_loss_all_s)
             ));
         }
     }

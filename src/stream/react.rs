@@ -2,14 +2,13 @@
 //! lower-priority approach) is taken out of its simulator's right-of-way logic at the
 //! conflict junction and instead goes or waits according to the predictor's output for
 //! its pair with the nearest approaching B vehicle (the seam's neutral control,
-//! [`Backend::take_control`]). Also reads the safety and delay outputs (SSM device,
-//! tripinfo) that compare the two modes.
+//! [`Backend::take_control`]). [`ModeOutcome`] holds the safety and delay of a run.
 use crate::extract::{Extractor, LivePair};
 use crate::netgen::netxml::RefPath;
 use crate::sim::{Backend, SimError};
 use serde::{Deserialize, Serialize};
+use super::ssm::SsmSummary;
 use std::collections::HashSet;
-use std::path::Path;
 
 /// Controls path A's front vehicle.
 pub struct Reactor {
@@ -78,63 +77,68 @@ impl Reactor {
     }
 }
 
-/// Safety and delay of one run (one mode).
+/// Safety and delay of one run (one mode), from the measures computed on the observed
+/// tracks ([`super::ssm`], definitions there), the same for every backend.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct ModeOutcome {
     pub mode: String,
-    /// Vehicles that drove on path A (the lower-priority approach).
+    /// Vehicles whose route follows path A (the lower-priority approach), observed.
     pub path_a_vehicles: usize,
     /// Of those, vehicles that were under the predictor's control (react mode).
     pub controlled_vehicles: usize,
-    /// Distinct vehicles involved in collisions.
+    /// Vehicles observed in the zone (both paths' lanes), and their observed time, hours.
+    pub vehicles: usize,
+    pub vehicle_hours: f64,
+    /// Distinct vehicles whose footprints overlapped another's.
     pub collision_vehicles: usize,
-    /// SSM encounters involving a path-A vehicle (TTC < 3 s or PET < 2 s logged).
-    pub ssm_conflicts: usize,
+    /// Distinct zone vehicles the simulator itself reported in collisions (a check).
+    pub backend_collision_vehicles: usize,
+    /// `collision_vehicles` per observed vehicle-hour.
+    pub collisions_per_veh_h: f64,
+    /// Logged encounters (min TTC < 3 s, PET < 2 s or collision) involving a path-A vehicle.
+    pub encounters: usize,
+    /// Of those, encounters with min TTC < 1.5 s; and per observed vehicle-hour.
     pub ttc_below_1_5_s: usize,
+    pub ttc_below_1_5_per_veh_h: f64,
     pub min_ttc_s: Option<f64>,
+    /// Smallest PET of the conflict encounters, and how many are below 1 s.
     pub min_pet_s: Option<f64>,
     pub pet_below_1_s: usize,
-    /// Mean time loss of the path-A vehicles (tripinfo), seconds.
+    /// Mean time loss over the observed stretch of the path-A vehicles, and of every
+    /// vehicle following a path, unfinished trips included, seconds.
     pub mean_time_loss_s: Option<f64>,
+    pub mean_time_loss_all_s: Option<f64>,
+    /// Vehicles still in the zone when the run ended (counted with their time so far).
+    pub unfinished_vehicles: usize,
     pub go_decisions: u64,
     pub wait_decisions: u64,
 }
 
-/// Reads the SSM and tripinfo outputs for the path-A vehicles in `reactive`.
-pub fn read_outcome(mode: &str, ssm: &Path, tripinfo: &Path, reactive: &HashSet<String>, collision_vehicles: usize) -> ModeOutcome {
-    let mut o = ModeOutcome { mode: mode.into(), path_a_vehicles: reactive.len(), collision_vehicles, ..Default::default() };
-    if let Ok(text) = std::fs::read_to_string(ssm) {
-        if let Ok(doc) = roxmltree::Document::parse(&text) {
-            for c in doc.descendants().filter(|n| n.has_tag_name("conflict")) {
-                let ego = c.attribute("ego").unwrap_or_default();
-                let foe = c.attribute("foe").unwrap_or_default();
-                if !reactive.contains(ego) && !reactive.contains(foe) {
-                    continue;
-                }
-                o.ssm_conflicts += 1;
-                let val = |tag: &str| c.children().find(|n| n.has_tag_name(tag)).and_then(|n| n.attribute("value")).and_then(|v| v.parse::<f64>().ok());
-                if let Some(ttc) = val("minTTC") {
-                    o.min_ttc_s = Some(o.min_ttc_s.map_or(ttc, |m: f64| m.min(ttc)));
-                    o.ttc_below_1_5_s += (ttc < 1.5) as usize;
-                }
-                if let Some(pet) = val("PET") {
-                    o.min_pet_s = Some(o.min_pet_s.map_or(pet, |m: f64| m.min(pet)));
-                    o.pet_below_1_s += (pet < 1.0) as usize;
-                }
-            }
+impl ModeOutcome {
+    /// The outcome of a run from its safety summary; `backend_collision_vehicles` is
+    /// the simulator's own count among the zone's vehicles.
+    pub fn from_ssm(mode: &str, s: &SsmSummary, backend_collision_vehicles: usize) -> ModeOutcome {
+        let per_h = |n: usize| if s.vehicle_hours > 0.0 { n as f64 / s.vehicle_hours } else { 0.0 };
+        ModeOutcome {
+            mode: mode.into(),
+            path_a_vehicles: s.path_a_vehicles,
+            controlled_vehicles: 0,
+            vehicles: s.vehicles,
+            vehicle_hours: s.vehicle_hours,
+            collision_vehicles: s.collision_vehicles,
+            backend_collision_vehicles,
+            collisions_per_veh_h: per_h(s.collision_vehicles),
+            encounters: s.encounters,
+            ttc_below_1_5_s: s.ttc_below_1_5_s,
+            ttc_below_1_5_per_veh_h: per_h(s.ttc_below_1_5_s),
+            min_ttc_s: s.min_ttc_s,
+            min_pet_s: s.min_pet_s,
+            pet_below_1_s: s.pet_below_1_s,
+            mean_time_loss_s: s.mean_time_loss_a_s,
+            mean_time_loss_all_s: s.mean_time_loss_all_s,
+            unfinished_vehicles: s.unfinished_vehicles,
+            go_decisions: 0,
+            wait_decisions: 0,
         }
     }
-    if let Ok(text) = std::fs::read_to_string(tripinfo) {
-        if let Ok(doc) = roxmltree::Document::parse(&text) {
-            let losses: Vec<f64> = doc
-                .descendants()
-                .filter(|n| n.has_tag_name("tripinfo") && n.attribute("id").is_some_and(|id| reactive.contains(id)))
-                .filter_map(|n| n.attribute("timeLoss").and_then(|v| v.parse().ok()))
-                .collect();
-            if !losses.is_empty() {
-                o.mean_time_loss_s = Some(losses.iter().sum::<f64>() / losses.len() as f64);
-            }
-        }
-    }
-    o
 }
