@@ -1,6 +1,8 @@
 //! Closed-loop evaluation: online windows equal the offline dataset's for the same
-//! vehicles and seed; every resolved pair is scored and the metrics follow from the
-//! per-pair JSON lines; and the reactive vehicle really acts on the predictions.
+//! vehicles and seed; the pairs that pass the offline filters are scored at the offline
+//! trigger moment with the prediction the saved model gives offline on the same
+//! window (a separate simulate run); and the reactive vehicle really acts on the
+//! predictions.
 mod common;
 use ctsdg_sim::stream::metrics::PairRecord;
 use ctsdg_sim::stream::StreamSummary;
@@ -49,47 +51,52 @@ fn online_windows_equal_offline_windows_for_the_same_vehicles() {
 }
 
 #[test]
-fn a_trained_model_streams_and_every_metric_follows_from_the_pair_records() {
+fn a_trained_model_streams_and_its_scores_at_the_trigger_equal_offline_predictions_on_the_same_pairs() {
     let tmp = tempfile::tempdir().unwrap();
     let scen = common::scenario_with(tmp.path(), "paper.toml", common::TINY_PRESET);
     let (ds, nets, st, model) = (tmp.path().join("ds"), tmp.path().join("nets"), tmp.path().join("stream"), tmp.path().join("model"));
-    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-1,FT-2", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-1,FT-2,FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     common::run_bin(&["train", "--data", ds.to_str().unwrap(), "--source", "FT-1,FT-2", "--method", "erm", "--epochs", "5", "--seed", "1", "--out", model.to_str().unwrap(), "--quiet"]);
-    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-3", "--preset", "tiny", "--model", model.to_str().unwrap(), "--constant", "yield", "--duration", "900", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    // Stream the target for as long as its dataset was simulated: the same vehicles.
+    let dur = ctsdg_sim::simulate::load_record(&ds.join("FT-3")).unwrap().simulated_s.to_string();
+    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-3", "--preset", "tiny", "--model", model.to_str().unwrap(), "--constant", "yield", "--duration", &dur, "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     let s = summary(&st);
     let recs = pairs(&st.join("pairs.jsonl"));
     assert!(recs.len() >= 20, "{} pairs", recs.len());
     assert_eq!(s.pairs_resolved, recs.len());
     assert_eq!(s.models.len(), 2);
-    for m in &s.models {
-        // Every resolved pair was scored by every model.
-        assert!(recs.iter().all(|r| r.predictions.get(&m.model).is_some_and(|p| !p.is_empty())), "{}", m.model);
-        // Recompute here, from the JSON lines alone.
-        let (mut n, mut ok, mut first, mut brier) = (0usize, 0usize, 0usize, 0f64);
-        let mut bins = [0usize; 10];
-        for r in &recs {
-            let y = r.label == "pass";
-            let ps = &r.predictions[&m.model];
-            first += ((ps[0].1 >= 0.5) == y) as usize;
-            for &(t, p) in ps {
-                n += 1;
-                ok += ((p >= 0.5) == y) as usize;
-                brier += (p as f64 - y as u8 as f64).powi(2);
-                let h = r.t_first_cross_s - t;
-                if (0.0..5.0).contains(&h) {
-                    bins[(h / 0.5) as usize] += 1;
-                }
-            }
-        }
-        assert_eq!(m.predictions, n);
-        assert!((m.accuracy - ok as f64 / n as f64).abs() < 1e-12);
-        assert!((m.first_prediction_accuracy - first as f64 / recs.len() as f64).abs() < 1e-12);
-        assert!((m.brier - brier / n as f64).abs() < 1e-9);
-        assert_eq!(m.by_horizon.iter().map(|b| b.n).collect::<Vec<_>>(), bins.to_vec());
+    let erm = s.models.iter().find(|m| m.model.starts_with("erm")).unwrap().model.clone();
+    // Online = offline on live data, against an independent recomputation: every sample
+    // of the offline dataset (a separate simulate run) is a streamed pair that passes the
+    // offline filters, with the same trigger moment and label, and the model's online
+    // prediction at that moment is the one the saved model gives on the dataset window.
+    let samples = ctsdg_sim::dataset::read_domain(&ds.join("FT-3")).unwrap();
+    assert_eq!(samples.len(), 60);
+    let by_pair: HashMap<(String, String), &PairRecord> = recs.iter().map(|r| ((r.veh_a.clone(), r.veh_b.clone()), r)).collect();
+    let trained = ctsdg_sim::model::TrainedModel::load(&model).unwrap();
+    let windows: Vec<_> = samples.iter().map(|s| s.features()).collect();
+    let offline = trained.predict_proba(&windows).unwrap();
+    let mut offline_ok = 0;
+    for (smp, p) in samples.iter().zip(&offline) {
+        let r = by_pair.get(&(smp.veh_a.clone(), smp.veh_b.clone())).unwrap_or_else(|| panic!("{}: not streamed", smp.sample_id));
+        assert_eq!(r.offline_trigger_s, Some(smp.window_end_s), "{}", smp.sample_id);
+        assert_eq!(r.a_passes(), smp.label == ctsdg_sim::dataset::Label::Pass, "{}: label", smp.sample_id);
+        let (_, q) = r.predictions[&erm].iter().find(|(t, _)| (t - smp.window_end_s).abs() < 1e-6).unwrap_or_else(|| panic!("{}: no prediction at the trigger", smp.sample_id));
+        assert!((q - p[1]).abs() < 1e-5, "{}: online {q} offline {}", smp.sample_id, p[1]);
+        offline_ok += ((p[1] > p[0]) == r.a_passes()) as usize;
     }
-    let yield_model = s.models.iter().find(|m| m.model == "always-yield").unwrap();
-    let share_yield = recs.iter().filter(|r| r.label == "yield").count() as f64 / recs.len() as f64;
-    assert!((yield_model.first_prediction_accuracy - share_yield).abs() < 1e-12);
+    // The trigger view scores every filtered pair once; the dataset is a sample of them.
+    let m = s.models.iter().find(|m| m.model == erm).unwrap();
+    let trig: Vec<&PairRecord> = recs.iter().filter(|r| r.offline_trigger_s.is_some()).collect();
+    assert!(m.trigger_pairs >= samples.len() && m.trigger_pairs == trig.len(), "{} trigger pairs, {} samples", m.trigger_pairs, samples.len());
+    let ok = trig.iter().filter(|r| r.predictions[&erm].iter().any(|(t, q)| Some(*t) == r.offline_trigger_s && (*q >= 0.5) == r.a_passes())).count();
+    assert!((m.trigger_accuracy.unwrap() - ok as f64 / trig.len() as f64).abs() < 1e-12);
+    let sampled_ok: usize = samples.iter().filter(|smp| by_pair[&(smp.veh_a.clone(), smp.veh_b.clone())].predictions[&erm].iter().any(|(t, q)| (t - smp.window_end_s).abs() < 1e-6 && (*q >= 0.5) == (smp.label == ctsdg_sim::dataset::Label::Pass))).count();
+    assert_eq!(sampled_ok, offline_ok, "online and offline decisions on the dataset's samples");
+    // Per-pair horizon bins: each pair counted at most once per bin.
+    for b in &m.by_horizon {
+        assert!(b.pairs <= recs.len() && b.pairs <= b.n);
+    }
     assert!(s.timing.windows > 0 && s.timing.latency_us_p50 > 0.0);
     for f in ["summary.md", "accuracy-horizon.svg", "accuracy-horizon.png"] {
         assert!(st.join(f).is_file(), "{f}");

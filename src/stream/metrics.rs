@@ -3,7 +3,20 @@
 //!
 //! For each resolved pair, every prediction made for it has a *horizon*: the time from
 //! the prediction to the pair's first crossing of the conflict point. A prediction is
-//! correct when `p_pass >= 0.5` exactly when A crossed first.
+//! correct when `p_pass >= 0.5` exactly when A crossed first; the label follows the
+//! offline rule (pass iff A crosses strictly before B, a tie is yield).
+//!
+//! Three views, from the most to the least comparable with offline accuracy:
+//! - **at the trigger** ([`ModelMetrics::trigger_accuracy`]): the pairs that pass the
+//!   offline filters (front vehicles, interactive, no third vehicle between, resolved;
+//!   `extract`), each scored once, by its prediction at the offline trigger moment, on
+//!   the very window an offline dataset would hold: "online = offline" on live data;
+//! - **by horizon, per pair** ([`HorizonBin::pair_accuracy`]): in each 0.5 s bin of
+//!   the horizon, each pair's share of correct predictions in the bin, averaged over
+//!   the pairs with a prediction there, so every pair counts once per bin;
+//! - **every prediction** ([`ModelMetrics::accuracy`], `by_horizon` accuracy): every
+//!   live pair (every approaching A x every approaching B vehicle, no offline filter)
+//!   at every step, so long waits weigh most. Not comparable with offline accuracy.
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -20,6 +33,10 @@ pub struct PairRecord {
     pub label: String,
     /// Model name -> [(prediction time s, p_pass)], oldest first.
     pub predictions: BTreeMap<String, Vec<(f64, f32)>>,
+    /// The offline trigger moment (window end, s) when the pair passes the offline
+    /// filters, else absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offline_trigger_s: Option<f64>,
 }
 
 impl PairRecord {
@@ -33,8 +50,15 @@ impl PairRecord {
 pub struct HorizonBin {
     pub from_s: f64,
     pub to_s: f64,
+    /// Predictions in the bin, and their accuracy (every prediction counts once).
     pub n: usize,
     pub accuracy: Option<f64>,
+    /// Pairs with a prediction in the bin, and the mean over them of each pair's
+    /// accuracy in the bin (every pair counts once).
+    #[serde(default)]
+    pub pairs: usize,
+    #[serde(default)]
+    pub pair_accuracy: Option<f64>,
 }
 
 /// Metrics of one model.
@@ -43,7 +67,15 @@ pub struct ModelMetrics {
     pub model: String,
     pub pairs: usize,
     pub predictions: usize,
+    /// Accuracy over every prediction of every resolved live pair (not comparable
+    /// with offline accuracy; see the module docs).
     pub accuracy: f64,
+    /// Pairs that pass the offline filters and have a prediction at their trigger
+    /// moment, and the accuracy of those predictions (comparable with offline).
+    #[serde(default)]
+    pub trigger_pairs: usize,
+    #[serde(default)]
+    pub trigger_accuracy: Option<f64>,
     pub by_horizon: Vec<HorizonBin>,
     /// Accuracy of each pair's first prediction.
     pub first_prediction_accuracy: f64,
@@ -67,6 +99,9 @@ pub const MAX_HORIZON_S: f64 = 5.0;
 pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
     let nb = (MAX_HORIZON_S / BIN_S).round() as usize;
     let mut bins = vec![(0usize, 0usize); nb];
+    // Per bin: (pairs, sum of per-pair accuracies).
+    let mut pair_bins = vec![(0usize, 0.0f64); nb];
+    let (mut trig_n, mut trig_ok) = (0usize, 0usize);
     let (mut n, mut correct, mut brier) = (0usize, 0usize, 0.0f64);
     let (mut npairs, mut first_ok, mut final_ok, mut flips, mut stable) = (0usize, 0usize, 0usize, 0usize, 0.0f64);
     let mut conf_bins = vec![(0usize, 0usize, 0.0f64); 10];
@@ -75,6 +110,13 @@ pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
         npairs += 1;
         let y = p.a_passes();
         let ok = |q: f32| (q >= 0.5) == y;
+        if let Some(tt) = p.offline_trigger_s {
+            if let Some(&(_, q)) = preds.iter().find(|(t, _)| (t - tt).abs() < 1e-6) {
+                trig_n += 1;
+                trig_ok += ok(q) as usize;
+            }
+        }
+        let mut mine = vec![(0usize, 0usize); nb];
         for &(t, q) in preds {
             let h = p.t_first_cross_s - t;
             n += 1;
@@ -85,12 +127,20 @@ pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
                 let b = ((h / BIN_S).floor() as usize).min(nb - 1);
                 bins[b].0 += 1;
                 bins[b].1 += c as usize;
+                mine[b].0 += 1;
+                mine[b].1 += c as usize;
             }
             let conf = (q.max(1.0 - q)) as f64;
             let k = (((conf - 0.5) / 0.05).floor() as usize).min(9);
             conf_bins[k].0 += 1;
             conf_bins[k].1 += c as usize;
             conf_bins[k].2 += conf;
+        }
+        for (pb, &(m, c)) in pair_bins.iter_mut().zip(&mine) {
+            if m > 0 {
+                pb.0 += 1;
+                pb.1 += c as f64 / m as f64;
+            }
         }
         first_ok += ok(preds[0].1) as usize;
         final_ok += ok(preds[preds.len() - 1].1) as usize;
@@ -115,10 +165,20 @@ pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
         pairs: npairs,
         predictions: n,
         accuracy: div(correct as f64, n),
+        trigger_pairs: trig_n,
+        trigger_accuracy: (trig_n > 0).then(|| trig_ok as f64 / trig_n as f64),
         by_horizon: bins
             .iter()
+            .zip(&pair_bins)
             .enumerate()
-            .map(|(i, &(m, c))| HorizonBin { from_s: i as f64 * BIN_S, to_s: (i + 1) as f64 * BIN_S, n: m, accuracy: (m > 0).then(|| c as f64 / m as f64) })
+            .map(|(i, (&(m, c), &(np, sp)))| HorizonBin {
+                from_s: i as f64 * BIN_S,
+                to_s: (i + 1) as f64 * BIN_S,
+                n: m,
+                accuracy: (m > 0).then(|| c as f64 / m as f64),
+                pairs: np,
+                pair_accuracy: (np > 0).then(|| sp / np as f64),
+            })
             .collect(),
         first_prediction_accuracy: div(first_ok as f64, npairs),
         mean_stable_correct_horizon_s: div(stable, npairs),
@@ -153,6 +213,7 @@ mod tests {
             t_first_cross_s: t_cross,
             label: label.into(),
             predictions: [("m".to_string(), preds.to_vec())].into_iter().collect(),
+            offline_trigger_s: None,
         }
     }
 
@@ -177,6 +238,23 @@ mod tests {
         assert_eq!(m.by_horizon[5].accuracy, Some(0.0));
         assert_eq!(m.by_horizon[1].accuracy, Some(0.0));
         assert_eq!(m.by_horizon[3].accuracy, None);
+        assert_eq!((m.trigger_pairs, m.trigger_accuracy), (0, None));
+    }
+
+    #[test]
+    fn pair_weighting_counts_each_pair_once_per_bin_and_the_trigger_once_per_pair() {
+        // Pair 1 (pass at 10): three predictions in bin 0 (h = 0.1, 0.2, 0.3), 2 wrong.
+        // Pair 2 (yield at 20): one right prediction in bin 0 (h = 0.4) and one at its
+        // offline trigger (t = 18.0, h = 2.0, wrong).
+        let mut p2 = pair("yield", 20.0, &[(18.0, 0.7), (19.6, 0.1)]);
+        p2.offline_trigger_s = Some(18.0);
+        let ps = vec![pair("pass", 10.0, &[(9.7, 0.9), (9.8, 0.2), (9.9, 0.3)]), p2];
+        let m = compute("m", &ps);
+        let b0 = &m.by_horizon[0];
+        assert_eq!((b0.n, b0.pairs), (4, 2));
+        assert!((b0.accuracy.unwrap() - 0.5).abs() < 1e-12, "every prediction: 2 of 4");
+        assert!((b0.pair_accuracy.unwrap() - (1.0 / 3.0 + 1.0) / 2.0).abs() < 1e-12, "per pair: (1/3 + 1) / 2");
+        assert_eq!((m.trigger_pairs, m.trigger_accuracy), (1, Some(0.0)));
     }
 
     #[test]

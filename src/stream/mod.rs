@@ -28,8 +28,7 @@ use crate::sim::{Observation, SimError};
 use crate::simulate::{prepare_run_dir, RunError};
 use metrics::{ModelMetrics, PairRecord};
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashSet};
-use std::io::Write;
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::Path;
 use std::time::Instant;
 
@@ -181,7 +180,6 @@ fn run_mode(
     let mut sim = rd.start(&extra)?;
     let mut obs: Vec<Observation> = Vec::new();
     let mut reactor = reactive.then(|| react::Reactor::new(&rd.rec.geometry.path_a));
-    let mut out = std::io::BufWriter::new(std::fs::File::create(jsonl).map_err(|e| io(jsonl, e))?);
     let mut wout = match windows_csv {
         Some(p) => Some(csv::Writer::from_path(p).map_err(|e| io(p, e))?),
         None => None,
@@ -247,7 +245,8 @@ fn run_mode(
         for key in keys {
             let (ca, cb) = (ex.crossed_at(&key.0), ex.crossed_at(&key.1));
             let first = match (ca, cb) {
-                (Some(x), Some(y)) => Some((x.min(y), x <= y)),
+                // The offline tie rule: pass iff A crosses strictly before B.
+                (Some(x), Some(y)) => Some((x.min(y), x < y)),
                 (Some(x), None) => Some((x, true)),
                 (None, Some(y)) => Some((y, false)),
                 (None, None) => None,
@@ -262,8 +261,8 @@ fn run_mode(
                     t_first_cross_s: (tc * 1000.0).round() / 1000.0,
                     label: if a_first { "pass" } else { "yield" }.into(),
                     predictions: o.preds,
+                    offline_trigger_s: None,
                 };
-                writeln!(out, "{}", serde_json::to_string(&rec).unwrap()).map_err(|e| io(jsonl, e))?;
                 records.push(rec);
             } else if !ex.is_tracked(&key.0) || !ex.is_tracked(&key.1) {
                 open.remove(&key);
@@ -276,7 +275,19 @@ fn run_mode(
     }
     timing.loop_s = t_loop.elapsed().as_secs_f64();
     sim.close()?;
-    out.flush().map_err(|e| io(jsonl, e))?;
+    // Mark the pairs that pass the offline filters with their trigger moment (the
+    // extractor kept every accepted pair: no class quota in the loop).
+    let (accepted, _) = ex.into_samples();
+    let trig: HashMap<(&str, &str), f64> = accepted.iter().map(|s| ((s.veh_a.as_str(), s.veh_b.as_str()), s.window_end_s)).collect();
+    for r in records.iter_mut() {
+        r.offline_trigger_s = trig.get(&(r.veh_a.as_str(), r.veh_b.as_str())).copied();
+    }
+    let mut text = String::new();
+    for r in &records {
+        text.push_str(&serde_json::to_string(r).unwrap());
+        text.push('\n');
+    }
+    crate::util::write_atomic(jsonl, text.as_bytes()).map_err(|e| io(jsonl, e))?;
     if let Some(mut w) = wout {
         w.flush().map_err(|e| io(Path::new("live_windows.csv"), e))?;
     }
@@ -335,14 +346,16 @@ pub fn run(net_dir: &Path, out: &Path, preset: &Preset, predictors: &mut [Box<dy
 /// The summary as a Markdown report.
 pub fn markdown(s: &StreamSummary) -> String {
     let mut m = format!("# Closed-loop evaluation: {}\n\n{} s simulated, {} pairs resolved, {} dropped.\n\n", s.domain, s.duration_s, s.pairs_resolved, s.pairs_dropped);
-    m.push_str("| model | accuracy | first prediction | final | stays correct from (s) | flips/pair | Brier | ECE |\n|---|---|---|---|---|---|---|---|\n");
+    m.push_str("Online accuracy: **at trigger** = the pairs that pass the offline filters, each scored once by its prediction at the offline trigger moment (comparable with offline accuracy); **every prediction** = every live pair (every approaching A x B vehicle) at every step (not comparable: long waits weigh most).\n\n");
+    m.push_str("| model | at trigger (pairs) | every prediction | first prediction | final | stays correct from (s) | flips/pair | Brier | ECE |\n|---|---|---|---|---|---|---|---|---|\n");
     for x in &s.models {
+        let trig = x.trigger_accuracy.map(|a| format!("{a:.3} ({})", x.trigger_pairs)).unwrap_or_else(|| "-".into());
         m.push_str(&format!(
-            "| {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {:.3} |\n",
-            x.model, x.accuracy, x.first_prediction_accuracy, x.final_accuracy, x.mean_stable_correct_horizon_s, x.mean_flips, x.brier, x.ece
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {:.3} |\n",
+            x.model, trig, x.accuracy, x.first_prediction_accuracy, x.final_accuracy, x.mean_stable_correct_horizon_s, x.mean_flips, x.brier, x.ece
         ));
     }
-    m.push_str("\nAccuracy by time before the first crossing (s):\n\n| model |");
+    m.push_str("\nAccuracy by time before the first crossing (s), each pair counted once per bin (mean over pairs of the pair's accuracy in the bin):\n\n| model |");
     if let Some(x) = s.models.first() {
         for b in &x.by_horizon {
             m.push_str(&format!(" {:.1}-{:.1} |", b.from_s, b.to_s));
@@ -354,7 +367,7 @@ pub fn markdown(s: &StreamSummary) -> String {
     for x in &s.models {
         m.push_str(&format!("| {} |", x.model));
         for b in &x.by_horizon {
-            m.push_str(&b.accuracy.map(|a| format!(" {a:.3} |")).unwrap_or_else(|| " - |".into()));
+            m.push_str(&b.pair_accuracy.map(|a| format!(" {a:.3} |")).unwrap_or_else(|| " - |".into()));
         }
         m.push('\n');
     }

@@ -27,10 +27,10 @@ where
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(super::metrics::MAX_HORIZON_S..0.0, 0.0..1.0)?;
-    chart.configure_mesh().x_desc("horizon (s before the first vehicle crosses)").y_desc("accuracy").draw()?;
+    chart.configure_mesh().x_desc("horizon (s before the first vehicle crosses)").y_desc("accuracy (each pair once per bin)").draw()?;
     for (i, m) in models.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let pts: Vec<(f64, f64)> = m.by_horizon.iter().filter_map(|b| b.accuracy.map(|a| ((b.from_s + b.to_s) / 2.0, a))).collect();
+        let pts: Vec<(f64, f64)> = m.by_horizon.iter().filter_map(|b| b.pair_accuracy.map(|a| ((b.from_s + b.to_s) / 2.0, a))).collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
             .label(m.model.clone())
