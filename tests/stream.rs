@@ -104,21 +104,33 @@ fn a_trained_model_streams_and_its_scores_at_the_trigger_equal_offline_predictio
 }
 
 #[test]
-fn always_pass_reactive_vehicles_cause_conflicts_that_default_behaviour_does_not() {
+fn the_oracle_causes_no_collision_and_a_blind_always_pass_vehicle_causes_what_the_fair_one_avoids() {
     let tmp = tempfile::tempdir().unwrap();
-    let (nets, st) = (tmp.path().join("nets"), tmp.path().join("stream"));
-    common::run_bin(&["stream", common::scenario("paper.toml").to_str().unwrap(), "--domain", "FT-2", "--constant", "pass", "--react", "--duration", "900", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
-    let s = summary(&st);
-    assert_eq!(s.modes.len(), 2);
-    let (d, r) = (&s.modes[0], &s.modes[1]);
-    assert_eq!((d.mode.as_str(), r.mode.as_str()), ("default", "react"));
-    assert!(d.path_a_vehicles > 20 && r.controlled_vehicles > 10, "{d:?} {r:?}");
-    assert_eq!(d.collision_vehicles, 0, "default SUMO behaviour collides: {d:?}");
-    assert_eq!(d.ttc_below_1_5_s, 0, "{d:?}");
-    assert!(r.collision_vehicles > 0 || r.ttc_below_1_5_s > 0, "always-pass caused no conflict: {r:?}");
-    assert!(r.go_decisions > 0 && r.wait_decisions == 0);
-    assert!(d.mean_time_loss_s.is_some() && r.mean_time_loss_s.is_some());
-    // The footprint collisions include every one SUMO itself reported in the zone.
-    assert!(r.collision_vehicles >= r.backend_collision_vehicles, "{r:?}");
-    assert!(d.vehicle_hours > 0.0 && (r.collisions_per_veh_h - r.collision_vehicles as f64 / r.vehicle_hours).abs() < 1e-9);
+    let nets = tmp.path().join("nets");
+    let run = |policy: &str| {
+        let st = tmp.path().join(policy);
+        common::run_bin(&["stream", common::scenario("paper.toml").to_str().unwrap(), "--domain", "FT-2", "--constant", "pass", "--react", "--react-policy", policy, "--duration", "900", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+        summary(&st)
+    };
+    let (fair, blind) = (run("fair"), run("blind"));
+    for s in [&fair, &blind] {
+        let names: Vec<(&str, &str)> = s.modes.iter().map(|m| (m.mode.as_str(), m.controller.as_str())).collect();
+        assert_eq!(names, [("default", "sumo"), ("react", "always-pass"), ("react", "oracle")]);
+        let (d, r, o) = (&s.modes[0], &s.modes[1], &s.modes[2]);
+        assert!(d.path_a_vehicles > 20 && r.controlled_vehicles > 10 && o.controlled_vehicles > 10, "{d:?} {r:?} {o:?}");
+        assert_eq!((d.collision_vehicles, d.backend_collision_vehicles, d.ttc_below_1_5_s), (0, 0, 0), "default SUMO behaviour: {d:?}");
+        assert!(r.go_decisions > 0 && r.wait_decisions == 0, "{r:?}");
+        assert!(o.go_decisions > 0 && o.wait_decisions > 0, "the oracle both goes and waits: {o:?}");
+        assert!(d.mean_time_loss_s.is_some() && r.mean_time_loss_s.is_some() && d.vehicle_hours > 0.0);
+        // The footprint collisions include every one SUMO itself reported in the zone.
+        assert!(r.collision_vehicles >= r.backend_collision_vehicles, "{r:?}");
+        assert!((r.collisions_per_veh_h - r.collision_vehicles as f64 / r.vehicle_hours).abs() < 1e-9);
+    }
+    // Knowing SUMO's own crossing order, the fair vehicle collides with nobody.
+    let o = &fair.modes[2];
+    assert_eq!((o.collision_vehicles, o.backend_collision_vehicles), (0, 0), "oracle: {o:?}");
+    // Acting on "always pass" alone drives into conflicts; the fair vehicle avoids them.
+    let (rb, rf) = (&blind.modes[1], &fair.modes[1]);
+    assert!(rb.collision_vehicles > 0 && rb.ttc_below_1_5_s > 0, "blind always-pass caused no conflict: {rb:?}");
+    assert!(rf.collision_vehicles < rb.collision_vehicles && rf.ttc_below_1_5_s < rb.ttc_below_1_5_s, "fair {rf:?} blind {rb:?}");
 }

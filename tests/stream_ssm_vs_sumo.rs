@@ -1,8 +1,8 @@
 //! The safety measures computed in Rust from the observed tracks (`stream::ssm`) against
 //! SUMO's own SSM device and tripinfo on the same runs (`stream --sumo-ssm`).
 //!
-//! What can honestly agree, and is asserted (measured on 2026-12-15: FT-3 with an
-//! always-pass reactive vehicle, 600 s; the 90-degree yield crossing of
+//! What can honestly agree, and is asserted (measured on 2026-12-15: FT-3 with a blind
+//! always-pass reactive vehicle, which makes collisions happen, 600 s; the 90-degree yield crossing of
 //! `sweep-rule.toml`, 900 s):
 //! - **collisions**: every pair SUMO's device reports as a collision (type 111) among
 //!   the zone's vehicles is a footprint overlap here (13 of 13); footprints may find a
@@ -81,7 +81,7 @@ fn mine(path: &Path) -> Mine {
 }
 
 fn stream(scenario: &Path, domain: &str, dur: &str, out: &Path, nets: &Path) {
-    common::run_bin(&["stream", scenario.to_str().unwrap(), "--domain", domain, "--constant", "pass", "--react", "--sumo-ssm", "--duration", dur, "--out", out.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["stream", scenario.to_str().unwrap(), "--domain", domain, "--constant", "pass", "--react", "--react-policy", "blind", "--sumo-ssm", "--duration", dur, "--out", out.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
 }
 
 fn pearson(x: &[f64], y: &[f64]) -> f64 {
@@ -104,13 +104,16 @@ fn roundabout_collisions_ttc_and_time_loss_agree_with_sumos_ssm_device_and_tripi
     let tmp = tempfile::tempdir().unwrap();
     let (nets, out) = (tmp.path().join("nets"), tmp.path().join("ft3"));
     stream(&common::scenario("paper.toml"), "FT-3", "600", &out, &nets);
-    for mode in ["default", "react"] {
+    for mode in ["default", "react-0"] {
         let m = mine(&out.join(format!("safety-{mode}.json")));
         let s = sumo_ssm(&out.join(format!("ssm-{mode}.xml")));
         let zone = |k: &(String, String)| m.route.contains_key(&k.0) && m.route.contains_key(&k.1);
         // Collisions: SUMO's are all found.
         let sc: BTreeSet<_> = s.iter().filter(|(k, v)| v.collision && zone(k)).map(|(k, _)| k.clone()).collect();
         let mc: BTreeSet<_> = m.pairs.iter().filter(|(_, v)| v.3).map(|(k, _)| k.clone()).collect();
+        if mode == "react-0" {
+            assert!(sc.len() >= 5, "the blind always-pass run should collide: {sc:?}");
+        }
         assert!(sc.is_subset(&mc), "{mode}: SUMO collisions not found here: {:?}", sc.difference(&mc).collect::<Vec<_>>());
         assert!(mc.len() <= sc.len() + (sc.len() / 2).max(5), "{mode}: {} footprint collisions against SUMO's {}", mc.len(), sc.len());
         // Conflict pairs (path A x path B) with min TTC < 3 s.
@@ -139,7 +142,7 @@ fn crossing_pet_and_time_loss_agree_with_sumos_ssm_device_and_tripinfo() {
     let (nets, out) = (tmp.path().join("nets"), tmp.path().join("cross"));
     stream(&common::scenario("sweep-rule.toml"), "rule-yield", "900", &out, &nets);
     let mut n_pet = 0;
-    for mode in ["default", "react"] {
+    for mode in ["default", "react-0"] {
         let m = mine(&out.join(format!("safety-{mode}.json")));
         let s = sumo_ssm(&out.join(format!("ssm-{mode}.xml")));
         let with_pet: Vec<_> = s.iter().filter(|(k, v)| v.pet.is_some() && m.route.contains_key(&k.0) && m.route.contains_key(&k.1)).collect();

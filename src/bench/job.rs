@@ -262,7 +262,7 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
     let suite = crate::scenario::load(scenario)?;
     let preset = suite.preset(&spec.preset)?.clone();
     let mut predictors: Vec<Box<dyn crate::stream::Predictor>> = vec![Box::new(crate::stream::ModelPredictor { name: spec.method.clone(), model })];
-    let opts = crate::stream::StreamOptions { duration_s: params.duration_s, react: params.react, record_windows: false, sumo_ssm: false };
+    let opts = crate::stream::StreamOptions { duration_s: params.duration_s, react: params.react, record_windows: false, sumo_ssm: false, policy: Default::default() };
     let mut records = Vec::new();
     let mut react: Option<ReactMetrics> = None;
     for t in &spec.target {

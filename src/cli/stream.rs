@@ -34,6 +34,10 @@ pub struct Args {
     /// tripinfo-<mode>.xml) beside the measures computed from the tracks, to compare.
     #[arg(long)]
     pub sumo_ssm: bool,
+    /// The reactive vehicle: `fair` (halts at stop signs, commits at the stop line,
+    /// waits for vehicles in the junction) or `blind` (acts on the prediction alone).
+    #[arg(long, default_value = "fair", value_parser = ["fair", "blind"])]
+    pub react_policy: String,
     /// Output directory (default results/stream/<suite>/<domain>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -64,7 +68,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &[domain])?;
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/stream/{}/{}", suite.name, domain.name)));
     eprintln!("stream {}: {} s with {} predictor(s){} ...", domain.name, a.duration, predictors.len(), if a.react { ", then reactive" } else { "" });
-    let opts = StreamOptions { duration_s: a.duration, react: a.react, record_windows: a.record_windows, sumo_ssm: a.sumo_ssm };
+    let opts = StreamOptions { duration_s: a.duration, react: a.react, record_windows: a.record_windows, sumo_ssm: a.sumo_ssm, policy: if a.react_policy == "blind" { stream::react::Policy::Blind } else { stream::react::Policy::Fair } };
     let s = stream::run(&jobs[0].net_dir, &out, &preset, &mut predictors, &opts)?;
     print!("{}", stream::markdown(&s));
     println!("\nwritten to {}", out.display());

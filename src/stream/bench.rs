@@ -33,7 +33,7 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
     let load = || {
         crate::model::TrainedModel::load(model_dir).map_err(|e| StreamError::Predictor { name: model_dir.display().to_string(), msg: e.to_string() })
     };
-    let opts = StreamOptions { duration_s, react: false, record_windows: false, sumo_ssm: false };
+    let opts = StreamOptions { duration_s, react: false, record_windows: false, sumo_ssm: false, policy: Default::default() };
     let (mut lc, mut lm) = (Vec::new(), Vec::new());
     let mut last = None;
     for _ in 0..repeats.max(1) {

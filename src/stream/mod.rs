@@ -2,12 +2,16 @@
 //! loop. Every step, each live candidate pair with a full 1 s window (the extraction
 //! code of the offline datasets, [`Extractor::live_pairs`]) is predicted, batched across
 //! pairs; when the pair resolves (its first vehicle crosses the conflict point), every
-//! prediction made for it is scored against what happened. With `react`, a second run
-//! of the same demand hands path A's front vehicle to the first predictor
-//! ([`react::Reactor`]) and both runs are compared for safety (SSM device) and delay.
+//! prediction made for it is scored against what happened ([`metrics`]). With `react`,
+//! the same demand runs again once per predictor and once with the
+//! [`OraclePredictor`], each handing path A's front vehicle to that controller
+//! ([`react::Reactor`]); every run's safety and delay come from the observed tracks
+//! ([`ssm`]), so the controllers compare side by side with SUMO's own behaviour.
 //!
 //! Outputs in the output directory: `pairs.jsonl` (one [`metrics::PairRecord`] per
-//! resolved pair; `pairs-react.jsonl` for the reactive run), `summary.json`,
+//! resolved pair of the default run; `pairs-react-<k>.jsonl` and
+//! `pairs-react-oracle.jsonl` for the reactive runs), `safety-<mode>.json` (every
+//! logged encounter and every vehicle's time loss, [`ssm`]), `summary.json`,
 //! `summary.md`, `accuracy-horizon.svg/.png`, and with `record_windows` also
 //! `live_windows.csv` (every predicted window, in the dataset's windows.csv columns).
 //!
@@ -22,7 +26,7 @@ pub mod bench;
 pub mod ssm;
 
 use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
-use crate::extract::{ExtractConfig, Extractor};
+use crate::extract::{ExtractConfig, Extractor, LivePair};
 use crate::scenario::Preset;
 use crate::sim::{Observation, SimError};
 use crate::simulate::{prepare_run_dir, RunError};
@@ -55,6 +59,42 @@ fn io(path: &Path, e: impl std::fmt::Display) -> StreamError {
 pub trait Predictor {
     fn name(&self) -> &str;
     fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError>;
+    /// Predictions for live pairs (`windows[i]` is `pairs[i]`'s window). Predictors
+    /// that look only at the window (every model) keep this default.
+    fn predict_pairs(&mut self, pairs: &[LivePair], windows: &[Window]) -> Result<Vec<f32>, StreamError> {
+        let _ = pairs;
+        self.predict(windows)
+    }
+}
+
+/// The oracle controller: knows the crossing order SUMO's default behaviour produced
+/// for the same vehicles (same demand and seed, the default run) and says "pass" for a
+/// pair exactly when A crossed the conflict point before B there (B never crossing
+/// counts as after; A never crossing is "yield"). It has no window model
+/// ([`Predictor::predict`] refuses), so it only drives the reactive vehicle: the upper
+/// bound of a predictor that is always right about what SUMO would do.
+pub struct OraclePredictor {
+    /// Vehicle -> time it crossed the conflict point in the default run, seconds.
+    pub crossings: HashMap<String, f64>,
+}
+
+impl Predictor for OraclePredictor {
+    fn name(&self) -> &str {
+        "oracle"
+    }
+    fn predict(&mut self, _windows: &[Window]) -> Result<Vec<f32>, StreamError> {
+        Err(StreamError::Predictor { name: "oracle".into(), msg: "the oracle predicts live pairs from the default run's crossings, not windows".into() })
+    }
+    fn predict_pairs(&mut self, pairs: &[LivePair], _windows: &[Window]) -> Result<Vec<f32>, StreamError> {
+        Ok(pairs
+            .iter()
+            .map(|p| match (self.crossings.get(&p.a), self.crossings.get(&p.b)) {
+                (Some(a), Some(b)) => (a < b) as u8 as f32,
+                (Some(_), None) => 1.0,
+                _ => 0.0,
+            })
+            .collect())
+    }
 }
 
 /// A trained model (its saved normaliser is applied to raw windows).
@@ -101,6 +141,8 @@ pub struct StreamOptions {
     /// `tripinfo-<mode>.xml`), to compare with the measures computed here
     /// ([`ssm`]); ignored by other backends. The results never depend on it.
     pub sumo_ssm: bool,
+    /// How the reactive vehicle treats the stop line and the junction.
+    pub policy: react::Policy,
 }
 
 /// Timing of the predictors in the loop.
@@ -132,7 +174,8 @@ pub struct StreamSummary {
     pub pairs_dropped: usize,
     pub models: Vec<ModelMetrics>,
     pub timing: Timing,
-    /// Default and (with `react`) reactive runs.
+    /// The default run (controller "sumo") and, with `react`, one reactive run per
+    /// predictor (`react-<k>` files) and one of the oracle (`react-oracle` files).
     pub modes: Vec<react::ModeOutcome>,
 }
 
@@ -153,9 +196,13 @@ struct ModeRun {
     dropped: usize,
     timing: Timing,
     outcome: react::ModeOutcome,
+    /// Vehicle -> time it crossed the conflict point.
+    crossings: HashMap<String, f64>,
 }
 
-/// One simulation of the domain in `dir` (prepared by `prepare_run_dir`).
+/// One simulation of the domain in `dir` (prepared by `prepare_run_dir`); `mode` names
+/// its output files (`pairs.jsonl` for "default", else `pairs-<mode>.jsonl`,
+/// `safety-<mode>.json`, ...); `reactive`: the first predictor drives path A's front vehicle.
 #[allow(clippy::too_many_arguments)]
 fn run_mode(
     rd: &crate::simulate::RunDir,
@@ -163,11 +210,11 @@ fn run_mode(
     predictors: &mut [Box<dyn Predictor>],
     opts: &StreamOptions,
     reactive: bool,
-    jsonl: &Path,
+    mode: &str,
     windows_csv: Option<&Path>,
 ) -> Result<ModeRun, StreamError> {
     let d = &rd.rec.domain;
-    let mode = if reactive { "react" } else { "default" };
+    let jsonl = &if mode == "default" { dir.join("pairs.jsonl") } else { dir.join(format!("pairs-{mode}.jsonl")) };
     let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, usize::MAX);
     let mut extra: Vec<String> = Vec::new();
     if opts.sumo_ssm {
@@ -176,10 +223,12 @@ fn run_mode(
         extra.extend(["--device.ssm.probability", "1", "--device.ssm.measures", "TTC PET", "--device.ssm.file", &ssm, "--tripinfo-output", &trip, "--tripinfo-output.write-unfinished", "true"].map(String::from));
     }
     let g = &rd.rec.geometry;
-    let mut safety = ssm::Ssm::new(ssm::SsmConfig::default(), g.merging, [g.path_a.approach_speed_mps, g.path_b.approach_speed_mps]);
+    let frenet = |p: &crate::netgen::netxml::RefPath| crate::math::frenet::FrenetPath::new(p.points(), p.conflict_s_m);
+    let mut safety = ssm::Ssm::new(ssm::SsmConfig::default(), g.merging, [g.path_a.approach_speed_mps, g.path_b.approach_speed_mps], [frenet(&g.path_a), frenet(&g.path_b)]);
     let mut sim = rd.start(&extra)?;
     let mut obs: Vec<Observation> = Vec::new();
-    let mut reactor = reactive.then(|| react::Reactor::new(&rd.rec.geometry.path_a));
+    let must_halt = matches!(d.rule, crate::scenario::Rule::Stop | crate::scenario::Rule::AllwayStop);
+    let mut reactor = reactive.then(|| react::Reactor::new(&rd.rec.geometry, must_halt, if rd.rec.geometry.merging { 0.0 } else { ssm::SsmConfig::default().vehicle_width_m / 2.0 }, opts.policy));
     let mut wout = match windows_csv {
         Some(p) => Some(csv::Writer::from_path(p).map_err(|e| io(p, e))?),
         None => None,
@@ -192,6 +241,7 @@ fn run_mode(
     let mut collided: HashSet<String> = HashSet::new();
     let mut n_pairs_total = 0usize;
     let mut non_finite: HashSet<(String, String)> = HashSet::new();
+    let mut crossings: HashMap<String, f64> = HashMap::new();
     let t_loop = Instant::now();
     loop {
         let t = sim.step()?;
@@ -199,6 +249,11 @@ fn run_mode(
         sim.observe(&mut obs)?;
         ex.step(t, &obs);
         safety.step(t, &obs);
+        for o in &obs {
+            if let Some(tc) = ex.crossed_at(&o.id) {
+                crossings.entry(o.id.clone()).or_insert(tc);
+            }
+        }
         timing.steps += 1;
         let mut pairs = ex.live_pairs(t);
         pairs.retain(|p| {
@@ -214,7 +269,7 @@ fn run_mode(
             let t0 = Instant::now();
             let mut outs = Vec::with_capacity(predictors.len());
             for pr in predictors.iter_mut() {
-                outs.push(pr.predict(&xs)?);
+                outs.push(pr.predict_pairs(&pairs, &xs)?);
             }
             let dt = t0.elapsed().as_secs_f64();
             lat.push(dt * 1e6);
@@ -237,7 +292,7 @@ fn run_mode(
             p0 = outs.swap_remove(0);
         }
         if let Some(r) = reactor.as_mut() {
-            r.act(sim.as_mut(), &ex, &pairs, &p0)?;
+            r.act(sim.as_mut(), &ex, &obs, &pairs, &p0)?;
         }
         collided.extend(sim.collisions()?);
         // Resolve pairs whose first vehicle crossed; drop those that left uncrossed.
@@ -301,13 +356,14 @@ fn run_mode(
     let doc = serde_json::json!({ "config": ssm::SsmConfig::default(), "encounters": safety.encounters, "vehicles": safety.delays });
     crate::util::write_atomic(&safety_json, (serde_json::to_string_pretty(&doc).unwrap() + "\n").as_bytes()).map_err(|e| io(&safety_json, e))?;
     let backend_collisions = collided.iter().filter(|v| safety.seen().contains(*v)).count();
-    let mut outcome = react::ModeOutcome::from_ssm(mode, &safety.summary(), backend_collisions);
+    let mut outcome = react::ModeOutcome::from_ssm(if reactive { "react" } else { "default" }, &safety.summary(), backend_collisions);
+    outcome.controller = if reactive { predictors[0].name().to_string() } else { "sumo".into() };
     if let Some(r) = &reactor {
         outcome.controlled_vehicles = r.reactive.len();
         outcome.go_decisions = r.go_decisions;
         outcome.wait_decisions = r.wait_decisions;
     }
-    Ok(ModeRun { records, dropped, timing, outcome })
+    Ok(ModeRun { records, dropped, timing, outcome, crossings })
 }
 
 /// Streams the built domain `net_dir` with `predictors` in the loop, writing into `out`.
@@ -319,10 +375,16 @@ pub fn run(net_dir: &Path, out: &Path, preset: &Preset, predictors: &mut [Box<dy
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
     let rd = prepare_run_dir(net_dir, out, preset, opts.duration_s)?;
     let windows_csv = opts.record_windows.then(|| out.join("live_windows.csv"));
-    let base = run_mode(&rd, out, predictors, opts, false, &out.join("pairs.jsonl"), windows_csv.as_deref())?;
+    let base = run_mode(&rd, out, predictors, opts, false, "default", windows_csv.as_deref())?;
     let mut modes = vec![base.outcome.clone()];
     if opts.react {
-        let r = run_mode(&rd, out, predictors, opts, true, &out.join("pairs-react.jsonl"), None)?;
+        // Controllers side by side on the same demand: each predictor, then the oracle.
+        for k in 0..predictors.len() {
+            let r = run_mode(&rd, out, &mut predictors[k..k + 1], opts, true, &format!("react-{k}"), None)?;
+            modes.push(r.outcome);
+        }
+        let mut oracle: Vec<Box<dyn Predictor>> = vec![Box::new(OraclePredictor { crossings: base.crossings.clone() })];
+        let r = run_mode(&rd, out, &mut oracle, opts, true, "react-oracle", None)?;
         modes.push(r.outcome);
     }
     let models: Vec<ModelMetrics> = predictors.iter().map(|p| metrics::compute(p.name(), &base.records)).collect();
@@ -378,12 +440,12 @@ pub fn markdown(s: &StreamSummary) -> String {
     ));
     if s.modes.len() > 1 {
         m.push_str("\nSafety and delay, computed from the observed tracks (module `stream::ssm`): collisions = vehicles whose footprints overlapped; encounters with a path-A vehicle; time loss over the observed stretch, unfinished trips included.\n\n");
-        m.push_str("| mode | path-A vehicles (controlled) | vehicle-h | collisions (vehicles) | per veh-h | simulator-reported | encounters | TTC < 1.5 s | per veh-h | min TTC (s) | PET < 1 s | min PET (s) | time loss A (s) | time loss all (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        m.push_str("| mode | controller | path-A vehicles (controlled) | vehicle-h | collisions (vehicles) | per veh-h | simulator-reported | encounters | TTC < 1.5 s | per veh-h | min TTC (s) | PET < 1 s | min PET (s) | time loss A (s) | time loss all (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for o in &s.modes {
             let f = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
             m.push_str(&format!(
-                "| {} | {} ({}) | {:.2} | {} | {:.1} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {} |\n",
-                o.mode, o.path_a_vehicles, o.controlled_vehicles, o.vehicle_hours, o.collision_vehicles, o.collisions_per_veh_h, o.backend_collision_vehicles, o.encounters, o.ttc_below_1_5_s, o.ttc_below_1_5_per_veh_h, f(o.min_ttc_s), o.pet_below_1_s, f(o.min_pet_s), f(o.mean_time_loss_s), f(o.mean_time_loss_all_s)
+                "| {} | {} | {} ({}) | {:.2} | {} | {:.1} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {} |\n",
+                o.mode, o.controller, o.path_a_vehicles, o.controlled_vehicles, o.vehicle_hours, o.collision_vehicles, o.collisions_per_veh_h, o.backend_collision_vehicles, o.encounters, o.ttc_below_1_5_s, o.ttc_below_1_5_per_veh_h, f(o.min_ttc_s), o.pet_below_1_s, f(o.min_pet_s), f(o.mean_time_loss_s), f(o.mean_time_loss_all_s)
             ));
         }
     }

@@ -39,7 +39,10 @@
 //!   that entered first (0 if the second entered before the first had left); only
 //!   when both times were observed.
 //! - **Collision**: the two footprints overlap at a step. A footprint is the rectangle
-//!   `L x w` behind the front bumper, aligned with the observed heading.
+//!   `L x w` behind the front bumper, aligned with the tangent of the vehicle's path at
+//!   its `s` (its route path, else the path whose lanes it is on): the observed heading
+//!   comes from the displacement between steps and turns sideways when a crawling
+//!   vehicle drifts laterally (sublane model), which would make queues "collide".
 //! - **Time loss** of a vehicle whose route follows a path, over the stretch on which it
 //!   was observed on that path: `(t_last - t_first) - (s_last - s_first) / v_free`,
 //!   with `v_free` the vehicle's own highest observed speed (its desired speed, as
@@ -51,6 +54,7 @@
 //! its PET below [`SsmConfig::pet_log_s`], or it collided: SUMO's SSM device's default
 //! thresholds (3 s, 2 s). Memory holds only vehicles in the zone and open encounters.
 //! `tests/stream.rs` compares these with SUMO's SSM device and tripinfo on the same run.
+use crate::math::frenet::FrenetPath;
 use crate::math::Vec2;
 use crate::sim::{Observation, PathId};
 use serde::{Deserialize, Serialize};
@@ -177,6 +181,8 @@ pub struct Ssm {
     merging: bool,
     /// Free-flow speed limit of each path, m/s.
     limit_mps: [f64; 2],
+    /// The reference paths (footprint headings).
+    paths: [FrenetPath; 2],
     step_no: u64,
     last_t: f64,
     veh: HashMap<String, Veh>,
@@ -262,11 +268,12 @@ fn footprints_overlap(p1: Vec2, u1: Vec2, l1: f64, p2: Vec2, u2: Vec2, l2: f64, 
 impl Ssm {
     /// Safety measures for a domain whose paths merge (`merging`) or cross, with the
     /// approach speed limits of paths A and B (m/s).
-    pub fn new(cfg: SsmConfig, merging: bool, limit_mps: [f64; 2]) -> Ssm {
+    pub fn new(cfg: SsmConfig, merging: bool, limit_mps: [f64; 2], paths: [FrenetPath; 2]) -> Ssm {
         Ssm {
             cfg,
             merging,
             limit_mps,
+            paths,
             step_no: 0,
             last_t: 0.0,
             veh: HashMap::new(),
@@ -352,11 +359,25 @@ impl Ssm {
         let kin = |o: &Observation, p: PathId| o.on_path[p as usize].map(|on| Kin { s: on.s_m, v: o.speed_mps, l: o.length_m });
         // Collisions: footprint overlap among every observed pair.
         let w = self.cfg.vehicle_width_m;
+        let heading: Vec<Vec2> = now
+            .iter()
+            .map(|o| {
+                let p = o.route_path.filter(|p| o.on_path[*p as usize].is_some()).or_else(|| PathId::BOTH.into_iter().find(|p| o.on_path[*p as usize].is_some()));
+                let deg = match p {
+                    Some(p) => {
+                        let fp = &self.paths[p as usize];
+                        fp.heading_deg_at(o.on_path[p as usize].unwrap().s_m + fp.origin_m)
+                    }
+                    None => o.heading_deg,
+                };
+                crate::math::dir_deg(deg)
+            })
+            .collect();
         let mut hits: Vec<(usize, usize)> = Vec::new();
         for i in 0..now.len() {
             for j in i + 1..now.len() {
                 let (a, b) = (now[i], now[j]);
-                if footprints_overlap(a.pos, crate::math::dir_deg(a.heading_deg), a.length_m, b.pos, crate::math::dir_deg(b.heading_deg), b.length_m, w) {
+                if footprints_overlap(a.pos, heading[i], a.length_m, b.pos, heading[j], b.length_m, w) {
                     hits.push((i, j));
                 }
             }
@@ -603,6 +624,11 @@ mod tests {
         assert!(footprints_overlap(Vec2::new(0.0, 0.0), e, 5.0, Vec2::new(-2.5, 2.0), n, 5.0, 1.8));
     }
 
+    /// Path A along +x, path B along +y, conflict point at the origin.
+    fn cross_paths() -> [FrenetPath; 2] {
+        [FrenetPath::new(vec![Vec2::new(-100.0, 0.0), Vec2::new(100.0, 0.0)], 100.0), FrenetPath::new(vec![Vec2::new(0.0, -100.0), Vec2::new(0.0, 100.0)], 100.0)]
+    }
+
     fn ob(id: &str, p: PathId, s: f64, v: f64) -> Observation {
         // Path A runs along +x, path B along +y, both through the origin.
         let (pos, heading_deg) = match p {
@@ -618,7 +644,7 @@ mod tests {
     fn a_scripted_crossing_gives_the_hand_computed_pet_and_time_loss() {
         // A at 10 m/s from s = -30; B at 10 m/s from s = -45, on crossing paths.
         // A exits (front at 0.9 + 5) at t = 3.59 s; B enters (front at -0.9) at t = 4.41 s.
-        let mut ssm = Ssm::new(SsmConfig::default(), false, [10.0, 10.0]);
+        let mut ssm = Ssm::new(SsmConfig::default(), false, [10.0, 10.0], cross_paths());
         for k in 1..=80 {
             let t = k as f64 * 0.1;
             let obs = vec![ob("a", PathId::A, -30.0 + 10.0 * t, 10.0), ob("b", PathId::B, -45.0 + 10.0 * t, 10.0)];
@@ -643,7 +669,7 @@ mod tests {
     fn a_scripted_collision_is_found_and_a_stop_costs_its_time() {
         // A and B both reach the crossing at t = 3 s: they collide there. Then A stops
         // for 2 s (time loss 2 s).
-        let mut ssm = Ssm::new(SsmConfig::default(), false, [10.0, 10.0]);
+        let mut ssm = Ssm::new(SsmConfig::default(), false, [10.0, 10.0], cross_paths());
         for k in 1..=60 {
             let t = k as f64 * 0.1;
             let sa = if t < 4.0 { -30.0 + 10.0 * t } else { 10.0 };
