@@ -73,8 +73,15 @@ pub struct JobResult {
 /// the targets' resolved pairs; see `stream::metrics`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClosedLoopMetrics {
-    /// Accuracy over every prediction of every resolved pair (0..1).
+    /// Accuracy over every prediction of every resolved live pair (0..1): not
+    /// comparable with offline accuracy (no offline filter, every horizon).
     pub accuracy: f64,
+    /// Accuracy at the offline trigger moment on the pairs that pass the offline
+    /// filters (0..1): comparable with offline accuracy; and how many pairs.
+    #[serde(default)]
+    pub trigger_accuracy: Option<f64>,
+    #[serde(default)]
+    pub trigger_pairs: usize,
     pub first_prediction_accuracy: f64,
     pub final_accuracy: f64,
     pub mean_stable_correct_horizon_s: f64,
@@ -83,8 +90,11 @@ pub struct ClosedLoopMetrics {
     pub ece: f64,
     pub pairs: usize,
     pub predictions: usize,
-    /// Accuracy per 0.5 s horizon bin (None where no prediction fell).
+    /// Accuracy per 0.5 s horizon bin over every prediction (None where none fell).
     pub by_horizon: Vec<Option<f64>>,
+    /// The same with each pair counted once per bin.
+    #[serde(default)]
+    pub by_horizon_pairs: Vec<Option<f64>>,
     /// Reactive run (when enabled): vehicles in collisions and conflicts with TTC < 1.5 s,
     /// summed over targets, against SUMO's default behaviour.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -93,6 +103,9 @@ pub struct ClosedLoopMetrics {
     pub model_from_twin: bool,
 }
 
+/// Reactive runs, summed over the targets: the model driving path A (the first
+/// fields), SUMO's default behaviour (`default_*`), and every controller by name in
+/// `controllers` ("sumo", "oracle", the method).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReactMetrics {
     pub collision_vehicles: usize,
@@ -101,6 +114,49 @@ pub struct ReactMetrics {
     pub default_ttc_below_1_5_s: usize,
     pub mean_time_loss_s: Option<f64>,
     pub default_mean_time_loss_s: Option<f64>,
+    #[serde(default)]
+    pub controllers: std::collections::BTreeMap<String, ControllerMetrics>,
+}
+
+/// Safety and delay of one controller, summed over the targets (`stream::ssm`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ControllerMetrics {
+    pub vehicle_hours: f64,
+    pub path_a_vehicles: usize,
+    /// Vehicles whose footprints overlapped another's.
+    pub collision_vehicles: usize,
+    /// Encounters with a path-A vehicle and min TTC < 1.5 s.
+    pub ttc_below_1_5_s: usize,
+    pub min_ttc_s: Option<f64>,
+    pub min_pet_s: Option<f64>,
+    /// Mean time loss of the path-A vehicles (unfinished trips included), seconds.
+    pub mean_time_loss_s: Option<f64>,
+}
+
+impl ControllerMetrics {
+    pub fn collisions_per_veh_h(&self) -> Option<f64> {
+        (self.vehicle_hours > 0.0).then(|| self.collision_vehicles as f64 / self.vehicle_hours)
+    }
+    pub fn ttc_below_1_5_per_veh_h(&self) -> Option<f64> {
+        (self.vehicle_hours > 0.0).then(|| self.ttc_below_1_5_s as f64 / self.vehicle_hours)
+    }
+    fn add(&mut self, o: &crate::stream::react::ModeOutcome) {
+        let min = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        };
+        let n = self.path_a_vehicles + o.path_a_vehicles;
+        self.mean_time_loss_s = match (self.mean_time_loss_s, o.mean_time_loss_s) {
+            (Some(a), Some(b)) if n > 0 => Some((a * self.path_a_vehicles as f64 + b * o.path_a_vehicles as f64) / n as f64),
+            (a, b) => a.or(b),
+        };
+        self.vehicle_hours += o.vehicle_hours;
+        self.path_a_vehicles = n;
+        self.collision_vehicles += o.collision_vehicles;
+        self.ttc_below_1_5_s += o.ttc_below_1_5_s;
+        self.min_ttc_s = min(self.min_ttc_s, o.min_ttc_s);
+        self.min_pet_s = min(self.min_pet_s, o.min_pet_s);
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + '_ {
@@ -273,7 +329,7 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
         for l in text.lines() {
             records.push(serde_json::from_str::<crate::stream::metrics::PairRecord>(l).map_err(|e| BenchError::Job(format!("{}: {e}", out.display())))?);
         }
-        if let [d, r] = s.modes.as_slice() {
+        if let [d, r, ..] = s.modes.as_slice() {
             let acc = react.get_or_insert(ReactMetrics {
                 collision_vehicles: 0,
                 ttc_below_1_5_s: 0,
@@ -281,11 +337,17 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
                 default_ttc_below_1_5_s: 0,
                 mean_time_loss_s: r.mean_time_loss_s,
                 default_mean_time_loss_s: d.mean_time_loss_s,
+                controllers: Default::default(),
             });
             acc.collision_vehicles += r.collision_vehicles;
             acc.ttc_below_1_5_s += r.ttc_below_1_5_s;
             acc.default_collision_vehicles += d.collision_vehicles;
             acc.default_ttc_below_1_5_s += d.ttc_below_1_5_s;
+            for o in &s.modes {
+                // The method's own predictor is named after it.
+                let name = if o.controller == spec.method { spec.method.clone() } else { o.controller.clone() };
+                acc.controllers.entry(name).or_default().add(o);
+            }
         }
     }
     let m = crate::stream::metrics::compute(&spec.method, &records);
@@ -294,6 +356,8 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
     }
     Ok(ClosedLoopMetrics {
         accuracy: m.accuracy,
+        trigger_accuracy: m.trigger_accuracy,
+        trigger_pairs: m.trigger_pairs,
         first_prediction_accuracy: m.first_prediction_accuracy,
         final_accuracy: m.final_accuracy,
         mean_stable_correct_horizon_s: m.mean_stable_correct_horizon_s,
@@ -303,6 +367,7 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
         pairs: m.pairs,
         predictions: m.predictions,
         by_horizon: m.by_horizon.iter().map(|b| b.accuracy).collect(),
+        by_horizon_pairs: m.by_horizon.iter().map(|b| b.pair_accuracy).collect(),
         react,
         model_from_twin: from_twin,
     })

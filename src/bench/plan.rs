@@ -40,7 +40,15 @@ pub struct InDomainParams {
 pub struct ClosedLoopParams {
     pub duration_s: f64,
     pub react: bool,
+    /// Version of the closed-loop measures ([`CLOSED_LOOP_VERSION`]): bumping it reruns
+    /// closed-loop jobs whose results mean something else now.
+    #[serde(default)]
+    pub version: u32,
 }
+
+/// 2: safety from the observed tracks (`stream::ssm`), the fair reactive vehicle, the
+/// oracle and the trigger-moment scores.
+pub const CLOSED_LOOP_VERSION: u32 = 2;
 
 /// Everything that determines a job's result (hashed into its key).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -217,7 +225,7 @@ pub fn jobs(suite: &str, suite_seed: u64, cfg: &BenchConfig, fingerprints: &BTre
     if let Some(cl) = &cfg.closed_loop {
         let offline: Vec<PlannedJob> = out.iter().filter(|j| j.spec.kind == JobKind::Offline && cl.methods.contains(&j.spec.method)).cloned().collect();
         for j in offline {
-            let spec = JobSpec { kind: JobKind::ClosedLoop, closed_loop: Some(ClosedLoopParams { duration_s: cl.duration_s, react: cl.react }), ..j.spec };
+            let spec = JobSpec { kind: JobKind::ClosedLoop, closed_loop: Some(ClosedLoopParams { duration_s: cl.duration_s, react: cl.react, version: CLOSED_LOOP_VERSION }), ..j.spec };
             out.push(PlannedJob { key: spec.key(), spec });
         }
     }

@@ -471,20 +471,41 @@ pub fn tables(plan: &Plan, s: &Summary) -> Vec<Table> {
     }
     if let Some(cl) = &plan.config.closed_loop {
         let frac = |f: fn(&bench::job::ClosedLoopMetrics) -> Option<f64>| move |sp: &str, m: &str| s.closed_runs(sp, m, f);
-        out.push(split_table(plan, &cl.methods, "closed-loop", "Closed loop: accuracy of every online prediction on the target domains (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.accuracy))));
-        out.push(split_table(plan, &cl.methods, "closed-loop-first", "Closed loop: accuracy of each pair's first prediction (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.first_prediction_accuracy))));
+        out.push(split_table(plan, &cl.methods, "closed-loop", "Closed loop, comparable with offline: accuracy at the offline trigger moment on the pairs that pass the offline filters, live on the target domains (%), mean (std) n over seeds", 100.0, frac(|c| c.trigger_accuracy)));
+        out.push(split_table(plan, &cl.methods, "closed-loop-all-pairs", "Closed loop, all live pairs (not comparable with offline): accuracy of every online prediction of every approaching A x B pair at every step (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.accuracy))));
+        out.push(split_table(plan, &cl.methods, "closed-loop-first", "Closed loop, all live pairs: accuracy of each pair's first prediction (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.first_prediction_accuracy))));
         if cl.react {
-            // Counts, not percentages: vehicles in collisions with the model driving path A,
-            // and in the same demand under SUMO's own right-of-way logic.
-            let counts = |sp: &str, m: &str, f: fn(&bench::job::ReactMetrics) -> usize| s.closed_runs(sp, m, |c| c.react.as_ref().map(|r| f(r) as f64));
+            // Controllers side by side on the same demand and seeds: each method driving
+            // path A's front vehicle, the oracle (the default run's crossing order) and
+            // SUMO's own behaviour; the last two are taken from the first method's jobs
+            // (the same demand in every job of a split).
             let mut cols = cl.methods.clone();
+            cols.push("oracle".into());
             cols.push("SUMO default".into());
             let first = cl.methods[0].clone();
-            let mut t = split_table(plan, &cols, "closed-loop-react", "Closed loop, reactive vehicle: vehicles in collisions on the target domains, mean (std) n over seeds", 1.0, |sp, m| {
-                if m == "SUMO default" { counts(sp, &first, |r| r.default_collision_vehicles) } else { counts(sp, m, |r| r.collision_vehicles) }
-            });
-            t.highlight = false;
-            out.push(t);
+            let ctl = |sp: &str, m: &str, f: fn(&bench::job::ControllerMetrics) -> Option<f64>| {
+                let (job_method, name) = match m {
+                    "SUMO default" => (first.as_str(), "sumo"),
+                    "oracle" => (first.as_str(), "oracle"),
+                    _ => (m, m),
+                };
+                let name = name.to_string();
+                s.closed_runs(sp, job_method, move |c| c.react.as_ref().and_then(|r| r.controllers.get(&name)).and_then(f))
+            };
+            let specs: [(&str, &str, fn(&bench::job::ControllerMetrics) -> Option<f64>); 6] = [
+                ("closed-loop-react", "vehicles in collisions (footprint overlap)", |c| Some(c.collision_vehicles as f64)),
+                ("closed-loop-react-collisions-rate", "vehicles in collisions per observed vehicle-hour", |c| c.collisions_per_veh_h()),
+                ("closed-loop-react-ttc", "encounters of a path-A vehicle with min TTC < 1.5 s per observed vehicle-hour", |c| c.ttc_below_1_5_per_veh_h()),
+                ("closed-loop-react-min-ttc", "minimum TTC of path-A encounters (s)", |c| c.min_ttc_s),
+                ("closed-loop-react-min-pet", "minimum PET at the conflict area (s)", |c| c.min_pet_s),
+                ("closed-loop-react-time-loss", "mean time loss of path-A vehicles over the observed stretch, unfinished trips included (s)", |c| c.mean_time_loss_s),
+            ];
+            for (id, what, f) in specs {
+                let title = format!("Closed loop, controllers side by side (reactive vehicle on path A; safety from the observed tracks): {what} on the target domains, mean (std) n over seeds");
+                let mut t = split_table(plan, &cols, id, &title, 1.0, |sp, m| ctl(sp, m, f));
+                t.highlight = false;
+                out.push(t);
+            }
         }
     }
     out
