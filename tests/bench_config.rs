@@ -87,9 +87,9 @@ fn bench_job_keys_change_with_every_result_parameter_and_only_then() {
     let cfg = BenchConfig::load(&suite, None).unwrap();
     let fp: BTreeMap<String, String> = suite.domains.iter().map(|d| (d.name.clone(), format!("hash-{}", d.name))).collect();
     let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &fp);
-    // Offline jobs for every method, closed-loop jobs for CTSDG and ERM.
+    // Offline jobs for every method, closed-loop jobs for CTSDG, ERM and cv-tta.
     let cl = cfg.closed_loop.as_ref().expect("the paper suite streams models");
-    assert_eq!(cl.methods, ["ctsdg", "erm"]);
+    assert_eq!(cl.methods, ["ctsdg", "erm", "cv-tta"]);
     // In-domain jobs for every method that can train on one domain, on each target.
     let d = cfg.in_domain.as_ref().expect("the paper suite has an in-domain ceiling");
     assert_eq!(d.targets, ["FT-1", "FT-2", "FT-3", "ZS"]);

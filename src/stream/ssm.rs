@@ -52,7 +52,9 @@
 //!
 //! An encounter is kept (logged) when its min TTC is below [`SsmConfig::ttc_log_s`],
 //! its PET below [`SsmConfig::pet_log_s`], or it collided: SUMO's SSM device's default
-//! thresholds (3 s, 2 s). Memory holds only vehicles in the zone and open encounters.
+//! thresholds (3 s, 2 s). Besides its results (one record per logged encounter and per
+//! vehicle, and the ids seen), memory holds only the vehicles in the zone and the open
+//! encounters.
 //! `tests/stream.rs` compares these with SUMO's SSM device and tripinfo on the same run.
 use crate::math::frenet::FrenetPath;
 use crate::math::Vec2;
