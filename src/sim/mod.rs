@@ -37,7 +37,7 @@ pub const CONFLICT_RADIUS_M: f64 = 2.5;
 
 /// One of a domain's two reference paths: A is the lower-priority approach (minor
 /// road, roundabout entry, merging ramp), B the other.
-#[derive(Clone, Copy, PartialEq, Eq, Debug, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum PathId {
     A = 0,
     B = 1,
