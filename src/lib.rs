@@ -18,6 +18,7 @@ pub mod nn;
 pub mod netgen;
 pub mod netxml;
 pub mod pyenv;
+pub mod recorded;
 pub mod report;
 pub mod scenario;
 pub mod sim;

@@ -7,6 +7,7 @@ mod bench;
 mod bench_slurm;
 mod bench_train;
 mod evaluate;
+mod import;
 mod nets;
 mod progress;
 mod simulate;
@@ -38,6 +39,9 @@ enum Cmd {
     /// One simulation worker process (used by `simulate`).
     #[command(hide = true)]
     SimWorker(simulate::WorkerArgs),
+    /// Import recorded traffic (INTERACTION tracks on a lanelet2 map).
+    #[command(subcommand)]
+    Import(import::ImportCmd),
     /// Train a predictor on source domains of a dataset.
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
@@ -74,6 +78,7 @@ pub fn main() -> ExitCode {
         Cmd::Stream(a) => stream::run(a),
         Cmd::BenchStream(a) => bench_stream::run(a),
         Cmd::Train(a) => train::run(a),
+        Cmd::Import(c) => import::run(c),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),
         Cmd::Bench(a) => bench::run(a),

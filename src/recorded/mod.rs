@@ -1,0 +1,83 @@
+//! Recorded traffic: INTERACTION vehicle tracks ([`tracks`]) on lanelet2 maps
+//! ([`lanelet`], projected with [`projection`]), matched to lanelet sequences
+//! ([`matching`]), and the candidate conflict zones where two lanelet paths cross or
+//! merge ([`zones`]). [`Import::load`] reads and matches everything once; the CLI
+//! (`ctsdg-sim import interaction`) lists the zones.
+pub mod lanelet;
+pub mod matching;
+pub mod projection;
+pub mod tracks;
+pub mod zones;
+
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("{path}: {msg}")]
+    Io { path: PathBuf, msg: String },
+    #[error("{path}: line {line}: {msg}")]
+    Csv { path: PathBuf, line: u64, msg: String },
+    #[error("{path}: {msg}")]
+    Map { path: PathBuf, msg: String },
+    #[error("no vehicle_tracks_*.csv in {inputs}")]
+    NoTracks { inputs: String },
+    #[error("{tracks}: no track comes within {margin_m} m of the lanelets of {map} (tracks x {tx}, y {ty}; map x {mx}, y {my}): tracks and map do not overlap")]
+    NoOverlap { tracks: String, map: PathBuf, margin_m: f64, tx: String, ty: String, mx: String, my: String },
+}
+
+impl ImportError {
+    pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> ImportError {
+        ImportError::Io { path: path.to_path_buf(), msg: e.to_string() }
+    }
+    pub(crate) fn map(path: &Path, msg: impl Into<String>) -> ImportError {
+        ImportError::Map { path: path.to_path_buf(), msg: msg.into() }
+    }
+}
+
+/// Recorded tracks on their map, matched.
+pub struct Import {
+    pub track_files: Vec<PathBuf>,
+    pub map_file: PathBuf,
+    pub map: lanelet::LaneletMap,
+    pub tracks: Vec<tracks::Track>,
+    pub matched: Vec<matching::Matched>,
+}
+
+impl Import {
+    /// Reads every track file and the map, and matches every track. Fails when no
+    /// frame of any track lies within the map's bounding box (grown by 10 m).
+    pub fn load(track_inputs: &[PathBuf], map_file: &Path) -> Result<Import, ImportError> {
+        let track_files = tracks::track_files(track_inputs)?;
+        let map = lanelet::read_map(map_file)?;
+        let mut all = Vec::new();
+        for f in &track_files {
+            all.extend(tracks::read_tracks(f)?);
+        }
+        let margin_m = 10.0;
+        let (lo, hi) = map.bbox;
+        let inside = |p: &crate::math::Vec2| p.x >= lo.x - margin_m && p.x <= hi.x + margin_m && p.y >= lo.y - margin_m && p.y <= hi.y + margin_m;
+        if !all.iter().any(|t| t.frames.iter().any(|f| inside(&f.pos))) {
+            let span = |get: &dyn Fn(&tracks::Frame) -> f64| {
+                let v: Vec<f64> = all.iter().flat_map(|t| t.frames.iter().map(get)).collect();
+                format!("{:.1}..{:.1}", v.iter().cloned().fold(f64::MAX, f64::min), v.iter().cloned().fold(f64::MIN, f64::max))
+            };
+            return Err(ImportError::NoOverlap {
+                tracks: track_files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+                map: map_file.to_path_buf(),
+                margin_m,
+                tx: span(&|f| f.pos.x),
+                ty: span(&|f| f.pos.y),
+                mx: format!("{:.1}..{:.1}", lo.x, hi.x),
+                my: format!("{:.1}..{:.1}", lo.y, hi.y),
+            });
+        }
+        let m = matching::Matcher::new(&map, matching::MatchConfig::default());
+        let matched = all.iter().map(|t| m.match_track(t)).collect();
+        Ok(Import { track_files, map_file: map_file.to_path_buf(), map, tracks: all, matched })
+    }
+
+    /// The candidate conflict zones with their counts.
+    pub fn zones(&self) -> Vec<zones::Zone> {
+        zones::find_zones(&self.map, &self.tracks, &self.matched)
+    }
+}

@@ -1,0 +1,345 @@
+//! Import of recorded traffic (issue 14): INTERACTION tracks and lanelet2 maps on the
+//! official small test scenario (`../shared/fixtures/interaction`), the projection
+//! against a second formulation and the fixture's own metric coordinates, map matching
+//! under noise and brief departures, conflict zones and rules on a hand-made
+//! crossing/merge map, and the errors bad input gets.
+use ctsdg_sim::math::Vec2;
+use ctsdg_sim::recorded::lanelet::{parse_map, read_map};
+use ctsdg_sim::recorded::matching::{MatchConfig, Matcher};
+use ctsdg_sim::recorded::projection::{krueger, snyder, UtmProjector};
+use ctsdg_sim::recorded::tracks::{parse_tracks, read_tracks, Frame, Track};
+use ctsdg_sim::recorded::zones::{find_zones, ZoneKind};
+use ctsdg_sim::recorded::{Import, ImportError};
+use rand::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn fixtures() -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/interaction");
+    if p.exists() { p } else { PathBuf::from("/work/shared/fixtures/interaction") }
+}
+
+fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_ctsdg-sim"))
+}
+
+/// Inverse of the importer's projection by Newton's method (numeric Jacobian), so test
+/// maps can be written from metric coordinates.
+fn inverse(proj: &UtmProjector, x: f64, y: f64) -> (f64, f64) {
+    let (mut lat, mut lon) = (y / 110_574.0, x / 111_320.0);
+    for _ in 0..20 {
+        let (fx, fy) = proj.forward(lat, lon);
+        let h = 1e-7;
+        let (ax, ay) = proj.forward(lat + h, lon);
+        let (bx, by) = proj.forward(lat, lon + h);
+        let (j11, j12, j21, j22) = ((ax - fx) / h, (bx - fx) / h, (ay - fy) / h, (by - fy) / h);
+        let det = j11 * j22 - j12 * j21;
+        let (rx, ry) = (x - fx, y - fy);
+        lat += (j22 * rx - j12 * ry) / det;
+        lon += (-j21 * rx + j11 * ry) / det;
+    }
+    (lat, lon)
+}
+
+#[test]
+fn krueger_and_snyder_agree_within_a_millimetre_near_the_central_meridian() {
+    // Zone 31 (central meridian 3 E) from lon 0 (INTERACTION's origin, 3 deg west of it)
+    // to 6 E, lat -60..60: the two independent series agree to < 1 mm.
+    let mut worst: f64 = 0.0;
+    for i in 0..=24 {
+        for j in 0..=12 {
+            let (lat, lon) = (-60.0 + 5.0 * i as f64, 0.5 * j as f64);
+            let (xk, yk) = krueger(lat, lon, 3.0);
+            let (xs, ys) = snyder(lat, lon, 3.0);
+            worst = worst.max((xk - xs).abs()).max((yk - ys).abs());
+        }
+    }
+    eprintln!("largest Krueger - Snyder difference: {:.3e} m", worst);
+    assert!(worst < 1e-3, "{worst}");
+    // Where INTERACTION's maps lie (within 5 km of lat/lon 0, 0; measured 1.2e-5 m), in the local frame
+    // (the origin's projection subtracted): what the importer's x/y depend on.
+    let (ok, os) = (krueger(0.0, 0.0, 3.0), snyder(0.0, 0.0, 3.0));
+    let mut near: f64 = 0.0;
+    for i in -10..=10 {
+        for j in -10..=10 {
+            let (lat, lon) = (0.005 * i as f64, 0.005 * j as f64);
+            let (xk, yk) = krueger(lat, lon, 3.0);
+            let (xs, ys) = snyder(lat, lon, 3.0);
+            near = near.max(((xk - ok.0) - (xs - os.0)).abs()).max(((yk - ok.1) - (ys - os.1)).abs());
+        }
+    }
+    eprintln!("largest local-frame difference within 0.05 deg of the origin: {:.3e} m", near);
+    assert!(near < 5e-5, "{near}");
+    // Far from the central meridian Snyder's truncated series drifts, Krueger's does not:
+    // the comparison can fail, so the bound above says something.
+    let (xk, _) = krueger(60.0, 33.0, 3.0);
+    let (xs, _) = snyder(60.0, 33.0, 3.0);
+    assert!((xk - xs).abs() > 1e-3, "series agree even 30 deg off: {}", (xk - xs).abs());
+}
+
+#[test]
+fn utm_zone_31_false_easting_reference() {
+    // The origin lies 3 deg west of zone 31's central meridian; its UTM easting
+    // (500 000 m false easting added) is 166 021.443 m, a published reference value
+    // for (0 N, 0 E) in zone 31 on WGS84.
+    let (x, y) = krueger(0.0, 0.0, 3.0);
+    assert!((x + 500_000.0 - 166_021.443).abs() < 2e-3, "{}", x + 500_000.0);
+    assert!(y.abs() < 1e-9);
+    let p = UtmProjector::interaction();
+    assert_eq!(p.lon0_deg, 3.0);
+    assert_eq!(p.forward(0.0, 0.0), (0.0, 0.0));
+}
+
+#[test]
+fn fixture_map_nodes_land_on_the_tracks_metric_grid() {
+    // The fixture map was drawn in metric coordinates (lanes 1..4 and 4..7 m, 1..101 m
+    // long) and written as lat/lon by lanelet2: projecting back must give those values.
+    let map = read_map(&fixtures().join("TestScenarioForScripts.osm")).unwrap();
+    assert_eq!(map.lanelets.len(), 2);
+    let (lo, hi) = map.bbox;
+    let mut worst: f64 = 0.0;
+    for (got, want) in [(lo.x, 1.0), (lo.y, 1.0), (hi.x, 101.0), (hi.y, 7.0)] {
+        worst = worst.max((got - want).abs());
+    }
+    eprintln!("fixture nodes: largest distance from the metric grid {worst:.2e} m");
+    // lanelet2 wrote the fixture from these metric values; a wrong zone (central
+    // meridian 0 instead of 3) would be off by 0.1 m at x = 101.
+    assert!(worst < 1e-5, "{worst}");
+    let l20 = &map.lanelets[&20];
+    assert!((l20.width_m - 3.0).abs() < 0.01, "width {}", l20.width_m);
+    // Centerline: mean of the bounds, resampled at 1 m, eastbound at y = 2.5.
+    assert!(l20.centerline.iter().all(|p| (p.y - 2.5).abs() < 0.01));
+    assert!(l20.centerline.first().unwrap().x < l20.centerline.last().unwrap().x);
+    assert_eq!(l20.centerline.len(), 101);
+    // Lanelet 21's left bound (y = 4) lies right of its ways' direction (east): it is
+    // driven westward, as the fixture's track 2 is.
+    let l21 = &map.lanelets[&21];
+    assert!(l21.centerline.iter().all(|p| (p.y - 5.5).abs() < 0.01));
+    assert!(l21.centerline.first().unwrap().x > l21.centerline.last().unwrap().x);
+    // Parallel lanelets: neither follows the other.
+    assert!(map.successors.values().all(|s| s.is_empty()));
+}
+
+#[test]
+fn fixture_tracks_parse_and_match_their_lanes() {
+    let tracks = read_tracks(&fixtures().join("vehicle_tracks_000.csv")).unwrap();
+    assert_eq!(tracks.len(), 2);
+    assert_eq!(tracks[0].id, "vehicle_tracks_000:1");
+    assert_eq!(tracks.iter().map(|t| t.frames.len()).sum::<usize>(), 170);
+    let f = tracks[0].frames[0];
+    assert_eq!((f.frame_id, f.t_s, f.pos, f.vel), (1, 0.1, Vec2::new(1.0, 2.5), Vec2::new(10.0, 0.0)));
+    assert_eq!((tracks[0].length_m, tracks[0].width_m), (4.0, 1.8));
+    let imp = Import::load(&[fixtures()], &fixtures().join("TestScenarioForScripts.osm")).unwrap();
+    assert_eq!(imp.matched[0].sequence, vec![20]);
+    assert_eq!(imp.matched[1].sequence, vec![21]);
+    assert_eq!(imp.matched.iter().map(|m| m.off_frames).sum::<usize>(), 0);
+    // Two parallel one-way lanes: no crossing, no merge.
+    assert!(imp.zones().is_empty());
+}
+
+fn frames_along(pts: &[(f64, f64)], v: f64) -> Vec<Frame> {
+    let mut out = Vec::new();
+    let mut t = 0.0;
+    for w in pts.windows(2) {
+        let (a, b) = (Vec2::new(w[0].0, w[0].1), Vec2::new(w[1].0, w[1].1));
+        let dir = (b - a) / (b - a).norm();
+        let n = ((b - a).norm() / (v * 0.1)).round() as usize;
+        for k in 0..n {
+            out.push(Frame { frame_id: out.len() as u64 + 1, t_s: t, pos: a + (b - a) * (k as f64 / n as f64), vel: dir * v, psi_rad: dir.y.atan2(dir.x) });
+            t += 0.1;
+        }
+    }
+    out
+}
+
+#[test]
+fn matching_rides_out_noise_and_a_brief_departure() {
+    // Two eastbound lanes: 1 (y -1.5..1.5) and 2 (y 1.5..4.5), x 0..100.
+    let lanes = [(1, [(0.0, 1.5), (100.0, 1.5)], [(0.0, -1.5), (100.0, -1.5)]), (2, [(0.0, 4.5), (100.0, 4.5)], [(0.0, 1.5), (100.0, 1.5)])];
+    let map = parse_map(Path::new("two_lanes.osm"), &osm_of(&lanes, ""), &UtmProjector::interaction()).unwrap();
+    let m = Matcher::new(&map, MatchConfig::default());
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    // In lane 1 at y = 0 with 0.6 m (std) position noise and 5 deg yaw noise, and 1 s in
+    // the middle drifting to y = 2.0, 0.5 m into lane 2.
+    let mut frames = frames_along(&[(2.0, 0.0), (98.0, 0.0)], 10.0);
+    for (k, f) in frames.iter_mut().enumerate() {
+        f.pos.y += rng.random_range(-1.0..1.0) * 0.6 * 3f64.sqrt();
+        f.psi_rad += rng.random_range(-1.0..1.0) * 5f64.to_radians() * 3f64.sqrt();
+        if (45..55).contains(&k) {
+            f.pos.y = 2.0;
+        }
+    }
+    let tr = Track { id: "t".into(), agent_type: "car".into(), length_m: 4.5, width_m: 1.8, frames: frames.clone() };
+    let got = m.match_track(&tr);
+    assert_eq!(got.sequence, vec![1], "per frame: {:?}", got.per_frame);
+    assert_eq!(got.off_frames, 0);
+    // Frame by frame, the nearest lanelet flickers: the HMM is what holds the lane.
+    let nearest = frames.iter().filter(|f| f.pos.y > 1.5).count();
+    assert!(nearest >= 10, "{nearest}");
+    // A real lane change (into lane 2 for the second half) is followed.
+    let mut change = frames.clone();
+    for f in change.iter_mut().skip(48) {
+        f.pos.y += 3.0;
+    }
+    assert_eq!(m.match_track(&Track { frames: change, ..tr.clone() }).sequence, vec![1, 2]);
+
+    // On the fixture map, lane 21 is one-way westbound: an eastbound car that strays 4 m
+    // into it for 3 s is off the lanelets there (never in lane 21), then back in 20.
+    let fixture = read_map(&fixtures().join("TestScenarioForScripts.osm")).unwrap();
+    let m = Matcher::new(&fixture, MatchConfig::default());
+    let mut long = frames_along(&[(2.0, 2.5), (100.0, 2.5)], 10.0);
+    for f in long.iter_mut().skip(30).take(30) {
+        f.pos.y = 6.5;
+    }
+    let got = m.match_track(&Track { frames: long, ..tr });
+    assert!(got.per_frame.iter().all(|l| *l != Some(21)));
+    assert_eq!(got.off_frames, 30);
+    assert_eq!(got.sequence, vec![20]);
+}
+
+/// An OSM document of lanelets (id, left bound, right bound; two points each) written
+/// from metric coordinates, plus extra XML (`extra`, e.g. regulatory elements).
+fn osm_of(lanes: &[(i64, [(f64, f64); 2], [(f64, f64); 2])], extra: &str) -> String {
+    let proj = UtmProjector::interaction();
+    let (mut nodes, mut ways, mut rels) = (String::new(), String::new(), String::new());
+    let mut nid = 1;
+    for (id, l, r) in lanes {
+        for (k, pts) in [(1, l), (2, r)] {
+            ways.push_str(&format!("<way id=\"{}\">", id * 10 + k));
+            for &(x, y) in pts.iter() {
+                let (lat, lon) = inverse(&proj, x, y);
+                nodes.push_str(&format!("<node id=\"{nid}\" lat=\"{lat:.12}\" lon=\"{lon:.12}\"/>\n"));
+                ways.push_str(&format!("<nd ref=\"{nid}\"/>"));
+                nid += 1;
+            }
+            ways.push_str("<tag k=\"type\" v=\"line_thin\"/></way>\n");
+        }
+        rels.push_str(&format!(
+            "<relation id=\"{id}\"><member type=\"way\" ref=\"{}\" role=\"left\"/><member type=\"way\" ref=\"{}\" role=\"right\"/>REG{id}<tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"road\"/><tag k=\"one_way\" v=\"yes\"/></relation>\n",
+            id * 10 + 1,
+            id * 10 + 2
+        ));
+    }
+    format!("<?xml version=\"1.0\"?>\n<osm version=\"0.6\" generator=\"test\">\n{nodes}{ways}{rels}{extra}</osm>\n")
+}
+
+/// A hand-made map in metric coordinates: lanelet 100 eastbound (y -1.5..1.5, x -50..-2)
+/// then 101 (x -2..50) then 400 (x 50..100); lanelet 200 northbound (x -1.5..1.5, y
+/// -50..50) crosses 101 at (0, 0); a ramp 300 from the south-east merges into 400. A
+/// right-of-way element with a stop sign makes 200 yield to 101; another makes the
+/// ramp yield to 101 at the merge.
+fn crossing_map() -> String {
+    let lanes = [
+        (100, [(-50.0, 1.5), (-2.0, 1.5)], [(-50.0, -1.5), (-2.0, -1.5)]),
+        (101, [(-2.0, 1.5), (50.0, 1.5)], [(-2.0, -1.5), (50.0, -1.5)]),
+        (200, [(-1.5, -50.0), (-1.5, 50.0)], [(1.5, -50.0), (1.5, 50.0)]),
+        (300, [(20.0, -20.0), (50.0, 1.5)], [(22.0, -22.5), (50.0, -1.5)]),
+        (400, [(50.0, 1.5), (100.0, 1.5)], [(50.0, -1.5), (100.0, -1.5)]),
+    ];
+    let extra = concat!(
+        "<node id=\"8001\" lat=\"-0.00002\" lon=\"-0.00002\"/><node id=\"8002\" lat=\"-0.00002\" lon=\"-0.00003\"/>",
+        "<way id=\"7001\"><nd ref=\"8001\"/><nd ref=\"8002\"/><tag k=\"type\" v=\"traffic_sign\"/><tag k=\"subtype\" v=\"de206\"/></way>\n",
+        "<relation id=\"9001\"><member type=\"relation\" ref=\"101\" role=\"right_of_way\"/><member type=\"relation\" ref=\"200\" role=\"yield\"/><member type=\"way\" ref=\"7001\" role=\"refers\"/><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/></relation>\n",
+        "<relation id=\"9002\"><member type=\"relation\" ref=\"101\" role=\"right_of_way\"/><member type=\"relation\" ref=\"300\" role=\"yield\"/><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/></relation>\n",
+    );
+    osm_of(&lanes, extra)
+        .replace("REG200", "<member type=\"relation\" ref=\"9001\" role=\"regulatory_element\"/>")
+        .replace("REG300", "<member type=\"relation\" ref=\"9002\" role=\"regulatory_element\"/>")
+}
+
+fn track_of(id: &str, frames: Vec<Frame>, t0: f64) -> Track {
+    let frames = frames.into_iter().map(|mut f| { f.t_s += t0; f }).collect();
+    Track { id: id.into(), agent_type: "car".into(), length_m: 4.5, width_m: 1.8, frames }
+}
+
+#[test]
+fn zones_of_a_crossing_and_a_merge_with_their_rules_and_counts() {
+    let map = parse_map(Path::new("crossing.osm"), &crossing_map(), &UtmProjector::interaction()).unwrap();
+    assert_eq!(map.successors[&100], vec![101]);
+    assert_eq!(map.successors[&101], vec![400]);
+    assert_eq!(map.successors[&300], vec![400]);
+    assert!(map.successors[&200].is_empty());
+    // Traffic: east-west cars at t = 0 and 20 s, a north-south car at t = 1 s, a ramp car at 30 s.
+    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
+    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
+    let ramp = frames_along(&[(21.0, -21.2), (50.0, 0.0), (98.0, 0.0)], 10.0);
+    let tracks = vec![track_of("e1", ew.clone(), 0.0), track_of("e2", ew, 20.0), track_of("n1", ns, 1.0), track_of("r1", ramp, 30.0)];
+    let m = Matcher::new(&map, MatchConfig::default());
+    let matched: Vec<_> = tracks.iter().map(|t| m.match_track(t)).collect();
+    assert_eq!(matched[0].sequence, vec![100, 101, 400]);
+    assert_eq!(matched[2].sequence, vec![200]);
+    assert_eq!(matched[3].sequence, vec![300, 400]);
+    let zones = find_zones(&map, &tracks, &matched);
+    assert_eq!(zones.len(), 2, "{zones:#?}");
+    let c = &zones[0];
+    assert_eq!((c.id.as_str(), c.kind, c.lanelet_a, c.lanelet_b, c.rule.as_str()), ("Z01", ZoneKind::Crossing, 200, 101, "stop"));
+    assert!(c.point[0].abs() < 0.05 && c.point[1].abs() < 0.05, "{:?}", c.point);
+    assert!((c.angle_deg - 90.0).abs() < 0.5, "{}", c.angle_deg);
+    // e1 and n1 reach the crossing 1 s apart, e2 20 s later: one pair.
+    assert_eq!((c.tracks_a, c.tracks_b, c.pairs_5s), (1, 2, 1));
+    let g = &zones[1];
+    assert_eq!((g.kind, g.lanelet_a, g.lanelet_b, g.rule.as_str()), (ZoneKind::Merge, 300, 101, "yield"));
+    assert!((g.point[0] - 50.0).abs() < 0.05 && g.point[1].abs() < 0.05);
+    assert!(g.angle_deg > 20.0 && g.angle_deg < 60.0, "{}", g.angle_deg);
+}
+
+#[test]
+fn bad_input_names_the_file_and_the_item() {
+    let p = Path::new("vehicle_tracks_009.csv");
+    let head = "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n";
+    let e = parse_tracks(p, format!("{head}1,1,100,car,1,2.5,10,0,0,4,1.8\n1,2,200,car,oops,2.5,10,0,0,4,1.8\n").as_bytes()).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, ImportError::Csv { line: 3, .. }), "{msg}");
+    assert!(msg.contains("vehicle_tracks_009.csv") && msg.contains("column x") && msg.contains("oops"), "{msg}");
+    let e = parse_tracks(p, format!("{head}1,1,100,car,1,2.5\n").as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("line 2"), "{e}");
+    let e = parse_tracks(p, b"track_id,frame,x\n1,1,1\n").unwrap_err().to_string();
+    assert!(e.contains("header must be"), "{e}");
+    let e = parse_tracks(p, format!("{head}1,2,200,car,1,2.5,10,0,0,4,1.8\n1,1,100,car,1,2.5,10,0,0,4,1.8\n").as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("track 1: frame 1 not after frame 2"), "{e}");
+
+    let m = Path::new("empty.osm");
+    let proj = UtmProjector::interaction();
+    let e = parse_map(m, "<osm><node id=\"1\" lat=\"0\" lon=\"0\"/></osm>", &proj).unwrap_err().to_string();
+    assert!(e.contains("empty.osm") && e.contains("no lanelets"), "{e}");
+    let e = parse_map(m, "<osm><way id=\"5\"><nd ref=\"1\"/><nd ref=\"2\"/></way><relation id=\"9\"><member type=\"way\" ref=\"5\" role=\"left\"/><member type=\"way\" ref=\"5\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>", &proj).unwrap_err().to_string();
+    assert!(e.contains("way 5: node 1 is not in the map"), "{e}");
+    let e = parse_map(m, "<osm><relation id=\"9\"><tag k=\"type\" v=\"lanelet\"/></relation></osm>", &proj).unwrap_err().to_string();
+    assert!(e.contains("lanelet 9: no left bound"), "{e}");
+    let e = parse_map(m, "<osm><node id=\"1\" lat=\"x\" lon=\"0\"/></osm>", &proj).unwrap_err().to_string();
+    assert!(e.contains("node 1: lat \"x\" is not a number"), "{e}");
+    assert!(parse_map(m, "<osm", &proj).unwrap_err().to_string().contains("not XML"));
+}
+
+#[test]
+fn cli_lists_zones_and_rejects_tracks_off_the_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("crossing.osm");
+    std::fs::write(&map, crossing_map()).unwrap();
+    let tracks = dir.path().join("vehicle_tracks_001.csv");
+    let mut csv = String::from("track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n");
+    for k in 0..50 {
+        csv += &format!("1,{},{},car,{},0,10,0,0,4.5,1.8\n", k + 1, (k + 1) * 100, -40.0 + k as f64);
+        csv += &format!("2,{},{},car,0,{},0,10,1.5708,4.5,1.8\n", k + 1, (k + 1) * 100, -40.0 + k as f64);
+    }
+    std::fs::write(&tracks, &csv).unwrap();
+    // A pedestrian file beside it is ignored (it would not even parse as vehicle rows).
+    std::fs::write(dir.path().join("pedestrian_tracks_001.csv"), "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy\nP1,1,100,pedestrian,0,0,1,0\n").unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(dir.path()).arg("--map").arg(&map).arg("--out").arg(&out).arg("--list-zones").output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("2 tracks"), "{stdout}");
+    let table = std::fs::read_to_string(out.join("zones.csv")).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 3, "{table}");
+    assert!(lines[1].starts_with("Z01,crossing,") && lines[1].contains(",stop,200,101,1,1,1"), "{table}");
+    // Tracks 1 km away from the map: one error naming both files.
+    let far = dir.path().join("far");
+    std::fs::create_dir(&far).unwrap();
+    std::fs::write(far.join("vehicle_tracks_002.csv"), "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n1,1,100,car,1000,1000,10,0,0,4.5,1.8\n").unwrap();
+    let o = Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&far).arg("--map").arg(&map).arg("--out").arg(&out).arg("--list-zones").output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(stderr.contains("vehicle_tracks_002.csv") && stderr.contains("crossing.osm") && stderr.contains("do not overlap"), "{stderr}");
+}
