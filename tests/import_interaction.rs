@@ -343,3 +343,71 @@ fn cli_lists_zones_and_rejects_tracks_off_the_map() {
     assert!(!o.status.success());
     assert!(stderr.contains("vehicle_tracks_002.csv") && stderr.contains("crossing.osm") && stderr.contains("do not overlap"), "{stderr}");
 }
+
+fn tracks_csv(tracks: &[(u64, Vec<Frame>)]) -> String {
+    let mut s = String::from("track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n");
+    for (id, frames) in tracks {
+        for f in frames {
+            s += &format!("{id},{},{},car,{:.3},{:.3},{:.3},{:.3},{:.4},4.5,1.8\n", (f.t_s * 10.0).round() as u64, (f.t_s * 1000.0).round() as u64, f.pos.x, f.pos.y, f.vel.x, f.vel.y, f.psi_rad);
+        }
+    }
+    s
+}
+
+#[test]
+fn a_recorded_zone_becomes_a_dataset_domain_with_the_simulated_labels_and_provenance() {
+    use ctsdg_sim::dataset::{read_domain, Label};
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("crossing.osm");
+    std::fs::write(&map, crossing_map()).unwrap();
+    // Four pairs, 20 s apart: a northbound car on 200 (path A, stop sign) and an
+    // eastbound car on 100 -> 101 (path B) whose start is offset by `dt` from it: A
+    // crosses first (pass) when the eastbound car starts later. In the fifth the
+    // eastbound car is 2.5 s ahead: at its trigger (TTA 2 s) the northbound car has been
+    // recorded for 0.1 s only, so the pair is rejected as not observed over the window.
+    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
+    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
+    let shift = |fr: &[Frame], t0: f64| fr.iter().map(|f| Frame { t_s: f.t_s + t0, ..*f }).collect::<Vec<_>>();
+    let offsets = [1.0, -1.0, 1.5, -1.5, -2.5];
+    let mut tracks = Vec::new();
+    for (i, dt) in offsets.iter().enumerate() {
+        let base = 1.0 + 20.0 * i as f64;
+        tracks.push((2 * i as u64 + 1, shift(&ns, base)));
+        tracks.push((2 * i as u64 + 2, shift(&ew, base + dt)));
+    }
+    let tf = dir.path().join("vehicle_tracks_003.csv");
+    std::fs::write(&tf, tracks_csv(&tracks)).unwrap();
+    let out = dir.path().join("data");
+    let o = Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&tf).arg("--map").arg(&map).arg("--out").arg(&out).args(["--zone", "Z01", "--name", "rec"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let samples = read_domain(&out.join("rec-Z01")).unwrap();
+    assert_eq!(samples.len(), 4, "{stdout}");
+    assert!(stdout.contains("5 candidate pairs") && stdout.contains("1 not observed"), "{stdout}");
+    let labels: Vec<Label> = samples.iter().map(|s| s.label).collect();
+    assert_eq!(labels, vec![Label::Pass, Label::Yield, Label::Pass, Label::Yield]);
+    for (s, dt) in samples.iter().zip(offsets) {
+        assert!(s.veh_a.ends_with(":1") || s.veh_a.ends_with(":3") || s.veh_a.ends_with(":5") || s.veh_a.ends_with(":7"), "{}", s.veh_a);
+        // Both drive 10 m/s: the crossing times differ by the start offset.
+        assert!(((s.t_cross_b_s - s.t_cross_a_s) - dt).abs() < 0.05, "{} {} {dt}", s.t_cross_a_s, s.t_cross_b_s);
+        assert!(s.window.iter().all(|w| w.d_a_m.abs() < 0.01 && w.d_b_m.abs() < 0.01 && (w.v_a_mps - 10.0).abs() < 0.01));
+        assert!(s.window_end_tta_s <= 2.0 + 1e-9);
+    }
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("rec-Z01/domain.json")).unwrap()).unwrap();
+    assert_eq!(rec["tracks"][0]["sha256"], ctsdg_sim::util::sha256_hex(&std::fs::read(&tf).unwrap()));
+    assert_eq!(rec["map"]["sha256"], ctsdg_sim::util::sha256_hex(&std::fs::read(&map).unwrap()));
+    assert_eq!(rec["zone"]["id"], "Z01");
+    assert_eq!(rec["counts"]["kept"], serde_json::json!([2, 2]));
+    assert_eq!(rec["counts"]["rejected_not_observed"], 1);
+    assert_eq!(rec["vehicles"], 10);
+    assert_eq!(rec["path_b"]["lanelets"], serde_json::json!([100, 101, 400]));
+    // Nothing else is left in the output directory (no temporary directories).
+    let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    assert_eq!(names, vec!["rec-Z01".to_string()]);
+    // A zone that does not exist: one error, nothing written.
+    let out2 = dir.path().join("data2");
+    let o = Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&tf).arg("--map").arg(&map).arg("--out").arg(&out2).args(["--zone", "Z09"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && stderr.contains("no zone Z09") && stderr.contains("crossing.osm"), "{stderr}");
+    assert!(!out2.exists());
+}

@@ -1,6 +1,6 @@
 //! `import interaction`: reads INTERACTION vehicle tracks and their lanelet2 map,
-//! matches the tracks to lanelets and lists the candidate conflict zones (printed, and
-//! written to `OUT/zones.csv`).
+//! matches the tracks to lanelets, lists the candidate conflict zones (printed, and
+//! written to `OUT/zones.csv`) and turns chosen zones into dataset domains.
 use anyhow::Context;
 use ctsdg_sim::recorded::{zones, Import};
 use std::path::PathBuf;
@@ -25,6 +25,16 @@ pub struct Args {
     /// Print and write the zone table (OUT/zones.csv).
     #[arg(long)]
     pub list_zones: bool,
+    /// Zones to turn into dataset domains (ids from the zone table, comma-separated):
+    /// each becomes OUT/<name>-<zone>/ with interactions.csv, windows.csv, domain.json.
+    #[arg(long, value_delimiter = ',')]
+    pub zone: Vec<String>,
+    /// Domain name prefix.
+    #[arg(long, default_value = "interaction")]
+    pub name: String,
+    /// Samples kept per class (reservoir sampling, as in simulated extraction).
+    #[arg(long, default_value_t = 1000)]
+    pub samples_per_class: usize,
 }
 
 pub fn run(c: ImportCmd) -> anyhow::Result<()> {
@@ -34,13 +44,32 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
     let frames: usize = imp.tracks.iter().map(|t| t.frames.len()).sum();
     println!("{} tracks ({} frames, {} off the lanelets) from {} file(s); {} lanelets", imp.tracks.len(), frames, off, imp.track_files.len(), imp.map.lanelets.len());
     let zs = imp.zones();
-    if !a.list_zones {
-        anyhow::bail!("only --list-zones is implemented so far (dataset domains from recorded zones are issue 14's next step)");
+    if !a.list_zones && a.zone.is_empty() {
+        anyhow::bail!("nothing to do: give --list-zones and/or --zone ID,...");
     }
-    print!("{}", zones::format_table(&zs));
+    // Every zone id is checked before anything is written.
+    let chosen = a
+        .zone
+        .iter()
+        .map(|id| zs.iter().find(|z| &z.id == id).ok_or_else(|| anyhow::anyhow!("{}: no zone {id} (zones: {})", a.map.display(), zs.iter().map(|z| z.id.as_str()).collect::<Vec<_>>().join(", "))))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let p = a.out.join("zones.csv");
-    ctsdg_sim::util::write_atomic(&p, &zones::csv_bytes(&zs)).with_context(|| format!("writing {}", p.display()))?;
-    println!("{} zone(s) -> {}", zs.len(), p.display());
+    if a.list_zones {
+        print!("{}", zones::format_table(&zs));
+        let p = a.out.join("zones.csv");
+        ctsdg_sim::util::write_atomic(&p, &zones::csv_bytes(&zs)).with_context(|| format!("writing {}", p.display()))?;
+        println!("{} zone(s) -> {}", zs.len(), p.display());
+    }
+    let cfg = ctsdg_sim::extract::ExtractConfig::default();
+    for z in chosen {
+        let domain = format!("{}-{}", a.name, z.id);
+        let rec = ctsdg_sim::recorded::replay::write_domain(&imp, z, &domain, &a.out, &cfg, a.samples_per_class)?;
+        let c = &rec.counts;
+        println!(
+            "{domain}: {} vehicles, {} candidate pairs, kept {} yield / {} pass (rejected: {} not interactive, {} not observed, {} late, {} crossed between, {} unresolved) -> {}",
+            rec.vehicles, c.candidates, c.kept[0], c.kept[1], c.rejected_not_interactive, c.rejected_not_observed, c.rejected_late, c.rejected_crossed_between, c.rejected_unresolved,
+            a.out.join(&domain).display()
+        );
+    }
     Ok(())
 }

@@ -6,6 +6,7 @@
 pub mod lanelet;
 pub mod matching;
 pub mod projection;
+pub mod replay;
 pub mod tracks;
 pub mod zones;
 

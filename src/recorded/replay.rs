@@ -1,0 +1,264 @@
+//! Recorded tracks replayed through the simulator seam: a zone's two reference paths
+//! (lanelet chains through its two lanelets) and a [`Recorded`] backend that reports
+//! each matched vehicle as an [`Observation`] on them, so the same [`Extractor`] that
+//! runs on SUMO labels recorded pairs; [`write_domain`] writes the dataset domain.
+//!
+//! Positions are front bumpers (centre + half the length along the yaw), as in SUMO. A
+//! vehicle is on a path while its matched lanelet is one of the path's lanelets; its
+//! route follows path A (B) when its lanelet sequence contains the zone's lanelet A
+//! (B). Vehicles on neither whose track passes within [`CONFLICT_RADIUS_M`] of the
+//! conflict point are foes, `s` measured along their own track.
+use super::lanelet::LaneletMap;
+use super::zones::Zone;
+use super::{Import, ImportError};
+use crate::extract::{Counts, ExtractConfig, Extractor};
+use crate::math::frenet::FrenetPath;
+use crate::math::{cumulative_lengths, Vec2};
+use crate::sim::{Backend, Observation, OnPath, PathId, SimError, CONFLICT_RADIUS_M};
+use serde::Serialize;
+use std::collections::{BTreeSet, HashMap};
+use std::path::Path;
+
+/// Reference paths extend at least this far upstream of the conflict point, metres.
+pub const UPSTREAM_M: f64 = 120.0;
+/// ... and this far downstream, metres.
+pub const DOWNSTREAM_M: f64 = 30.0;
+/// Recorded frames are 10 Hz.
+pub const STEP_S: f64 = 0.1;
+
+/// One reference path of a zone.
+#[derive(Debug, Clone, Serialize)]
+pub struct ZonePath {
+    pub lanelets: Vec<i64>,
+    pub polyline: Vec<[f64; 2]>,
+    /// Arc length of the conflict point from the path's start, metres.
+    pub conflict_s_m: f64,
+}
+
+/// The chain through `lane`: first predecessors (lowest id) until `UPSTREAM_M` of
+/// length lies before it, first successors until `DOWNSTREAM_M` after it.
+pub fn zone_path(map: &LaneletMap, lane: i64, point: Vec2) -> ZonePath {
+    let mut chain = vec![lane];
+    let mut up = 0.0;
+    while up < UPSTREAM_M {
+        match map.predecessors(chain[0]).into_iter().find(|p| !chain.contains(p)) {
+            Some(p) => {
+                up += map.lanelets[&p].length_m();
+                chain.insert(0, p);
+            }
+            None => break,
+        }
+    }
+    let mut down = 0.0;
+    while down < DOWNSTREAM_M {
+        match map.successors[chain.last().unwrap()].iter().find(|s| !chain.contains(s)) {
+            Some(&s) => {
+                down += map.lanelets[&s].length_m();
+                chain.push(s);
+            }
+            None => break,
+        }
+    }
+    let mut pts: Vec<Vec2> = Vec::new();
+    let mut lane_from = 0.0;
+    for l in &chain {
+        if *l == lane {
+            lane_from = crate::math::polyline_length(&pts);
+        }
+        for p in &map.lanelets[l].centerline {
+            if pts.last().is_none_or(|q| (q - p).norm() > 1e-6) {
+                pts.push(*p);
+            }
+        }
+    }
+    let fp = FrenetPath::new(pts.clone(), 0.0);
+    let (s, _) = fp.project_in(point, lane_from, lane_from + map.lanelets[&lane].length_m() + 1e-6);
+    ZonePath { lanelets: chain, polyline: pts.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s }
+}
+
+struct Veh {
+    id: String,
+    route: Option<PathId>,
+    length_m: f64,
+    /// Step index of the first frame.
+    k0: i64,
+    frames: Vec<(Vec2, f64, f64, Option<i64>)>,
+    /// Foe: arc length along the track of each frame, minus that of its closest approach.
+    foe_s: Option<Vec<f64>>,
+}
+
+/// The replaying backend of one zone.
+pub struct Recorded {
+    paths: [FrenetPath; 2],
+    sets: [BTreeSet<i64>; 2],
+    vehicles: Vec<Veh>,
+    k: i64,
+    k_end: i64,
+}
+
+impl Recorded {
+    pub fn new(imp: &Import, zone: &Zone) -> Recorded {
+        let pt = Vec2::new(zone.point[0], zone.point[1]);
+        let zp = [zone_path(&imp.map, zone.lanelet_a, pt), zone_path(&imp.map, zone.lanelet_b, pt)];
+        let paths = [0, 1].map(|i| FrenetPath::new(zp[i].polyline.iter().map(|p| Vec2::new(p[0], p[1])).collect(), zp[i].conflict_s_m));
+        let sets = [0, 1].map(|i| zp[i].lanelets.iter().copied().collect::<BTreeSet<i64>>());
+        let mut vehicles = Vec::new();
+        for (t, m) in imp.tracks.iter().zip(&imp.matched) {
+            let Some(first) = t.frames.first() else { continue };
+            let route = if m.sequence.contains(&zone.lanelet_a) {
+                Some(PathId::A)
+            } else if m.sequence.contains(&zone.lanelet_b) {
+                Some(PathId::B)
+            } else {
+                None
+            };
+            let front = |f: &super::tracks::Frame| f.pos + Vec2::new(f.psi_rad.cos(), f.psi_rad.sin()) * (t.length_m / 2.0);
+            let fronts: Vec<Vec2> = t.frames.iter().map(front).collect();
+            let foe_s = if route.is_none() {
+                let (ci, cd) = fronts.iter().enumerate().map(|(i, p)| (i, (p - pt).norm())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+                (cd <= CONFLICT_RADIUS_M).then(|| {
+                    let cum = cumulative_lengths(&fronts);
+                    cum.iter().map(|c| c - cum[ci]).collect()
+                })
+            } else {
+                None
+            };
+            let frames = t.frames.iter().zip(&fronts).zip(&m.per_frame).map(|((f, p), l)| (*p, f.vel.norm(), f.psi_rad.to_degrees(), *l)).collect();
+            vehicles.push(Veh { id: t.id.clone(), route, length_m: t.length_m, k0: (first.t_s / STEP_S).round() as i64, frames, foe_s });
+        }
+        let k_start = vehicles.iter().map(|v| v.k0).min().unwrap_or(0) - 1;
+        let k_end = vehicles.iter().map(|v| v.k0 + v.frames.len() as i64).max().unwrap_or(0);
+        Recorded { paths, sets, vehicles, k: k_start, k_end }
+    }
+
+    fn refuse(&self, what: &str) -> SimError {
+        SimError::Backend { backend: "recorded".into(), msg: format!("recorded traffic cannot be controlled ({what})") }
+    }
+}
+
+impl Backend for Recorded {
+    fn name(&self) -> &'static str {
+        "recorded"
+    }
+    fn step(&mut self) -> Result<f64, SimError> {
+        self.k += 1;
+        Ok(self.k as f64 * STEP_S)
+    }
+    fn observe(&mut self, out: &mut Vec<Observation>) -> Result<(), SimError> {
+        for v in &self.vehicles {
+            let i = self.k - v.k0;
+            if i < 0 || i >= v.frames.len() as i64 {
+                continue;
+            }
+            let (pos, speed, heading_deg, lane) = v.frames[i as usize];
+            let mut on_path = [None, None];
+            for p in PathId::BOTH {
+                if lane.is_some_and(|l| self.sets[p as usize].contains(&l)) {
+                    let (s, d) = self.paths[p as usize].project(pos);
+                    on_path[p as usize] = Some(OnPath { s_m: s, d_m: d });
+                }
+            }
+            let foe = v.foe_s.as_ref().map(|s| OnPath { s_m: s[i as usize], d_m: 0.0 });
+            if on_path.iter().all(|o| o.is_none()) && foe.is_none() {
+                continue;
+            }
+            out.push(Observation { id: v.id.clone(), route_path: v.route, pos, speed_mps: speed, heading_deg, length_m: v.length_m, on_path, foe });
+        }
+        Ok(())
+    }
+    fn demand_left(&mut self) -> Result<bool, SimError> {
+        Ok(self.k < self.k_end)
+    }
+    fn take_control(&mut self, _veh: &str) -> Result<(), SimError> {
+        Err(self.refuse("take_control"))
+    }
+    fn set_target_speed(&mut self, _veh: &str, _v: Option<f64>) -> Result<(), SimError> {
+        Err(self.refuse("set_target_speed"))
+    }
+    fn release(&mut self, _veh: &str) -> Result<(), SimError> {
+        Err(self.refuse("release"))
+    }
+    fn collisions(&mut self) -> Result<Vec<String>, SimError> {
+        Ok(Vec::new())
+    }
+    fn close(&mut self) -> Result<(), SimError> {
+        Ok(())
+    }
+}
+
+/// A source file and its SHA-256.
+#[derive(Debug, Clone, Serialize)]
+pub struct SourceFile {
+    pub path: String,
+    pub sha256: String,
+}
+
+/// `domain.json` of a recorded dataset domain.
+#[derive(Debug, Clone, Serialize)]
+pub struct RecordedRecord {
+    pub domain: String,
+    pub source: &'static str,
+    pub tracks: Vec<SourceFile>,
+    pub map: SourceFile,
+    pub zone: Zone,
+    pub path_a: ZonePath,
+    pub path_b: ZonePath,
+    pub extraction: ExtractConfig,
+    pub samples_per_class: usize,
+    pub vehicles: usize,
+    pub counts: Counts,
+    pub lateral: crate::dataset::LateralSpread,
+}
+
+fn source(p: &Path) -> Result<SourceFile, ImportError> {
+    let b = std::fs::read(p).map_err(|e| ImportError::io(p, e))?;
+    Ok(SourceFile { path: p.display().to_string(), sha256: crate::util::sha256_hex(&b) })
+}
+
+/// Replays `zone` through the extractor and writes `out_root/<domain>/`
+/// (`interactions.csv`, `windows.csv`, `domain.json`) in a temporary directory renamed
+/// into place, so nothing half-written is left.
+pub fn write_domain(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cfg: &ExtractConfig, per_class: usize) -> Result<RecordedRecord, ImportError> {
+    let pt = Vec2::new(zone.point[0], zone.point[1]);
+    let mut be = Recorded::new(imp, zone);
+    let mut ex = Extractor::new(pt, cfg.clone(), domain, per_class);
+    let mut obs = Vec::new();
+    let mut seen: HashMap<String, ()> = HashMap::new();
+    let sim = |e: SimError| ImportError::io(out_root, e);
+    while be.demand_left().map_err(sim)? {
+        let t = be.step().map_err(sim)?;
+        obs.clear();
+        be.observe(&mut obs).map_err(sim)?;
+        for o in &obs {
+            seen.insert(o.id.clone(), ());
+        }
+        ex.step(t, &obs);
+    }
+    // Pairs still pending when the recording ends are left unresolved by the extractor.
+    let (samples, counts) = ex.into_samples();
+    std::fs::create_dir_all(out_root).map_err(|e| ImportError::io(out_root, e))?;
+    let tmp = tempfile::Builder::new().prefix(&format!(".{domain}.")).tempdir_in(out_root).map_err(|e| ImportError::io(out_root, e))?;
+    crate::dataset::write_domain(tmp.path(), &samples).map_err(|e| ImportError::io(tmp.path(), e))?;
+    let rec = RecordedRecord {
+        domain: domain.to_string(),
+        source: "interaction",
+        tracks: imp.track_files.iter().map(|p| source(p)).collect::<Result<_, _>>()?,
+        map: source(&imp.map_file)?,
+        zone: zone.clone(),
+        path_a: zone_path(&imp.map, zone.lanelet_a, pt),
+        path_b: zone_path(&imp.map, zone.lanelet_b, pt),
+        extraction: cfg.clone(),
+        samples_per_class: per_class,
+        vehicles: seen.len(),
+        lateral: crate::dataset::LateralSpread::of(&samples),
+        counts,
+    };
+    let json = tmp.path().join(crate::netgen::DOMAIN_JSON);
+    crate::util::write_atomic(&json, (serde_json::to_string_pretty(&rec).unwrap() + "\n").as_bytes()).map_err(|e| ImportError::io(&json, e))?;
+    let final_dir = out_root.join(domain);
+    if final_dir.exists() {
+        std::fs::remove_dir_all(&final_dir).map_err(|e| ImportError::io(&final_dir, e))?;
+    }
+    std::fs::rename(tmp.keep(), &final_dir).map_err(|e| ImportError::io(&final_dir, e))?;
+    Ok(rec)
+}
