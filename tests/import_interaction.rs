@@ -156,7 +156,7 @@ fn frames_along(pts: &[(f64, f64)], v: f64) -> Vec<Frame> {
 fn matching_rides_out_noise_and_a_brief_departure() {
     // Two eastbound lanes: 1 (y -1.5..1.5) and 2 (y 1.5..4.5), x 0..100.
     let lanes = [(1, [(0.0, 1.5), (100.0, 1.5)], [(0.0, -1.5), (100.0, -1.5)]), (2, [(0.0, 4.5), (100.0, 4.5)], [(0.0, 1.5), (100.0, 1.5)])];
-    let map = parse_map(Path::new("two_lanes.osm"), &osm_of(&lanes, ""), &UtmProjector::interaction()).unwrap();
+    let map = parse_map(Path::new("two_lanes.osm"), &osm_of(&lanes, &[], ""), &UtmProjector::interaction()).unwrap();
     let m = Matcher::new(&map, MatchConfig::default());
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     // In lane 1 at y = 0 with 0.6 m (std) position noise and 5 deg yaw noise, and 1 s in
@@ -198,8 +198,9 @@ fn matching_rides_out_noise_and_a_brief_departure() {
 }
 
 /// An OSM document of lanelets (id, left bound, right bound; two points each) written
-/// from metric coordinates, plus extra XML (`extra`, e.g. regulatory elements).
-fn osm_of(lanes: &[(i64, [(f64, f64); 2], [(f64, f64); 2])], extra: &str) -> String {
+/// from metric coordinates, with (lanelet, regulatory element) references `regs`, plus
+/// extra XML (`extra`, e.g. the regulatory elements).
+fn osm_of(lanes: &[(i64, [(f64, f64); 2], [(f64, f64); 2])], regs: &[(i64, i64)], extra: &str) -> String {
     let proj = UtmProjector::interaction();
     let (mut nodes, mut ways, mut rels) = (String::new(), String::new(), String::new());
     let mut nid = 1;
@@ -214,8 +215,9 @@ fn osm_of(lanes: &[(i64, [(f64, f64); 2], [(f64, f64); 2])], extra: &str) -> Str
             }
             ways.push_str("<tag k=\"type\" v=\"line_thin\"/></way>\n");
         }
+        let reg: String = regs.iter().filter(|r| r.0 == *id).map(|r| format!("<member type=\"relation\" ref=\"{}\" role=\"regulatory_element\"/>", r.1)).collect();
         rels.push_str(&format!(
-            "<relation id=\"{id}\"><member type=\"way\" ref=\"{}\" role=\"left\"/><member type=\"way\" ref=\"{}\" role=\"right\"/>REG{id}<tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"road\"/><tag k=\"one_way\" v=\"yes\"/></relation>\n",
+            "<relation id=\"{id}\"><member type=\"way\" ref=\"{}\" role=\"left\"/><member type=\"way\" ref=\"{}\" role=\"right\"/>{reg}<tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"road\"/><tag k=\"one_way\" v=\"yes\"/></relation>\n",
             id * 10 + 1,
             id * 10 + 2
         ));
@@ -242,9 +244,7 @@ fn crossing_map() -> String {
         "<relation id=\"9001\"><member type=\"relation\" ref=\"101\" role=\"right_of_way\"/><member type=\"relation\" ref=\"200\" role=\"yield\"/><member type=\"way\" ref=\"7001\" role=\"refers\"/><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/></relation>\n",
         "<relation id=\"9002\"><member type=\"relation\" ref=\"101\" role=\"right_of_way\"/><member type=\"relation\" ref=\"300\" role=\"yield\"/><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/></relation>\n",
     );
-    osm_of(&lanes, extra)
-        .replace("REG200", "<member type=\"relation\" ref=\"9001\" role=\"regulatory_element\"/>")
-        .replace("REG300", "<member type=\"relation\" ref=\"9002\" role=\"regulatory_element\"/>")
+    osm_of(&lanes, &[(200, 9001), (300, 9002)], extra)
 }
 
 fn track_of(id: &str, frames: Vec<Frame>, t0: f64) -> Track {
