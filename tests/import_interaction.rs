@@ -410,4 +410,14 @@ fn a_recorded_zone_becomes_a_dataset_domain_with_the_simulated_labels_and_proven
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("no zone Z09") && stderr.contains("crossing.osm"), "{stderr}");
     assert!(!out2.exists());
+    // Two recordings (the same file twice): replayed one after the other, each pair
+    // within one recording, twice the samples.
+    let tf2 = dir.path().join("vehicle_tracks_004.csv");
+    std::fs::copy(&tf, &tf2).unwrap();
+    let o = Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&tf).arg(&tf2).arg("--map").arg(&map).arg("--out").arg(&out).args(["--zone", "Z01", "--name", "two"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let samples = read_domain(&out.join("two-Z01")).unwrap();
+    assert_eq!(samples.len(), 8);
+    assert!(samples.iter().all(|s| s.veh_a.split(':').next() == s.veh_b.split(':').next()), "a pair mixes recordings");
+    assert_eq!(samples.iter().filter(|s| s.veh_a.starts_with("vehicle_tracks_004:")).count(), 4);
 }

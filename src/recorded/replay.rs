@@ -25,6 +25,9 @@ pub const UPSTREAM_M: f64 = 120.0;
 pub const DOWNSTREAM_M: f64 = 30.0;
 /// Recorded frames are 10 Hz.
 pub const STEP_S: f64 = 0.1;
+/// Time between the end of one recording and the start of the next in the replay,
+/// seconds (longer than the extractor's default `max_resolve_s`).
+pub const RECORDING_GAP_S: f64 = 120.0;
 
 /// One reference path of a zone.
 #[derive(Debug, Clone, Serialize)]
@@ -102,9 +105,19 @@ impl Recorded {
         let zp = [zone_path(&imp.map, zone.lanelet_a, pt), zone_path(&imp.map, zone.lanelet_b, pt)];
         let paths = [0, 1].map(|i| FrenetPath::new(zp[i].polyline.iter().map(|p| Vec2::new(p[0], p[1])).collect(), zp[i].conflict_s_m));
         let sets = [0, 1].map(|i| zp[i].lanelets.iter().copied().collect::<BTreeSet<i64>>());
-        let mut vehicles = Vec::new();
+        let mut vehicles: Vec<Veh> = Vec::new();
+        // Each recording (track file) starts at its own time 0: they are replayed one
+        // after the other, RECORDING_GAP_S apart, so no pair mixes two recordings.
+        let (mut file, mut offset_k, mut end_k) = ("", 0i64, 0i64);
         for (t, m) in imp.tracks.iter().zip(&imp.matched) {
             let Some(first) = t.frames.first() else { continue };
+            let stem = t.id.rsplit_once(':').map_or("", |x| x.0);
+            if stem != file {
+                if !file.is_empty() {
+                    offset_k = end_k + (RECORDING_GAP_S / STEP_S).round() as i64;
+                }
+                file = stem;
+            }
             let route = if m.sequence.contains(&zone.lanelet_a) {
                 Some(PathId::A)
             } else if m.sequence.contains(&zone.lanelet_b) {
@@ -124,7 +137,9 @@ impl Recorded {
                 None
             };
             let frames = t.frames.iter().zip(&fronts).zip(&m.per_frame).map(|((f, p), l)| (*p, f.vel.norm(), f.psi_rad.to_degrees(), *l)).collect();
-            vehicles.push(Veh { id: t.id.clone(), route, length_m: t.length_m, k0: (first.t_s / STEP_S).round() as i64, frames, foe_s });
+            let k0 = offset_k + (first.t_s / STEP_S).round() as i64;
+            end_k = end_k.max(k0 + t.frames.len() as i64);
+            vehicles.push(Veh { id: t.id.clone(), route, length_m: t.length_m, k0, frames, foe_s });
         }
         let k_start = vehicles.iter().map(|v| v.k0).min().unwrap_or(0) - 1;
         let k_end = vehicles.iter().map(|v| v.k0 + v.frames.len() as i64).max().unwrap_or(0);
