@@ -51,7 +51,10 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
     let chosen = a
         .zone
         .iter()
-        .map(|id| zs.iter().find(|z| &z.id == id).ok_or_else(|| anyhow::anyhow!("{}: no zone {id} (zones: {})", a.map.display(), zs.iter().map(|z| z.id.as_str()).collect::<Vec<_>>().join(", "))))
+        .map(|id| {
+            let known = if zs.is_empty() { "the map has no crossing or merge".to_string() } else { format!("zones: {}", zs.iter().map(|z| z.id.as_str()).collect::<Vec<_>>().join(", ")) };
+            zs.iter().find(|z| &z.id == id).ok_or_else(|| anyhow::anyhow!("{}: no zone {id} ({known})", a.map.display()))
+        })
         .collect::<anyhow::Result<Vec<_>>>()?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     if a.list_zones {
