@@ -94,7 +94,7 @@ fn relu<const N: usize>(mut v: [f32; N]) -> [f32; N] {
 /// (no float-to-int conversion, which does not vectorise) so that loops over arrays
 /// vectorise.
 #[inline(always)]
-fn exp_approx(x: f32) -> f32 {
+pub(crate) fn exp_approx(x: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
     const LN2_HI: f32 = 0.693_359_4;
     const LN2_LO: f32 = -2.121_944_4e-4;
@@ -116,14 +116,16 @@ fn exp_approx(x: f32) -> f32 {
     er * f32::from_bits((n.wrapping_add(127) as u32) << 23)
 }
 
+/// `1 / (1 + e^-x)` from [`exp_approx`].
 #[inline(always)]
-fn sigmoid(x: f32) -> f32 {
+pub(crate) fn sigmoid_approx(x: f32) -> f32 {
     1.0 / (1.0 + exp_approx(-x))
 }
 
+/// `tanh x = 2 sigmoid(2x) - 1` from [`exp_approx`].
 #[inline(always)]
-fn tanh_approx(x: f32) -> f32 {
-    2.0 * sigmoid(2.0 * x) - 1.0
+pub(crate) fn tanh_approx(x: f32) -> f32 {
+    2.0 * sigmoid_approx(2.0 * x) - 1.0
 }
 
 /// `relu(l2(relu(l1 x)))`.
@@ -246,8 +248,8 @@ impl FastCtsdg {
             let mut u = [0f32; H];
             let mut c = [0f32; H];
             for k in 0..H {
-                r[k] = sigmoid(gz[k] + gx[F + k] + hh[F + k]);
-                u[k] = sigmoid(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
+                r[k] = sigmoid_approx(gz[k] + gx[F + k] + hh[F + k]);
+                u[k] = sigmoid_approx(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
             }
             for k in 0..H {
                 c[k] = tanh_approx(gz[2 * H + k] + gx[F + 2 * H + k] + r[k] * hh[F + 2 * H + k]);

@@ -3,6 +3,7 @@
 //! (`phi_x` then a GRU, the "RNN layer in front" the paper gives every baseline) and
 //! the classifier head `phi`.
 use super::params::{Linear, Mlp2, Params};
+use super::recurrence::gru_loop;
 use super::ModelError;
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
@@ -71,8 +72,19 @@ impl RecurrentEncoder {
 
     /// # Shapes
     /// `x: [T * N, in_dim]` time-major -> last hidden state `[N, H]`.
+    ///
+    /// The recurrence runs as one operation with a hand-written backward pass
+    /// ([`gru_loop`]); [`Self::forward_reference`] is the same network in candle
+    /// operations.
     pub fn forward(&self, x: &Tensor, n: usize) -> CResult<Tensor> {
         let gx = self.rnn_x.forward(&self.phi_x.forward(x)?)?; // [T*N, 3H], all steps at once
+        gru_loop(&gx, &self.rnn_h.w, &self.rnn_h.b, WINDOW_STEPS, n)
+    }
+
+    /// [`Self::forward`] written step by step in candle operations (the reference the
+    /// fused recurrence is tested against).
+    pub fn forward_reference(&self, x: &Tensor, n: usize) -> CResult<Tensor> {
+        let gx = self.rnn_x.forward(&self.phi_x.forward(x)?)?;
         let mut h = Tensor::zeros((n, self.hidden), candle_core::DType::F32, x.device())?;
         for t in 0..WINDOW_STEPS {
             let gh = self.rnn_h.forward(&h)?;

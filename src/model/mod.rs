@@ -20,6 +20,7 @@ pub mod matching;
 pub mod normalizer;
 pub mod optim;
 pub mod params;
+pub mod recurrence;
 pub mod speed;
 pub mod store;
 pub mod synthetic;
