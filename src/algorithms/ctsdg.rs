@@ -54,14 +54,16 @@
 //! | `contrastive` | true | `false`: ablation "w/o l_con" (no `l_con`, `Omega` stays random) | bool |
 //! | `metric` | `cosine` | `L_beta` and the contrastive similarity: `cosine`, `l1`, `l2` | enum |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::model::data::{windows_tensor, Split};
+use crate::dataset::WINDOW_STEPS;
+use crate::model::data::{windows_tensor, windows_vec, Split};
 use crate::model::frontend::{Classifier, FEAT_DIM};
-use crate::model::losses::{contrastive, cross_entropy, match_distance, Metric};
+use crate::model::losses::{contrastive, contrastive_grad, cross_entropy, cross_entropy_grad, match_distance, match_distance_grad, Metric};
 use crate::model::matching::Matches;
 use crate::model::optim::{Adam, AdamConfig};
 use crate::model::params::Params;
-use crate::model::vrnn::{normal_noise, Vrnn, H_DIM, Z_DIM};
-use candle_core::Tensor;
+use crate::model::vrnn::{normal_noise, normal_noise_vec, Vrnn, H_DIM, Z_DIM};
+use crate::model::vrnn_grad::{self, relu, relu_back, Layer, LayerGrad, VrnnWeights};
+use candle_core::{Tensor, TensorId};
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -302,8 +304,10 @@ impl Ctsdg {
         Ok(())
     }
 
-    /// The loss terms of `batch` at the current epoch, as a graph (for `update`) and
-    /// as numbers. Draws the reparameterisation noise from the algorithm's generator.
+    /// The loss terms of `batch` at the current epoch, as a candle graph and as
+    /// numbers. Draws the reparameterisation noise from the algorithm's generator.
+    /// `update` computes the same loss and its gradients by hand ([`Self::step_grads`]);
+    /// this graph is the reference they are tested against.
     pub fn losses(&mut self, batch: &Batch) -> Result<(Tensor, CtsdgTerms), AlgorithmError> {
         let matches = self.matches.as_ref().ok_or_else(|| AlgorithmError::Unsupported {
             algorithm: self.name,
@@ -350,6 +354,135 @@ impl Ctsdg {
         }
         t.total = total.to_scalar::<f32>()? as f64;
         Ok((total, t))
+    }
+}
+
+/// The classifier `phi`'s layers for the hand-written pass.
+struct PhiLayers {
+    l1: Layer<H_DIM, FEAT_DIM>,
+    l2: Layer<FEAT_DIM, 2>,
+}
+
+impl Ctsdg {
+    /// What [`Self::losses`] computes, with the gradient of the total for every
+    /// parameter that candle's autograd of that graph gives one, by hand
+    /// (`model::vrnn_grad` and the slice losses of `model::losses`): no candle
+    /// operations. Draws the same noise as [`Self::losses`]. The gradients are keyed by
+    /// the parameter's tensor id, for [`Adam::step_flat`].
+    pub fn step_grads(&mut self, batch: &Batch) -> Result<(CtsdgTerms, Vec<(TensorId, Vec<f32>)>), AlgorithmError> {
+        let matches = self.matches.as_ref().ok_or_else(|| AlgorithmError::Unsupported {
+            algorithm: self.name,
+            msg: "update called before begin_epoch initialised the match function".into(),
+        })?;
+        let b = batch.len();
+        let has: Vec<bool> = batch.idx.iter().map(|&i| matches.partner[i].is_some()).collect();
+        let mut all: Vec<usize> = batch.idx.to_vec();
+        all.extend(batch.idx.iter().map(|&i| matches.partner[i].unwrap_or(i)));
+        let n = all.len();
+        let x = windows_vec(all.iter().map(|&i| &batch.data.x[i]), n);
+        let eps = normal_noise_vec(WINDOW_STEPS * n * Z_DIM, &mut self.noise);
+        let w = VrnnWeights::new(&self.vrnn)?;
+        let tape = vrnn_grad::forward(&w, &x, &eps, n, self.hp.use_lv);
+        let phi = PhiLayers { l1: Layer::lin(&self.phi.l1)?, l2: Layer::lin(&self.phi.l2)? };
+        let hid_pre: Vec<[f32; FEAT_DIM]> = tape.rep.iter().map(|r| phi.l1.fwd(r)).collect();
+        let logits: Vec<[f32; 2]> = hid_pre.iter().map(|h| phi.l2.fwd(&relu(*h))).collect();
+        let space = self.hp.space;
+        let dim = space.dim(2);
+        let z: Vec<f32> = match space {
+            Space::Rep => tape.rep.iter().flatten().copied().collect(),
+            Space::Hidden => hid_pre.iter().flat_map(|h| relu(*h)).collect(),
+            Space::Output => logits.iter().flatten().copied().collect(),
+        };
+        let (za, zp) = z.split_at(b * dim);
+        let labels = batch.labels();
+        let mut t = CtsdgTerms::default();
+        let mut total = 0f32;
+        if self.hp.use_lv {
+            t.kl = tape.kl as f64;
+            t.nll = tape.nll as f64;
+            let lv = tape.kl + tape.nll;
+            t.lv = lv as f64;
+            total += lv * self.hp.gamma as f32;
+        }
+        // Gradients of the total with respect to z (in `space`) and to the logits.
+        let mut dz: Option<Vec<f32>> = None;
+        let mut dlogits: Option<Vec<f32>> = None;
+        if self.in_phase1(self.epoch) {
+            t.phase = 1;
+            if self.hp.contrastive {
+                let (con, da, dp) = contrastive_grad(za, zp, dim, &labels, &has, self.hp.metric, self.hp.tau);
+                t.con = con as f64;
+                total += con;
+                dz = Some([da, dp].concat());
+            }
+        } else {
+            t.phase = 2;
+            let fa: Vec<f32> = logits[..b].iter().flatten().copied().collect();
+            let (ly, mut dl) = cross_entropy_grad(&fa, 2, &labels);
+            dl.resize(2 * n, 0.0);
+            let (lr, da, dp) = match_distance_grad(za, zp, dim, &has, self.hp.metric);
+            t.ly = ly as f64;
+            t.lr = lr as f64;
+            total += ly + lr * self.hp.lambda as f32;
+            let lambda = self.hp.lambda as f32;
+            dz = Some([da, dp].concat().into_iter().map(|g| g * lambda).collect());
+            dlogits = Some(dl);
+        }
+        t.total = total as f64;
+        if !self.hp.use_lv && dz.is_none() {
+            // The total is a constant: candle's graph gives no gradient at all.
+            return Ok((t, Vec::new()));
+        }
+        // Back through phi to q(x). A layer of phi has a gradient when the loss reads
+        // its output (directly, or through the layer above).
+        let z_row = |i: usize| -> &[f32] { dz.as_deref().map_or(&[][..], |d| &d[i * dim..(i + 1) * dim]) };
+        let uses_l2 = dlogits.is_some() || (dz.is_some() && space == Space::Output);
+        let uses_l1 = uses_l2 || (dz.is_some() && space == Space::Hidden);
+        let mut g_l1 = LayerGrad::<H_DIM, FEAT_DIM>::zero();
+        let mut g_l2 = LayerGrad::<FEAT_DIM, 2>::zero();
+        let mut d_rep = vec![[0f32; H_DIM]; n];
+        for i in 0..n {
+            let mut dh = [0f32; FEAT_DIM];
+            if uses_l2 {
+                let mut dl = [0f32; 2];
+                if let Some(d) = &dlogits {
+                    dl.copy_from_slice(&d[2 * i..2 * i + 2]);
+                }
+                if space == Space::Output && dz.is_some() {
+                    for (a, b) in dl.iter_mut().zip(z_row(i)) {
+                        *a += b;
+                    }
+                }
+                g_l2.acc(&relu(hid_pre[i]), &dl);
+                dh = phi.l2.back(&dl);
+            }
+            if space == Space::Hidden && dz.is_some() {
+                for (a, b) in dh.iter_mut().zip(z_row(i)) {
+                    *a += b;
+                }
+            }
+            if uses_l1 {
+                let dpre = relu_back(&hid_pre[i], dh);
+                g_l1.acc(&tape.rep[i], &dpre);
+                d_rep[i] = phi.l1.back(&dpre);
+            }
+            if space == Space::Rep && dz.is_some() {
+                for (a, b) in d_rep[i].iter_mut().zip(z_row(i)) {
+                    *a += b;
+                }
+            }
+        }
+        let vg = vrnn_grad::backward(&w, &tape, &d_rep, self.hp.gamma as f32);
+        let mut grads: Vec<(TensorId, Vec<f32>)> = vg.pairs(&self.vrnn).into_iter().map(|(t, g)| (t.id(), g)).collect();
+        if uses_l1 {
+            grads.push((self.phi.l1.w.id(), g_l1.w_flat()));
+            grads.push((self.phi.l1.b.id(), g_l1.b.to_vec()));
+        }
+        if uses_l2 {
+            grads.push((self.phi.l2.w.id(), g_l2.w_flat()));
+            grads.push((self.phi.l2.b.id(), g_l2.b.to_vec()));
+        }
+        Ok((t, grads))
     }
 }
 
@@ -416,13 +549,12 @@ impl Algorithm for Ctsdg {
         !self.in_phase1(epoch)
     }
     fn update(&mut self, batch: &Batch) -> Result<Losses, AlgorithmError> {
-        let (total, t) = self.losses(batch)?;
+        let (t, grads) = self.step_grads(batch)?;
         if t.phase == 1 {
             self.con_sum += t.con;
             self.con_batches += 1;
         }
-        let grads = total.backward()?;
-        self.adam.step(&grads)?;
+        self.adam.step_flat(&grads)?;
         self.fast = std::sync::OnceLock::new();
         Ok(if t.phase == 1 {
             vec![("loss", t.total), ("con", t.con), ("lv", t.lv)]
@@ -458,7 +590,6 @@ impl Algorithm for Ctsdg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::WINDOW_STEPS;
 
     /// `predict` (the plain-Rust path) computes what candle's VRNN and classifier do.
     #[test]
@@ -475,6 +606,66 @@ mod tests {
                 assert!((fast[i][c] - slow[i][c]).abs() < 1e-5, "window {i}: {:?} vs {:?}", fast[i], slow[i]);
             }
             assert!(fast[i][0] != 0.5, "degenerate output");
+        }
+    }
+
+    /// The hand-written step (`step_grads`, what `update` runs) computes the loss
+    /// terms of candle's graph (`losses`) and, for the same parameters, the gradients
+    /// that candle's autograd gives, to 1e-5 (relative above 1): in both phases, in
+    /// every space, for every metric and ablation switch.
+    #[test]
+    fn hand_written_step_matches_candle_autograd() {
+        use crate::model::data::TrainData;
+        let samples = crate::model::synthetic::synthetic_domains(&["A", "B", "C"], 40, 1);
+        let domains: Vec<String> = ["A", "B", "C"].map(String::from).to_vec();
+        let d = TrainData::from_samples(&samples, &domains, 0.2, &mut rng_for(0, "split")).unwrap();
+        let idx: Vec<usize> = (3..19).collect();
+        let mut cases = Vec::new();
+        for variant in ["ctsdg", "ctsdg-paper", "ctsdg-no-lv", "ctsdg-no-con", "ctsdg-l1", "ctsdg-l2"] {
+            for space in [Space::Rep, Space::Hidden, Space::Output] {
+                cases.push((variant, CtsdgHparams { space, ..CtsdgHparams::for_variant(variant) }));
+            }
+        }
+        cases.push(("no-lv-no-con", CtsdgHparams { use_lv: false, contrastive: false, ..CtsdgHparams::default() }));
+        cases.push(("gamma-lambda", CtsdgHparams { gamma: 0.3, lambda: 2.5, tau: 0.5, ..CtsdgHparams::default() }));
+        for (variant, hp) in cases {
+            for epoch in [0usize, 30] {
+                let what = format!("{variant} {:?} epoch {epoch}", hp.space);
+                let build = || {
+                    let mut c = Ctsdg::new("ctsdg", &InputSpec::default(), 3, hp.clone(), 9).unwrap();
+                    c.begin_epoch(0, &d.train).unwrap();
+                    // A refreshed (nearest-neighbour) match, as after the first epoch.
+                    c.begin_epoch(1, &d.train).unwrap();
+                    c.set_epoch(epoch);
+                    c
+                };
+                let (mut reference, mut ours) = (build(), build());
+                let batch = Batch { data: &d.train, idx: &idx };
+                let (total, want) = reference.losses(&batch).unwrap();
+                let (got, grads) = ours.step_grads(&batch).unwrap();
+                assert_eq!(got.phase, want.phase, "{what}");
+                for (name, a, b) in [("total", got.total, want.total), ("con", got.con, want.con), ("kl", got.kl, want.kl), ("nll", got.nll, want.nll), ("ly", got.ly, want.ly), ("lr", got.lr, want.lr)] {
+                    assert!((a - b).abs() <= 1e-5 * b.abs().max(1.0), "{what}: {name} {a} vs {b}");
+                }
+                let g = total.backward().unwrap();
+                let with_grad: Vec<&str> = reference.params().vars().filter(|(_, v)| g.get(v.as_tensor()).is_some()).map(|(n, _)| n.as_str()).collect();
+                let mut ours_names: Vec<&str> = grads.iter().map(|(id, _)| ours.params().vars().find(|(_, v)| v.as_tensor().id() == *id).unwrap().0.as_str()).collect();
+                let mut sorted = with_grad.clone();
+                sorted.sort_unstable();
+                ours_names.sort_unstable();
+                assert_eq!(ours_names, sorted, "{what}: the same parameters have gradients");
+                let mut scale = 0f32;
+                for ((name, rv), (_, ov)) in reference.params().vars().zip(ours.params().vars()) {
+                    let Some(want) = g.get(rv.as_tensor()) else { continue };
+                    let want: Vec<f32> = want.flatten_all().unwrap().to_vec1().unwrap();
+                    let mine = &grads.iter().find(|(id, _)| *id == ov.as_tensor().id()).unwrap().1;
+                    for (a, b) in mine.iter().zip(&want) {
+                        assert!((a - b).abs() <= 1e-5 * b.abs().max(1.0), "{what}: gradient of {name}: {a} vs {b}");
+                        scale = scale.max(b.abs());
+                    }
+                }
+                assert!(with_grad.is_empty() || scale > 1e-4, "{what}: gradients vanish ({scale}), the comparison would be empty");
+            }
         }
     }
 }

@@ -44,6 +44,11 @@ impl Split {
 
 /// Time-major tensor `[WINDOW_STEPS * n, N_FEATURES]` of `n` windows.
 pub fn windows_tensor<'a>(windows: impl Iterator<Item = &'a Window> + Clone, n: usize) -> candle_core::Result<Tensor> {
+    Tensor::from_vec(windows_vec(windows, n), (WINDOW_STEPS * n, N_FEATURES), &DEVICE)
+}
+
+/// The values of [`windows_tensor`] as a plain row-major vector.
+pub fn windows_vec<'a>(windows: impl Iterator<Item = &'a Window>, n: usize) -> Vec<f32> {
     let mut data = vec![0f32; WINDOW_STEPS * n * N_FEATURES];
     for (b, w) in windows.enumerate() {
         for (t, step) in w.iter().enumerate() {
@@ -51,7 +56,7 @@ pub fn windows_tensor<'a>(windows: impl Iterator<Item = &'a Window> + Clone, n: 
             data[o..o + N_FEATURES].copy_from_slice(step);
         }
     }
-    Tensor::from_vec(data, (WINDOW_STEPS * n, N_FEATURES), &DEVICE)
+    data
 }
 
 /// Source-domain data ready for training.

@@ -173,6 +173,197 @@ pub fn match_distance(anchor: &Tensor, partner: &Tensor, has_partner: &[bool], m
     (metric.distance(anchor, partner)? * Tensor::from_vec(w, has_partner.len(), anchor.device())?)?.sum_all()
 }
 
+/// `d s(u, v) / du` and `d s(u, v) / dv` of the similarity `s` of `metric`, added to
+/// `du` and `dv` with weight `c`. For cosine, `u` and `v` must be the unit vectors
+/// and `du`, `dv` the gradients with respect to them (see [`unit_back`]).
+#[inline]
+fn similarity_back(metric: Metric, u: &[f32], v: &[f32], c: f32, du: &mut [f32], dv: &mut [f32]) {
+    match metric {
+        Metric::Cosine => {
+            for k in 0..u.len() {
+                du[k] += c * v[k];
+                dv[k] += c * u[k];
+            }
+        }
+        Metric::L1 => {
+            // s = -sum |u - v|; candle's |x|' is +1 at 0.
+            for k in 0..u.len() {
+                let sign = if u[k] - v[k] >= 0.0 { 1.0 } else { -1.0 };
+                du[k] -= c * sign;
+                dv[k] += c * sign;
+            }
+        }
+        Metric::L2 => {
+            let dist = (u.iter().zip(v).map(|(a, b)| (a - b) * (a - b)).sum::<f32>() + NORM_EPS as f32).sqrt();
+            for k in 0..u.len() {
+                let g = c * (u[k] - v[k]) / dist;
+                du[k] -= g;
+                dv[k] += g;
+            }
+        }
+    }
+}
+
+/// The similarity of `metric` on plain vectors (`u`, `v` unit vectors for cosine).
+#[inline]
+fn similarity_slice(metric: Metric, u: &[f32], v: &[f32]) -> f32 {
+    match metric {
+        Metric::Cosine => u.iter().zip(v).map(|(a, b)| a * b).sum(),
+        _ => -metric.distance_slice(u, v),
+    }
+}
+
+/// Rows of `x` (`[N, dim]`) divided by `sqrt(|row|^2 + 1e-12)`, as `l2_normalize`
+/// does, with the norms.
+fn unit_rows(x: &[f32], dim: usize) -> (Vec<f32>, Vec<f32>) {
+    let mut u = x.to_vec();
+    let mut norms = Vec::with_capacity(x.len() / dim.max(1));
+    for row in u.chunks_exact_mut(dim) {
+        let n = (row.iter().map(|a| a * a).sum::<f32>() + NORM_EPS as f32).sqrt();
+        for a in row.iter_mut() {
+            *a /= n;
+        }
+        norms.push(n);
+    }
+    (u, norms)
+}
+
+/// From gradients with respect to the unit rows `u` to gradients with respect to the
+/// rows they were normalised from: `(g - u (u . g)) / n`, in place.
+fn unit_back(u: &[f32], norms: &[f32], dim: usize, g: &mut [f32]) {
+    for ((gr, ur), n) in g.chunks_exact_mut(dim).zip(u.chunks_exact(dim)).zip(norms) {
+        let dot: f32 = gr.iter().zip(ur).map(|(a, b)| a * b).sum();
+        for (a, b) in gr.iter_mut().zip(ur) {
+            *a = (*a - b * dot) / n;
+        }
+    }
+}
+
+/// [`contrastive`] on plain row-major `[B, dim]` slices, with its gradients:
+/// `(loss, d anchor, d partner)`. Equal to candle's autograd of [`contrastive`] to
+/// 1e-5 (tested).
+pub fn contrastive_grad(anchor: &[f32], partner: &[f32], dim: usize, labels: &[u32], has_partner: &[bool], metric: Metric, tau: f64) -> (f32, Vec<f32>, Vec<f32>) {
+    let b = labels.len();
+    assert!(anchor.len() == b * dim && partner.len() == b * dim, "contrastive: rows do not fit {b} x {dim}");
+    let mut da = vec![0f32; b * dim];
+    let mut dp = vec![0f32; b * dim];
+    let n_valid = has_partner.iter().filter(|&&v| v).count();
+    if n_valid == 0 {
+        return (0.0, da, dp);
+    }
+    let (a, na, p, np) = if metric == Metric::Cosine {
+        let (a, na) = unit_rows(anchor, dim);
+        let (p, np) = unit_rows(partner, dim);
+        (a, na, p, np)
+    } else {
+        (anchor.to_vec(), Vec::new(), partner.to_vec(), Vec::new())
+    };
+    let inv_tau = (1.0 / tau) as f32;
+    let w = 1.0 / n_valid as f32;
+    let row = |x: &[f32], i: usize| x[i * dim..(i + 1) * dim].to_vec();
+    let mut loss = 0f32;
+    let mut logits = Vec::with_capacity(b + 1);
+    for j in 0..b {
+        let aj = row(&a, j);
+        // Logit 0 is the positive pair; then the other-class anchors (same-class ones
+        // are masked to -1e9 in `contrastive`, whose exponentials are exactly 0).
+        logits.clear();
+        logits.push((0usize, similarity_slice(metric, &aj, &row(&p, j)) * inv_tau));
+        for i in (0..b).filter(|&i| labels[i] != labels[j]) {
+            logits.push((i + 1, similarity_slice(metric, &aj, &row(&a, i)) * inv_tau));
+        }
+        let m = logits.iter().fold(f32::NEG_INFINITY, |m, (_, l)| m.max(*l));
+        let lse = m + logits.iter().map(|(_, l)| (l - m).exp()).sum::<f32>().ln();
+        if !has_partner[j] {
+            continue;
+        }
+        loss += (lse - logits[0].1) * w;
+        for &(k, l) in &logits {
+            let q = (l - lse).exp();
+            let c = w * if k == 0 { q - 1.0 } else { q } * inv_tau;
+            let (lo, hi) = (j * dim, (j + 1) * dim);
+            if k == 0 {
+                similarity_back(metric, &aj, &row(&p, j), c, &mut da[lo..hi], &mut dp[lo..hi]);
+            } else {
+                let i = k - 1;
+                // `i != j` (other class), so the two rows do not overlap.
+                let (rj, ri) = two_rows(&mut da, j, i, dim);
+                similarity_back(metric, &aj, &row(&a, i), c, rj, ri);
+            }
+        }
+    }
+    if metric == Metric::Cosine {
+        unit_back(&a, &na, dim, &mut da);
+        unit_back(&p, &np, dim, &mut dp);
+    }
+    (loss, da, dp)
+}
+
+/// Rows `j` and `i != j` of a row-major `[_, dim]` slice, both mutable.
+fn two_rows(x: &mut [f32], j: usize, i: usize, dim: usize) -> (&mut [f32], &mut [f32]) {
+    assert_ne!(i, j);
+    if j < i {
+        let (lo, hi) = x.split_at_mut(i * dim);
+        (&mut lo[j * dim..(j + 1) * dim], &mut hi[..dim])
+    } else {
+        let (lo, hi) = x.split_at_mut(j * dim);
+        (&mut hi[..dim], &mut lo[i * dim..(i + 1) * dim])
+    }
+}
+
+/// [`match_distance`] on plain row-major `[B, dim]` slices, with its gradients:
+/// `(loss, d anchor, d partner)`. Equal to candle's autograd to 1e-5 (tested).
+pub fn match_distance_grad(anchor: &[f32], partner: &[f32], dim: usize, has_partner: &[bool], metric: Metric) -> (f32, Vec<f32>, Vec<f32>) {
+    let b = has_partner.len();
+    assert!(anchor.len() == b * dim && partner.len() == b * dim, "match distance: rows do not fit {b} x {dim}");
+    let mut da = vec![0f32; b * dim];
+    let mut dp = vec![0f32; b * dim];
+    let n_valid = has_partner.iter().filter(|&&v| v).count();
+    if n_valid == 0 {
+        return (0.0, da, dp);
+    }
+    let w = 1.0 / n_valid as f32;
+    let (a, na, p, np) = if metric == Metric::Cosine {
+        let (a, na) = unit_rows(anchor, dim);
+        let (p, np) = unit_rows(partner, dim);
+        (a, na, p, np)
+    } else {
+        (anchor.to_vec(), Vec::new(), partner.to_vec(), Vec::new())
+    };
+    let mut loss = 0f32;
+    for j in (0..b).filter(|&j| has_partner[j]) {
+        let (lo, hi) = (j * dim, (j + 1) * dim);
+        // d = 1 - s for cosine and -s otherwise: both have gradient -s'.
+        let s = similarity_slice(metric, &a[lo..hi], &p[lo..hi]);
+        loss += w * if metric == Metric::Cosine { 1.0 - s } else { -s };
+        similarity_back(metric, &a[lo..hi], &p[lo..hi], -w, &mut da[lo..hi], &mut dp[lo..hi]);
+    }
+    if metric == Metric::Cosine {
+        unit_back(&a, &na, dim, &mut da);
+        unit_back(&p, &np, dim, &mut dp);
+    }
+    (loss, da, dp)
+}
+
+/// [`cross_entropy`] (mean over rows) on plain row-major logits `[N, classes]`, with
+/// its gradient `(softmax - onehot) / N`: `(loss, d logits)`.
+pub fn cross_entropy_grad(logits: &[f32], classes: usize, y: &[u32]) -> (f32, Vec<f32>) {
+    let n = y.len();
+    assert_eq!(logits.len(), n * classes, "cross entropy: logits do not fit {n} x {classes}");
+    let mut d = vec![0f32; n * classes];
+    let mut loss = 0f32;
+    for (i, (row, dr)) in logits.chunks_exact(classes).zip(d.chunks_exact_mut(classes)).enumerate() {
+        let m = row.iter().fold(f32::NEG_INFINITY, |m, &x| m.max(x));
+        let lse = row.iter().map(|x| (x - m).exp()).sum::<f32>().ln();
+        let yi = y[i] as usize;
+        loss -= row[yi] - m - lse;
+        for (c, (g, x)) in dr.iter_mut().zip(row).enumerate() {
+            *g = ((x - m - lse).exp() - f32::from(u8::from(c == yi))) / n as f32;
+        }
+    }
+    (loss / n as f32, d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -271,5 +462,56 @@ mod tests {
         assert!((l1 - 1.5).abs() < 1e-6, "(2 + 1) / 2, got {l1}");
         let l2 = match_distance(&a, &b, &has, Metric::L2).unwrap().to_scalar::<f32>().unwrap();
         assert!((l2 - (2f32.sqrt() + 1.0) / 2.0).abs() < 1e-5, "got {l2}");
+    }
+
+    /// Values and gradients of a loss and its plain-slice version, compared to 1e-5
+    /// (relative to the gradient where it is above 1: with tau = 0.05 the l1 logits
+    /// reach several hundred, and f32 rounding of those alone moves a gradient of 2.8
+    /// by 1e-5).
+    fn check_grad(name: &str, candle_loss: &Tensor, vars: &[&candle_core::Var], ours: (f32, Vec<Vec<f32>>)) {
+        let want = candle_loss.to_scalar::<f32>().unwrap();
+        assert!((ours.0 - want).abs() < 1e-5 * want.abs().max(1.0), "{name}: loss {} vs {want}", ours.0);
+        let g = candle_loss.backward().unwrap();
+        let mut scale = 0f32;
+        for (v, mine) in vars.iter().zip(&ours.1) {
+            let theirs: Vec<f32> = g.get(v.as_tensor()).unwrap().flatten_all().unwrap().to_vec1().unwrap();
+            for (a, b) in mine.iter().zip(&theirs) {
+                assert!((a - b).abs() < 1e-5 * b.abs().max(1.0), "{name}: gradient {a} vs {b}");
+                scale = scale.max(b.abs());
+            }
+        }
+        assert!(scale > 1e-3, "{name}: gradients vanish, the comparison would be empty");
+    }
+
+    #[test]
+    fn slice_losses_match_candle_autograd() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+        for (b, dim) in [(16usize, 16usize), (8, 2), (5, 3)] {
+            let a: Vec<f32> = (0..b * dim).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+            let p: Vec<f32> = (0..b * dim).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+            let y: Vec<u32> = (0..b).map(|i| (i % 2) as u32).collect();
+            let mut has = vec![true; b];
+            has[b - 1] = false;
+            let va = candle_core::Var::from_tensor(&Tensor::from_slice(&a, (b, dim), &DEVICE).unwrap()).unwrap();
+            let vp = candle_core::Var::from_tensor(&Tensor::from_slice(&p, (b, dim), &DEVICE).unwrap()).unwrap();
+            for metric in [Metric::Cosine, Metric::L1, Metric::L2] {
+                for tau in [0.05, 1.0] {
+                    let l = contrastive(va.as_tensor(), vp.as_tensor(), &y, &has, metric, tau).unwrap();
+                    let (v, da, dp) = contrastive_grad(&a, &p, dim, &y, &has, metric, tau);
+                    // Large logits (tau 0.05 on l1 of 16 dims) make the loss big: compare
+                    // it relative, the gradients absolute.
+                    check_grad(&format!("contrastive {metric:?} tau {tau} {b}x{dim}"), &l, &[&va, &vp], (v, vec![da, dp]));
+                }
+                let l = match_distance(va.as_tensor(), vp.as_tensor(), &has, metric).unwrap();
+                let (v, da, dp) = match_distance_grad(&a, &p, dim, &has, metric);
+                check_grad(&format!("match distance {metric:?} {b}x{dim}"), &l, &[&va, &vp], (v, vec![da, dp]));
+            }
+            let logits: Vec<f32> = (0..b * 2).map(|_| rng.random_range(-3.0f32..3.0)).collect();
+            let vl = candle_core::Var::from_tensor(&Tensor::from_slice(&logits, (b, 2), &DEVICE).unwrap()).unwrap();
+            let l = cross_entropy(vl.as_tensor(), &Tensor::from_slice(&y, b, &DEVICE).unwrap()).unwrap();
+            let (v, d) = cross_entropy_grad(&logits, 2, &y);
+            check_grad("cross entropy", &l, &[&vl], (v, vec![d]));
+        }
     }
 }

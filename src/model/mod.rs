@@ -26,6 +26,7 @@ pub mod store;
 pub mod synthetic;
 pub mod train;
 pub mod vrnn;
+pub mod vrnn_grad;
 
 pub use data::{Split, TrainData};
 pub use normalizer::Normalizer;

@@ -6,7 +6,7 @@
 use super::params::Params;
 use super::{ModelError, DEVICE};
 use candle_core::backprop::GradStore;
-use candle_core::{Tensor, Var};
+use candle_core::{Tensor, TensorId, Var};
 
 /// Adam hyperparameters (PyTorch defaults except the learning rate, which each
 /// algorithm sets; the paper uses 1e-3).
@@ -45,6 +45,19 @@ impl Adam {
     /// One update from the gradients of a backward pass. Variables without a gradient
     /// are left alone (as PyTorch does for `grad is None`).
     pub fn step(&mut self, grads: &GradStore) -> Result<(), ModelError> {
+        let mut flat = Vec::new();
+        for var in &self.vars {
+            if let Some(g) = grads.get(var.as_tensor()) {
+                flat.push((var.as_tensor().id(), g.flatten_all()?.to_vec1::<f32>()?));
+            }
+        }
+        self.step_flat(&flat)
+    }
+
+    /// One update from gradients given as flat vectors (row-major, one per variable,
+    /// keyed by the variable's tensor id), e.g. from a hand-written backward pass.
+    /// Variables without an entry are left alone, as in [`Self::step`].
+    pub fn step_flat(&mut self, grads: &[(TensorId, Vec<f32>)]) -> Result<(), ModelError> {
         self.step += 1;
         let c = self.cfg;
         let bc1 = 1.0 - c.beta1.powi(self.step);
@@ -53,8 +66,11 @@ impl Adam {
         let inv_sqrt_bc2 = (1.0 / bc2.sqrt()) as f32;
         let (b1, b2, eps) = (c.beta1 as f32, c.beta2 as f32, c.eps as f32);
         for ((var, m), v) in self.vars.iter().zip(&mut self.m).zip(&mut self.v) {
-            let Some(g) = grads.get(var.as_tensor()) else { continue };
-            let g: Vec<f32> = g.flatten_all()?.to_vec1()?;
+            let id = var.as_tensor().id();
+            let Some((_, g)) = grads.iter().find(|(k, _)| *k == id) else { continue };
+            if g.len() != m.len() {
+                return Err(ModelError::Data(format!("Adam: gradient of {} values for a variable of {}", g.len(), m.len())));
+            }
             let mut w: Vec<f32> = var.as_tensor().flatten_all()?.to_vec1()?;
             for i in 0..w.len() {
                 m[i] = b1 * m[i] + (1.0 - b1) * g[i];

@@ -186,7 +186,12 @@ impl Vrnn {
 
 /// Standard-normal noise `[rows, cols]` from the caller's seeded generator.
 pub fn normal_noise(rows: usize, cols: usize, rng: &mut StdRng) -> CResult<Tensor> {
+    Tensor::from_vec(normal_noise_vec(rows * cols, rng), (rows, cols), &super::DEVICE)
+}
+
+/// The values [`normal_noise`] draws, as a plain vector (the same draws in the same
+/// order).
+pub fn normal_noise_vec(len: usize, rng: &mut StdRng) -> Vec<f32> {
     use rand_distr::{Distribution, StandardNormal};
-    let v: Vec<f32> = (0..rows * cols).map(|_| StandardNormal.sample(rng)).collect();
-    Tensor::from_vec(v, (rows, cols), &super::DEVICE)
+    (0..len).map(|_| StandardNormal.sample(rng)).collect()
 }
