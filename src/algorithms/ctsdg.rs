@@ -55,7 +55,7 @@
 //! | `metric` | `cosine` | `L_beta` and the contrastive similarity: `cosine`, `l1`, `l2` | enum |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::dataset::WINDOW_STEPS;
-use crate::model::data::{windows_tensor, windows_vec, Split};
+use crate::model::data::{windows_vec, Split};
 use crate::model::frontend::{Classifier, FEAT_DIM};
 use crate::model::losses::{contrastive, contrastive_grad, cross_entropy, cross_entropy_grad, match_distance, match_distance_grad, Metric};
 use crate::model::matching::Matches;
@@ -283,16 +283,38 @@ impl Ctsdg {
     /// The representations of windows `idx` of `split` in the hyperparameter `space`
     /// (`phi(q(x))` for `output`), deterministic (encoder means), row-major
     /// `[N, space.dim()]`.
+    ///
+    /// `q(x)` comes from the plain-Rust inference path (`model::fast`, equal to
+    /// candle's `Vrnn::forward` to 1e-5), and phi's layers are applied to it row by row.
     pub fn embed(&self, split: &Split, idx: &[usize]) -> Result<Vec<f32>, AlgorithmError> {
-        let vrnn = self.vrnn.detached();
-        let phi = self.phi.detached();
-        let mut out = Vec::with_capacity(idx.len() * self.hp.space.dim(2));
+        let fast = self.fast_path()?;
+        let phi = PhiLayers { l1: Layer::lin(&self.phi.l1)?, l2: Layer::lin(&self.phi.l2)? };
+        let space = self.hp.space;
+        let mut out = Vec::with_capacity(idx.len() * space.dim(2));
         for chunk in idx.chunks(1024) {
-            let x = windows_tensor(chunk.iter().map(|&i| &split.x[i]), chunk.len())?;
-            let (z, _) = self.space_and_logits(&phi, &vrnn.forward(&x, chunk.len(), None, false)?.rep)?;
-            out.extend(z.flatten_all()?.to_vec1::<f32>()?);
+            let reps = fast.last_hidden(&windows_vec(chunk.iter().map(|&i| &split.x[i]), chunk.len()), chunk.len());
+            for rep in reps.chunks_exact(H_DIM) {
+                let rep: &[f32; H_DIM] = rep.try_into().expect("rows of H_DIM");
+                match space {
+                    Space::Rep => out.extend_from_slice(rep),
+                    Space::Hidden => out.extend(relu(phi.l1.fwd(rep))),
+                    Space::Output => out.extend(phi.l2.fwd(&relu(phi.l1.fwd(rep)))),
+                }
+            }
         }
         Ok(out)
+    }
+
+    /// The plain-Rust copy of the prediction network (built on first use after a
+    /// change of the weights).
+    fn fast_path(&self) -> Result<&crate::model::fast::FastCtsdg, AlgorithmError> {
+        Ok(match self.fast.get() {
+            Some(f) => f,
+            None => {
+                let f = crate::model::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
+                self.fast.get_or_init(|| f)
+            }
+        })
     }
 
     /// Omega's update: nearest neighbours in the hyperparameter `space`.
@@ -565,13 +587,7 @@ impl Algorithm for Ctsdg {
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
         // Every batch size takes the plain-Rust path (model::fast): 4-8x faster than
         // candle's and equal to 1e-5 (tested there and below).
-        let fast = match self.fast.get() {
-            Some(f) => f,
-            None => {
-                let f = crate::model::fast::FastCtsdg::new(&self.vrnn, &self.phi)?;
-                self.fast.get_or_init(|| f)
-            }
-        };
+        let fast = self.fast_path()?;
         let xs = x.flatten_all()?.to_vec1::<f32>()?;
         Ok(Tensor::from_vec(fast.predict(&xs, n), (n, 2), x.device())?)
     }

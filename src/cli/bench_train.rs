@@ -30,6 +30,14 @@ pub struct Args {
     /// with this many windows per domain (when no real dataset exists yet).
     #[arg(long)]
     pub synthetic_per_domain: Option<usize>,
+    /// With `--data` or `--synthetic-per-domain`: first time this many epochs of each
+    /// method part by part (updates, begin_epoch, shuffle, validation, selection); 0
+    /// skips it.
+    #[arg(long, default_value_t = 10)]
+    pub share_epochs: usize,
+    /// Skip the full training runs (e.g. to time only the epoch shares).
+    #[arg(long)]
+    pub no_full_runs: bool,
     /// Also write the rows as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -78,7 +86,31 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let samples = ctsdg_sim::model::synthetic::synthetic_domains(&["S-1", "S-2"], n, 0);
         jobs.push((format!("synthetic ({n} per domain)"), vec!["S-1".to_string(), "S-2".to_string()], samples));
     }
-    for (label, sources, samples) in &jobs {
+    let mut shares = Vec::new();
+    if a.share_epochs > 0 && !jobs.is_empty() {
+        println!();
+        println!("Where an epoch's time goes ({} epochs, batch {}, seed 0; seconds summed over the epochs)", a.share_epochs, a.batch_size);
+        println!("| data | method | train/val windows | updates s | begin_epoch s | shuffle s | validate s | select s | overhead share |");
+        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    }
+    for (label, sources, samples) in jobs.iter().filter(|_| a.share_epochs > 0) {
+        for m in &a.methods {
+            let s = ctsdg_sim::model::speed::epoch_shares(samples, sources, m, &Default::default(), a.batch_size, a.share_epochs, 0)?;
+            println!(
+                "| {label} | {m} | {}/{} | {:.3} | {:.3} | {:.4} | {:.3} | {:.4} | {:.1}% |",
+                s.n_train,
+                s.n_val,
+                s.updates_s,
+                s.begin_epoch_s,
+                s.shuffle_s,
+                s.validate_s,
+                s.select_s,
+                100.0 * s.overhead_s() / s.total_s()
+            );
+            shares.push(s);
+        }
+    }
+    for (label, sources, samples) in jobs.iter().filter(|_| !a.no_full_runs) {
         for m in &a.methods {
             let d = TrainOptions::default();
             let spec = TrainSpec {
@@ -102,7 +134,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     }
     if let Some(p) = &a.json {
-        let v = serde_json::json!({"steps": rows, "inference_paths": paths, "full_runs": runs});
+        let v = serde_json::json!({"steps": rows, "inference_paths": paths, "epoch_shares": shares, "full_runs": runs});
         ctsdg_sim::util::write_atomic(p, &serde_json::to_vec_pretty(&v)?)?;
     }
     Ok(())

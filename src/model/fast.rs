@@ -217,6 +217,54 @@ impl FastCtsdg {
         self.predict_into::<true>(x, n, out)
     }
 
+    /// The last hidden states `q(x) = h_T`, `[N, 16]` row-major, of `n` windows given
+    /// as in [`Self::predict`].
+    ///
+    /// # Panics
+    /// As [`Self::predict`].
+    pub fn last_hidden(&self, x: &[f32], n: usize) -> Vec<f32> {
+        assert_eq!(x.len(), WINDOW_STEPS * n * N_FEATURES, "fast path: input of {} values for {n} windows", x.len());
+        let mut out = vec![0f32; H * n];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: as in `predict`.
+                unsafe { self.hidden_avx512(x, n, &mut out) };
+                return out;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: as in `predict`.
+                unsafe { self.hidden_avx2(x, n, &mut out) };
+                return out;
+            }
+        }
+        self.hidden_into::<false>(x, n, &mut out);
+        out
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn hidden_avx512(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.hidden_into::<true>(x, n, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn hidden_avx2(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.hidden_into::<true>(x, n, out)
+    }
+
+    #[inline(always)]
+    fn hidden_into<const FMA: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        for (i, o) in out.chunks_exact_mut(H).enumerate() {
+            let h = self.state::<FMA>(|t| {
+                let r = (t * n + i) * N_FEATURES;
+                [x[r], x[r + 1], x[r + 2], x[r + 3]]
+            });
+            o.copy_from_slice(&h);
+        }
+    }
+
     #[inline(always)]
     fn predict_into<const FMA: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
         for (i, o) in out.chunks_exact_mut(2).enumerate() {
@@ -231,6 +279,16 @@ impl FastCtsdg {
     /// One window, its step `t` given by `row(t)`: `[p_yield, p_pass]`.
     #[inline(always)]
     fn window<const FMA: bool>(&self, row: impl Fn(usize) -> [f32; N_FEATURES]) -> [f32; 2] {
+        let h = self.state::<FMA>(row);
+        let logits = self.cls2.apply::<FMA>(&relu(self.cls1.apply::<FMA>(&h)));
+        let m = logits[0].max(logits[1]);
+        let (a, b) = ((logits[0] - m).exp(), (logits[1] - m).exp());
+        [a / (a + b), b / (a + b)]
+    }
+
+    /// The last hidden state `h_T` of one window, its step `t` given by `row(t)`.
+    #[inline(always)]
+    fn state<const FMA: bool>(&self, row: impl Fn(usize) -> [f32; N_FEATURES]) -> [f32; H] {
         let mut h = [0f32; H];
         for t in 0..WINDOW_STEPS {
             let px = self.phi_x.apply::<FMA>(&row(t));
@@ -258,10 +316,7 @@ impl FastCtsdg {
                 h[k] = c[k] + u[k] * (h[k] - c[k]);
             }
         }
-        let logits = self.cls2.apply::<FMA>(&relu(self.cls1.apply::<FMA>(&h)));
-        let m = logits[0].max(logits[1]);
-        let (a, b) = ((logits[0] - m).exp(), (logits[1] - m).exp());
-        [a / (a + b), b / (a + b)]
+        h
     }
 }
 
@@ -286,7 +341,8 @@ mod tests {
     }
 
     /// The fast path computes what candle's `Vrnn::forward` + classifier + softmax
-    /// compute, for batch sizes on both sides of every loop boundary.
+    /// compute (and `q(x)`, the last hidden state), for batch sizes on both sides of
+    /// every loop boundary.
     #[test]
     fn fast_path_matches_candle() {
         let mut rng = crate::algorithms::rng_for(11, "init");
@@ -312,6 +368,9 @@ mod tests {
                 }
                 assert!(worst < 1e-5, "batch {n}, {path} path: worst difference {worst}");
             }
+            let rep = vrnn.forward(&x, n, None, false).unwrap().rep.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            let worst = fast.last_hidden(&xs, n).iter().zip(&rep).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
+            assert!(worst < 1e-5, "batch {n}: last hidden state differs by {worst}");
             let spread = slow.iter().map(|r| r[1]).fold(f32::NEG_INFINITY, f32::max) - slow.iter().map(|r| r[1]).fold(f32::INFINITY, f32::min);
             assert!(n < 7 || spread > 1e-3, "batch {n}: outputs do not vary ({spread}), the comparison would be empty");
         }

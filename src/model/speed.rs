@@ -135,3 +135,72 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
     }
     Ok(out)
 }
+
+/// Where the wall time of training epochs goes: the mini-batch updates against the
+/// per-epoch work around them (`begin_epoch`, which for CTSDG embeds the training set
+/// and searches the matches; the shuffle; validation; the weight snapshot of model
+/// selection). Seconds summed over the epochs run.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EpochShares {
+    pub method: String,
+    pub epochs: usize,
+    pub n_train: usize,
+    pub n_val: usize,
+    pub updates_s: f64,
+    pub begin_epoch_s: f64,
+    pub shuffle_s: f64,
+    pub validate_s: f64,
+    pub select_s: f64,
+}
+
+impl EpochShares {
+    /// Everything but the updates.
+    pub fn overhead_s(&self) -> f64 {
+        self.begin_epoch_s + self.shuffle_s + self.validate_s + self.select_s
+    }
+    pub fn total_s(&self) -> f64 {
+        self.updates_s + self.overhead_s()
+    }
+}
+
+/// Runs `epochs` epochs of the shared loop (`train::fit`'s steps in its order, without
+/// early stopping) of `method` on `samples` from `sources`, timing each part.
+pub fn epoch_shares(samples: &[crate::dataset::Sample], sources: &[String], method: &str, hparams: &serde_json::Map<String, serde_json::Value>, batch_size: usize, epochs: usize, seed: u64) -> Result<EpochShares, ModelError> {
+    use rand::seq::SliceRandom;
+    init_threads();
+    let data = TrainData::from_samples(samples, sources, 0.2, &mut algorithms::rng_for(seed, "split"))?;
+    let entry = algorithms::find(method)?;
+    let mut alg: Box<dyn Algorithm> = (entry.build)(&InputSpec::default(), sources.len(), &entry.resolve_hparams(hparams), seed)?;
+    if !alg.trains_by_epochs() {
+        return Err(ModelError::Config(format!("{method} is a reference rule fitted without epochs")));
+    }
+    alg.attach_normalizer(&data.normalizer);
+    let mut shuffle = algorithms::rng_for(seed, "shuffle");
+    let mut order: Vec<usize> = (0..data.train.len()).collect();
+    let mut s = EpochShares { method: method.to_string(), epochs, n_train: data.train.len(), n_val: data.val.len(), updates_s: 0.0, begin_epoch_s: 0.0, shuffle_s: 0.0, validate_s: 0.0, select_s: 0.0 };
+    let mut best = f64::INFINITY;
+    for epoch in 0..epochs {
+        let t0 = Instant::now();
+        alg.begin_epoch(epoch, &data.train)?;
+        let t1 = Instant::now();
+        order.shuffle(&mut shuffle);
+        let t2 = Instant::now();
+        for idx in order.chunks(batch_size) {
+            alg.update(&Batch { data: &data.train, idx })?;
+        }
+        let t3 = Instant::now();
+        let (val_loss, _) = super::train::validate(alg.as_ref(), &data.val)?;
+        let t4 = Instant::now();
+        if alg.selects_model(epoch) && val_loss < best {
+            best = val_loss;
+            std::hint::black_box(alg.state()?);
+        }
+        let t5 = Instant::now();
+        s.begin_epoch_s += (t1 - t0).as_secs_f64();
+        s.shuffle_s += (t2 - t1).as_secs_f64();
+        s.updates_s += (t3 - t2).as_secs_f64();
+        s.validate_s += (t4 - t3).as_secs_f64();
+        s.select_s += (t5 - t4).as_secs_f64();
+    }
+    Ok(s)
+}
