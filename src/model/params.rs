@@ -92,12 +92,56 @@ impl Linear {
     /// # Shapes
     /// `x: [N, in]` -> `[N, out]`.
     pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        x.matmul(&self.w)?.broadcast_add(&self.b)
+        add_bias(&x.matmul(&self.w)?, &self.b)
     }
 
     /// The same layer detached from the autograd graph (for inference).
     pub fn detached(&self) -> Linear {
         Linear { w: self.w.detach(), b: self.b.detach() }
+    }
+}
+
+/// `y + b` on every row of `y: [N, out]` with `b: [out]`: `broadcast_add`'s values,
+/// with a backward pass that sums the rows' gradients in one pass (candle 0.11 reduces
+/// over the first dimension with an integer division per element, which made the
+/// bias gradients a sixth of a baseline's training step).
+pub fn add_bias(y: &Tensor, b: &Tensor) -> candle_core::Result<Tensor> {
+    match (y.dims(), b.dims()) {
+        ([_, o], [ob]) if o == ob && y.dtype() == DType::F32 && b.dtype() == DType::F32 => y.contiguous()?.apply_op2(&b.contiguous()?, AddBias),
+        _ => y.broadcast_add(b),
+    }
+}
+
+struct AddBias;
+
+impl candle_core::CustomOp2 for AddBias {
+    fn name(&self) -> &'static str {
+        "add-bias"
+    }
+    fn cpu_fwd(&self, s1: &candle_core::CpuStorage, l1: &candle_core::Layout, s2: &candle_core::CpuStorage, l2: &candle_core::Layout) -> candle_core::Result<(candle_core::CpuStorage, candle_core::Shape)> {
+        use candle_core::CpuStorage;
+        let (CpuStorage::F32(y), CpuStorage::F32(b), Some((y0, y1)), Some((b0, b1))) = (s1, s2, l1.contiguous_offsets(), l2.contiguous_offsets()) else {
+            candle_core::bail!("add-bias: f32 contiguous inputs expected");
+        };
+        let (y, b) = (&y[y0..y1], &b[b0..b1]);
+        let mut out = y.to_vec();
+        for row in out.chunks_exact_mut(b.len()) {
+            for (v, bj) in row.iter_mut().zip(b) {
+                *v += bj;
+            }
+        }
+        Ok((CpuStorage::F32(out), l1.shape().clone()))
+    }
+    fn bwd(&self, _y: &Tensor, b: &Tensor, _res: &Tensor, grad: &Tensor) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let o = b.elem_count();
+        let g = grad.flatten_all()?.to_vec1::<f32>()?;
+        let mut db = vec![0f32; o];
+        for row in g.chunks_exact(o) {
+            for (d, v) in db.iter_mut().zip(row) {
+                *d += v;
+            }
+        }
+        Ok((Some(grad.clone()), Some(Tensor::from_vec(db, o, b.device())?)))
     }
 }
 
@@ -121,5 +165,33 @@ impl Mlp2 {
     }
     pub fn detached(&self) -> Mlp2 {
         Mlp2 { l1: self.l1.detached(), l2: self.l2.detached() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// `add_bias` gives `broadcast_add`'s values and gradients.
+    #[test]
+    fn add_bias_matches_broadcast_add() {
+        let mut rng = StdRng::seed_from_u64(1);
+        let mut p = Params::new();
+        let y = p.uniform("y", &[37, 5], 2.0, &mut rng).unwrap();
+        let b = p.uniform("b", &[5], 2.0, &mut rng).unwrap();
+        let w = p.uniform("w", &[37, 5], 2.0, &mut rng).unwrap().detach();
+        let ours = add_bias(&y, &b).unwrap();
+        let theirs = y.broadcast_add(&b).unwrap();
+        assert_eq!(ours.to_vec2::<f32>().unwrap(), theirs.to_vec2::<f32>().unwrap());
+        let g1 = (ours * &w).unwrap().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+        let g2 = (theirs * &w).unwrap().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+        for t in [&y, &b] {
+            let (a, c) = (g1.get(t).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap(), g2.get(t).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap());
+            assert!(c.iter().any(|v| v.abs() > 1e-2));
+            for (x, z) in a.iter().zip(&c) {
+                assert!((x - z).abs() <= 1e-5 * z.abs().max(1.0), "{x} vs {z}");
+            }
+        }
     }
 }

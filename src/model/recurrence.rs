@@ -66,8 +66,63 @@ impl GruLoop {
         self.run_impl(gx, w, b)
     }
 
+    /// Fixed-size rows for the hidden sizes the registry uses (the accumulators stay
+    /// in vector registers), plain slices for any other.
     #[inline(always)]
     fn run_impl(&self, gx: &[f32], w: &[f32], b: &[f32]) -> Tape {
+        match self.hidden {
+            16 => self.run_fixed::<16, 48>(gx, w, b),
+            20 => self.run_fixed::<20, 60>(gx, w, b),
+            24 => self.run_fixed::<24, 72>(gx, w, b),
+            28 => self.run_fixed::<28, 84>(gx, w, b),
+            32 => self.run_fixed::<32, 96>(gx, w, b),
+            _ => self.run_dyn(gx, w, b),
+        }
+    }
+
+    #[inline(always)]
+    fn run_fixed<const H: usize, const G: usize>(&self, gx: &[f32], w: &[f32], b: &[f32]) -> Tape {
+        debug_assert_eq!(G, 3 * H);
+        let (t_n, n) = (self.steps, self.n);
+        let w: &[[f32; G]] = w.as_chunks::<G>().0;
+        let b: &[f32; G] = b.try_into().expect("bias of 3H");
+        let gx: &[[f32; G]] = gx.as_chunks::<G>().0;
+        let mut hs = vec![[0f32; H]; (t_n + 1) * n];
+        let mut gates = vec![[0f32; G]; t_n * n];
+        let mut ghn = vec![[0f32; H]; t_n * n];
+        for t in 0..t_n {
+            for i in 0..n {
+                let r = t * n + i;
+                let hp = hs[r];
+                let mut gh = *b;
+                for (hk, wk) in hp.iter().zip(w) {
+                    for (y, wj) in gh.iter_mut().zip(wk) {
+                        *y += hk * wj;
+                    }
+                }
+                let gi = &gx[r];
+                let mut gt = [0f32; G];
+                for j in 0..2 * H {
+                    gt[j] = sigmoid_approx(gi[j] + gh[j]);
+                }
+                let mut hn = [0f32; H];
+                let mut gn = [0f32; H];
+                for k in 0..H {
+                    let c = tanh_approx(gi[2 * H + k] + gt[k] * gh[2 * H + k]);
+                    gt[2 * H + k] = c;
+                    gn[k] = gh[2 * H + k];
+                    hn[k] = c + gt[H + k] * (hp[k] - c);
+                }
+                gates[r] = gt;
+                ghn[r] = gn;
+                hs[r + n] = hn;
+            }
+        }
+        Tape { hs: hs.into_flattened(), gates: gates.into_flattened(), ghn: ghn.into_flattened() }
+    }
+
+    #[inline(always)]
+    fn run_dyn(&self, gx: &[f32], w: &[f32], b: &[f32]) -> Tape {
         let (t_n, n, h) = (self.steps, self.n, self.hidden);
         let g = 3 * h;
         let mut hs = vec![0f32; (t_n + 1) * n * h];
@@ -123,6 +178,89 @@ impl GruLoop {
 
     #[inline(always)]
     fn backward_impl(&self, tape: &Tape, w: &[f32], dh_t: &[f32]) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        match self.hidden {
+            16 => self.backward_fixed::<16, 48>(tape, w, dh_t),
+            20 => self.backward_fixed::<20, 60>(tape, w, dh_t),
+            24 => self.backward_fixed::<24, 72>(tape, w, dh_t),
+            28 => self.backward_fixed::<28, 84>(tape, w, dh_t),
+            32 => self.backward_fixed::<32, 96>(tape, w, dh_t),
+            _ => self.backward_dyn(tape, w, dh_t),
+        }
+    }
+
+    #[inline(always)]
+    fn backward_fixed<const H: usize, const G: usize>(&self, tape: &Tape, w: &[f32], dh_t: &[f32]) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let (t_n, n) = (self.steps, self.n);
+        let w: &[[f32; G]] = w.as_chunks::<G>().0;
+        let mut wt = vec![[0f32; H]; G];
+        for k in 0..H {
+            for j in 0..G {
+                wt[j][k] = w[k][j];
+            }
+        }
+        let hs: &[[f32; H]] = tape.hs.as_chunks::<H>().0;
+        let gates: &[[f32; G]] = tape.gates.as_chunks::<G>().0;
+        let ghn: &[[f32; H]] = tape.ghn.as_chunks::<H>().0;
+        let mut dgx = vec![[0f32; G]; t_n * n];
+        let mut dgh_all = vec![[0f32; G]; t_n * n];
+        let mut dh: Vec<[f32; H]> = dh_t.as_chunks::<H>().0.to_vec();
+        for t in (0..t_n).rev() {
+            for i in 0..n {
+                let r = t * n + i;
+                let (hp, gt, gn) = (&hs[r], &gates[r], &ghn[r]);
+                let d = dh[i];
+                let mut dgi = [0f32; G];
+                let mut dgh = [0f32; G];
+                let mut dh_new = [0f32; H];
+                for k in 0..H {
+                    let (rg, u, c) = (gt[k], gt[H + k], gt[2 * H + k]);
+                    let dc = d[k] * (1.0 - u);
+                    let du = d[k] * (hp[k] - c);
+                    let da_n = dc * (1.0 - c * c);
+                    let da_r = da_n * gn[k] * rg * (1.0 - rg);
+                    let da_u = du * u * (1.0 - u);
+                    dgi[2 * H + k] = da_n;
+                    dgh[2 * H + k] = da_n * rg;
+                    dgi[k] = da_r;
+                    dgh[k] = da_r;
+                    dgi[H + k] = da_u;
+                    dgh[H + k] = da_u;
+                    dh_new[k] = d[k] * u;
+                }
+                for (dj, wj) in dgh.iter().zip(&wt) {
+                    for (y, wk) in dh_new.iter_mut().zip(wj) {
+                        *y += dj * wk;
+                    }
+                }
+                dh[i] = dh_new;
+                dgx[r] = dgi;
+                dgh_all[r] = dgh;
+            }
+        }
+        // dW = sum over rows of h_{t-1}^T dgh, one output row at a time (its sums stay in
+        // registers); db = sum of dgh.
+        let mut dw = vec![[0f32; G]; H];
+        for (k, dwk) in dw.iter_mut().enumerate() {
+            let mut acc = [0f32; G];
+            for (hp, dg) in hs.iter().zip(&dgh_all) {
+                let hk = hp[k];
+                for (a, d) in acc.iter_mut().zip(dg) {
+                    *a += hk * d;
+                }
+            }
+            *dwk = acc;
+        }
+        let mut db = [0f32; G];
+        for dg in &dgh_all {
+            for (a, d) in db.iter_mut().zip(dg) {
+                *a += d;
+            }
+        }
+        (dgx.into_flattened(), dw.into_flattened(), db.to_vec())
+    }
+
+    #[inline(always)]
+    fn backward_dyn(&self, tape: &Tape, w: &[f32], dh_t: &[f32]) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
         let (t_n, n, h) = (self.steps, self.n, self.hidden);
         let g = 3 * h;
         // W^T, so that dh = dgh W^T runs over contiguous rows.
@@ -255,7 +393,8 @@ mod tests {
     #[test]
     fn gru_loop_matches_candle_values_and_gradients() {
         let mut rng = crate::algorithms::rng_for(7, "gru");
-        for (steps, n, h) in [(10usize, 16usize, 32usize), (3, 1, 5), (10, 7, 16)] {
+        // Fixed-size rows (16, 20, 24, 28, 32) and plain slices (5, 12).
+        for (steps, n, h) in [(10usize, 16usize, 32usize), (3, 1, 5), (10, 7, 16), (10, 9, 20), (4, 3, 24), (10, 5, 28), (10, 16, 12)] {
             let mut p = Params::new();
             let gx = p.add("gx", (normal_noise(steps * n, 3 * h, &mut rng).unwrap() * 1.5).unwrap()).unwrap();
             let w = p.uniform("w", &[h, 3 * h], 0.6, &mut rng).unwrap();
