@@ -32,6 +32,9 @@ struct GruLoop {
     steps: usize,
     n: usize,
     hidden: usize,
+    /// Record the tape for a backward pass (false when no input tracks gradients, e.g.
+    /// for prediction with detached weights: then only `h_T` is kept).
+    keep_tape: bool,
     tape: Mutex<Option<Tape>>,
 }
 
@@ -87,13 +90,16 @@ impl GruLoop {
         let w: &[[f32; G]] = w.as_chunks::<G>().0;
         let b: &[f32; G] = b.try_into().expect("bias of 3H");
         let gx: &[[f32; G]] = gx.as_chunks::<G>().0;
-        let mut hs = vec![[0f32; H]; (t_n + 1) * n];
-        let mut gates = vec![[0f32; G]; t_n * n];
-        let mut ghn = vec![[0f32; H]; t_n * n];
+        // Without a tape only two time steps of states are kept (`t % 2`).
+        let keep = self.keep_tape;
+        let mut hs = vec![[0f32; H]; if keep { (t_n + 1) * n } else { 2 * n }];
+        let mut gates = vec![[0f32; G]; if keep { t_n * n } else { 0 }];
+        let mut ghn = vec![[0f32; H]; if keep { t_n * n } else { 0 }];
+        let slot = |t: usize, i: usize| if keep { t * n + i } else { (t % 2) * n + i };
         for t in 0..t_n {
             for i in 0..n {
                 let r = t * n + i;
-                let hp = hs[r];
+                let hp = hs[slot(t, i)];
                 let mut gh = *b;
                 for (hk, wk) in hp.iter().zip(w) {
                     for (y, wj) in gh.iter_mut().zip(wk) {
@@ -113,10 +119,17 @@ impl GruLoop {
                     gn[k] = gh[2 * H + k];
                     hn[k] = c + gt[H + k] * (hp[k] - c);
                 }
-                gates[r] = gt;
-                ghn[r] = gn;
-                hs[r + n] = hn;
+                if keep {
+                    gates[r] = gt;
+                    ghn[r] = gn;
+                }
+                hs[slot(t + 1, i)] = hn;
             }
+        }
+        if !keep {
+            // The caller reads the last `n` rows: h_T.
+            let last = (t_n % 2) * n;
+            hs = hs[last..last + n].to_vec();
         }
         Tape { hs: hs.into_flattened(), gates: gates.into_flattened(), ghn: ghn.into_flattened() }
     }
@@ -334,8 +347,10 @@ impl CustomOp3 for GruLoop {
             candle_core::bail!("gru loop: shapes {:?}, {:?}, {:?} do not fit {} steps x {n} x hidden {h}", l1.dims(), l2.dims(), l3.dims(), self.steps);
         }
         let tape = self.run(gx, w, b);
-        let out = tape.hs[self.steps * n * h..].to_vec();
-        *self.tape.lock().expect("tape lock") = Some(tape);
+        let out = tape.hs[tape.hs.len() - n * h..].to_vec();
+        if self.keep_tape {
+            *self.tape.lock().expect("tape lock") = Some(tape);
+        }
         Ok((CpuStorage::F32(out), Shape::from((n, h))))
     }
 
@@ -343,7 +358,7 @@ impl CustomOp3 for GruLoop {
         let wv = w.flatten_all()?.to_vec1::<f32>()?;
         let tape = match self.tape.lock().expect("tape lock").take() {
             Some(t) => t,
-            None => self.run(&gx.flatten_all()?.to_vec1::<f32>()?, &wv, &b.flatten_all()?.to_vec1::<f32>()?),
+            None => GruLoop { keep_tape: true, tape: Mutex::new(None), ..*self }.run(&gx.flatten_all()?.to_vec1::<f32>()?, &wv, &b.flatten_all()?.to_vec1::<f32>()?),
         };
         let dh = grad.flatten_all()?.to_vec1::<f32>()?;
         let (dgx, dw, db) = self.backward(&tape, &wv, &dh);
@@ -363,7 +378,8 @@ pub fn gru_loop(gx: &Tensor, w_h: &Tensor, b_h: &Tensor, steps: usize, n: usize)
     if g != 3 * h || g2 != g || rows != steps * n || gx.dtype() != DType::F32 {
         candle_core::bail!("gru loop: gx {:?} and w_h {:?} do not fit {steps} steps of {n} sequences", gx.dims(), w_h.dims());
     }
-    gx.contiguous()?.apply_op3(&w_h.contiguous()?, &b_h.contiguous()?, GruLoop { steps, n, hidden: h, tape: Mutex::new(None) })
+    let keep_tape = gx.track_op() || w_h.track_op() || b_h.track_op();
+    gx.contiguous()?.apply_op3(&w_h.contiguous()?, &b_h.contiguous()?, GruLoop { steps, n, hidden: h, keep_tape, tape: Mutex::new(None) })
 }
 
 #[cfg(test)]
@@ -401,6 +417,9 @@ mod tests {
             let b = p.uniform("b", &[3 * h], 0.6, &mut rng).unwrap();
             let weight = normal_noise(n, h, &mut rng).unwrap();
             let ours = gru_loop(&gx, &w, &b, steps, n).unwrap();
+            // Without gradients (no tape kept) the values are the same.
+            let untracked = gru_loop(&gx.detach(), &w.detach(), &b.detach(), steps, n).unwrap();
+            assert_eq!(untracked.to_vec2::<f32>().unwrap(), ours.to_vec2::<f32>().unwrap(), "{steps}x{n}x{h}: tape-less values");
             let theirs = reference(&gx, &w, &b, steps, n, h);
             assert!(max_diff(&ours, &theirs) < 1e-5, "values differ by {}", max_diff(&ours, &theirs));
             let g1 = (ours * &weight).unwrap().sqr().unwrap().sum_all().unwrap().backward().unwrap();
