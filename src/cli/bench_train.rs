@@ -89,7 +89,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut shares = Vec::new();
     if a.share_epochs > 0 && !jobs.is_empty() {
         println!();
-        println!("Where an epoch's time goes ({} epochs, batch {}, seed 0; seconds summed over the epochs)", a.share_epochs, a.batch_size);
+        println!("Where an epoch's time goes ({} epochs, batch {}, seed 0; CPU seconds of the process, summed over the epochs)", a.share_epochs, a.batch_size);
         println!("| data | method | train/val windows | updates s | begin_epoch s | shuffle s | validate s | select s | overhead share |");
         println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     }

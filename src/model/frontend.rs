@@ -119,3 +119,34 @@ impl Classifier {
         Classifier { l1: self.l1.detached(), l2: self.l2.detached() }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::vrnn::normal_noise;
+
+    /// The encoder with the fused recurrence gives the step-by-step candle network's
+    /// last hidden state and parameter gradients (to 1e-5).
+    #[test]
+    fn fused_forward_matches_the_reference() {
+        let mut rng = crate::algorithms::rng_for(2, "frontend");
+        let mut p = Params::new();
+        let enc = RecurrentEncoder::new(&mut p, "enc", 32, &mut rng).unwrap();
+        let n = 16;
+        let x = normal_noise(WINDOW_STEPS * n, N_FEATURES, &mut rng).unwrap();
+        let c = normal_noise(n, 32, &mut rng).unwrap();
+        let (a, b) = (enc.forward(&x, n).unwrap(), enc.forward_reference(&x, n).unwrap());
+        let worst = (&a - &b).unwrap().abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap();
+        assert!(worst < 1e-5, "values differ by {worst}");
+        let ga = (a * &c).unwrap().sum_all().unwrap().backward().unwrap();
+        let gb = (b * &c).unwrap().sum_all().unwrap().backward().unwrap();
+        for (name, v) in p.vars() {
+            let (u, w) = (ga.get(v.as_tensor()).expect("fused gradient"), gb.get(v.as_tensor()).expect("reference gradient"));
+            let (u, w) = (u.flatten_all().unwrap().to_vec1::<f32>().unwrap(), w.flatten_all().unwrap().to_vec1::<f32>().unwrap());
+            assert!(w.iter().any(|g| g.abs() > 1e-4), "{name}: gradient vanishes");
+            for (g1, g2) in u.iter().zip(&w) {
+                assert!((g1 - g2).abs() <= 1e-5 * g2.abs().max(1.0), "{name}: {g1} vs {g2}");
+            }
+        }
+    }
+}

@@ -136,10 +136,11 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
     Ok(out)
 }
 
-/// Where the wall time of training epochs goes: the mini-batch updates against the
+/// Where the time of training epochs goes: the mini-batch updates against the
 /// per-epoch work around them (`begin_epoch`, which for CTSDG embeds the training set
 /// and searches the matches; the shuffle; validation; the weight snapshot of model
-/// selection). Seconds summed over the epochs run.
+/// selection). CPU seconds of the process ([`process_cpu_s`], so that other jobs on a
+/// shared machine do not count), summed over the epochs run.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct EpochShares {
     pub method: String,
@@ -163,6 +164,17 @@ impl EpochShares {
     }
 }
 
+/// CPU time of this process so far, seconds (user + system, all threads).
+pub fn process_cpu_s() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant libc defines.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 /// Runs `epochs` epochs of the shared loop (`train::fit`'s steps in its order, without
 /// early stopping) of `method` on `samples` from `sources`, timing each part.
 pub fn epoch_shares(samples: &[crate::dataset::Sample], sources: &[String], method: &str, hparams: &serde_json::Map<String, serde_json::Value>, batch_size: usize, epochs: usize, seed: u64) -> Result<EpochShares, ModelError> {
@@ -180,27 +192,27 @@ pub fn epoch_shares(samples: &[crate::dataset::Sample], sources: &[String], meth
     let mut s = EpochShares { method: method.to_string(), epochs, n_train: data.train.len(), n_val: data.val.len(), updates_s: 0.0, begin_epoch_s: 0.0, shuffle_s: 0.0, validate_s: 0.0, select_s: 0.0 };
     let mut best = f64::INFINITY;
     for epoch in 0..epochs {
-        let t0 = Instant::now();
+        let t0 = process_cpu_s();
         alg.begin_epoch(epoch, &data.train)?;
-        let t1 = Instant::now();
+        let t1 = process_cpu_s();
         order.shuffle(&mut shuffle);
-        let t2 = Instant::now();
+        let t2 = process_cpu_s();
         for idx in order.chunks(batch_size) {
             alg.update(&Batch { data: &data.train, idx })?;
         }
-        let t3 = Instant::now();
+        let t3 = process_cpu_s();
         let (val_loss, _) = super::train::validate(alg.as_ref(), &data.val)?;
-        let t4 = Instant::now();
+        let t4 = process_cpu_s();
         if alg.selects_model(epoch) && val_loss < best {
             best = val_loss;
             std::hint::black_box(alg.state()?);
         }
-        let t5 = Instant::now();
-        s.begin_epoch_s += (t1 - t0).as_secs_f64();
-        s.shuffle_s += (t2 - t1).as_secs_f64();
-        s.updates_s += (t3 - t2).as_secs_f64();
-        s.validate_s += (t4 - t3).as_secs_f64();
-        s.select_s += (t5 - t4).as_secs_f64();
+        let t5 = process_cpu_s();
+        s.begin_epoch_s += t1 - t0;
+        s.shuffle_s += t2 - t1;
+        s.updates_s += t3 - t2;
+        s.validate_s += t4 - t3;
+        s.select_s += t5 - t4;
     }
     Ok(s)
 }
