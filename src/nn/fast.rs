@@ -11,6 +11,7 @@
 //! Same equations as `vrnn::Vrnn::forward` with `z_t` = the encoder mean (PyTorch's
 //! GRU); the outputs agree with candle's to 1e-5 (tested below on batches of 1 to 1024
 //! windows).
+use super::approx::{sigmoid_approx, tanh_approx};
 use super::frontend::{Classifier, FEAT_DIM};
 use super::params::{Linear, Mlp2};
 use super::vrnn::{Vrnn, H_DIM, Z_DIM};
@@ -98,44 +99,6 @@ fn relu_b<const N: usize, const B: usize>(mut v: [[f32; N]; B]) -> [[f32; N]; B]
     v
 }
 
-/// `e^x` for `x` in [-87, 88] (clamped outside), relative error about 2e-7: range
-/// reduction by powers of two and a degree-6 polynomial on [-ln 2 / 2, ln 2 / 2]
-/// (Cephes' `expf` coefficients). Written with plain float arithmetic and bit casts
-/// (no float-to-int conversion, which does not vectorise) so that loops over arrays
-/// vectorise.
-#[inline(always)]
-fn exp_approx(x: f32) -> f32 {
-    const LOG2E: f32 = std::f32::consts::LOG2_E;
-    const LN2_HI: f32 = 0.693_359_4;
-    const LN2_LO: f32 = -2.121_944_4e-4;
-    /// 1.5 * 2^23: adding it rounds a float of magnitude below 2^22 to an integer,
-    /// which then sits in the low mantissa bits.
-    const ROUND: f32 = 12_582_912.0;
-    let x = x.clamp(-87.0, 88.0);
-    let t = x * LOG2E + ROUND;
-    let n = t.to_bits().wrapping_sub(ROUND.to_bits()) as i32; // round(x log2 e)
-    let nf = t - ROUND;
-    let r = x - nf * LN2_HI - nf * LN2_LO;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * r + 1.398_199_9e-3;
-    p = p * r + 8.333_452e-3;
-    p = p * r + 4.166_579_6e-2;
-    p = p * r + 0.166_666_65;
-    p = p * r + 0.5;
-    let er = p * r * r + r + 1.0;
-    er * f32::from_bits((n.wrapping_add(127) as u32) << 23)
-}
-
-#[inline(always)]
-fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + exp_approx(-x))
-}
-
-#[inline(always)]
-fn tanh_approx(x: f32) -> f32 {
-    2.0 * sigmoid(2.0 * x) - 1.0
-}
-
 /// `relu(l2(relu(l1 x)))`.
 #[derive(Clone)]
 struct Mlp<const IN: usize> {
@@ -193,73 +156,100 @@ impl FastCtsdg {
     /// # Panics
     /// If `x` does not hold `WINDOW_STEPS * n` rows of `N_FEATURES` values.
     pub fn predict(&self, x: &[f32], n: usize) -> Vec<f32> {
-        self.dispatch::<BLOCK>(x, n)
+        self.dispatch::<BLOCK, false>(x, n)
+    }
+
+    /// The last hidden states `q(x) = h_T`, `[N, 16]` row-major, of `n` windows given
+    /// as in [`Self::predict`] (CTSDG's embedding for the match search).
+    ///
+    /// # Panics
+    /// As [`Self::predict`].
+    pub fn last_hidden(&self, x: &[f32], n: usize) -> Vec<f32> {
+        self.dispatch::<BLOCK, true>(x, n)
     }
 
     /// As [`FastCtsdg::predict`], one window at a time through every layer (the path
     /// before blocking; `bench-train` times both side by side).
     pub fn predict_one_at_a_time(&self, x: &[f32], n: usize) -> Vec<f32> {
-        self.dispatch::<1>(x, n)
+        self.dispatch::<1, false>(x, n)
     }
 
-    fn dispatch<const BL: usize>(&self, x: &[f32], n: usize) -> Vec<f32> {
+    /// Runs `n` windows through the network in blocks of `BL`; returns the last hidden
+    /// states (`HIDDEN`) or the class probabilities.
+    fn dispatch<const BL: usize, const HIDDEN: bool>(&self, x: &[f32], n: usize) -> Vec<f32> {
         assert_eq!(x.len(), WINDOW_STEPS * n * N_FEATURES, "fast path: input of {} values for {n} windows", x.len());
-        let mut out = vec![0f32; 2 * n];
+        let mut out = vec![0f32; if HIDDEN { H } else { 2 } * n];
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU has AVX-512F and FMA (checked on the line above), the
                 // only requirement of calling a function compiled for them.
-                unsafe { self.predict_avx512::<BL>(x, n, &mut out) };
+                unsafe { self.predict_avx512::<BL, HIDDEN>(x, n, &mut out) };
                 return out;
             }
             if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
                 // SAFETY: as above, for AVX2 and FMA.
-                unsafe { self.predict_avx2::<BL>(x, n, &mut out) };
+                unsafe { self.predict_avx2::<BL, HIDDEN>(x, n, &mut out) };
                 return out;
             }
         }
-        self.predict_into::<false, BL>(x, n, &mut out);
+        self.predict_into::<false, BL, HIDDEN>(x, n, &mut out);
         out
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    fn predict_avx512<const BL: usize>(&self, x: &[f32], n: usize, out: &mut [f32]) {
-        self.predict_into::<true, BL>(x, n, out)
+    fn predict_avx512<const BL: usize, const HIDDEN: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.predict_into::<true, BL, HIDDEN>(x, n, out)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn predict_avx2<const BL: usize>(&self, x: &[f32], n: usize, out: &mut [f32]) {
-        self.predict_into::<true, BL>(x, n, out)
+    fn predict_avx2<const BL: usize, const HIDDEN: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        self.predict_into::<true, BL, HIDDEN>(x, n, out)
     }
 
     #[inline(always)]
-    fn predict_into<const FMA: bool, const BL: usize>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+    fn predict_into<const FMA: bool, const BL: usize, const HIDDEN: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
         let row = |i: usize, t: usize| {
             let r = (t * n + i) * N_FEATURES;
             [x[r], x[r + 1], x[r + 2], x[r + 3]]
+        };
+        let width = if HIDDEN { H } else { 2 };
+        let mut put = |i0: usize, h: &[[f32; H]]| {
+            for (b, hb) in h.iter().enumerate() {
+                let o = &mut out[width * (i0 + b)..width * (i0 + b + 1)];
+                if HIDDEN {
+                    o.copy_from_slice(hb);
+                } else {
+                    o.copy_from_slice(&self.classify::<FMA>(hb));
+                }
+            }
         };
         // Windows in blocks of `BL` (independent chains that overlap), the rest one by
         // one.
         let full = n / BL * BL;
         for i0 in (0..full).step_by(BL) {
-            let p = self.windows::<FMA, BL>(|b, t| row(i0 + b, t));
-            for (b, pb) in p.iter().enumerate() {
-                out[2 * (i0 + b)..2 * (i0 + b) + 2].copy_from_slice(pb);
-            }
+            put(i0, &self.states::<FMA, BL>(|b, t| row(i0 + b, t)));
         }
         for i in full..n {
-            let p = self.windows::<FMA, 1>(|_, t| row(i, t));
-            out[2 * i..2 * i + 2].copy_from_slice(&p[0]);
+            put(i, &self.states::<FMA, 1>(|_, t| row(i, t)));
         }
     }
 
-    /// `B` windows at once, step `t` of window `b` given by `row(b, t)`: `[p_yield,
-    /// p_pass]` of each.
+    /// `[p_yield, p_pass]` from a window's last hidden state.
     #[inline(always)]
-    fn windows<const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> [f32; N_FEATURES]) -> [[f32; 2]; B] {
+    fn classify<const FMA: bool>(&self, h: &[f32; H]) -> [f32; 2] {
+        let l = self.cls2.apply_b::<FMA, 1>(&relu_b(self.cls1.apply_b::<FMA, 1>(&[*h])))[0];
+        let m = l[0].max(l[1]);
+        let (p, q) = ((l[0] - m).exp(), (l[1] - m).exp());
+        [p / (p + q), q / (p + q)]
+    }
+
+    /// The last hidden states of `B` windows at once, step `t` of window `b` given by
+    /// `row(b, t)`.
+    #[inline(always)]
+    fn states<const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> [f32; N_FEATURES]) -> [[f32; H]; B] {
         let mut h = [[0f32; H]; B];
         for t in 0..WINDOW_STEPS {
             let xs: [[f32; N_FEATURES]; B] = std::array::from_fn(|b| row(b, t));
@@ -282,8 +272,8 @@ impl FastCtsdg {
                 let mut u = [0f32; H];
                 let mut c = [0f32; H];
                 for k in 0..H {
-                    r[k] = sigmoid(gz[k] + gx[F + k] + hh[F + k]);
-                    u[k] = sigmoid(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
+                    r[k] = sigmoid_approx(gz[k] + gx[F + k] + hh[F + k]);
+                    u[k] = sigmoid_approx(gz[H + k] + gx[F + H + k] + hh[F + H + k]);
                 }
                 for k in 0..H {
                     c[k] = tanh_approx(gz[2 * H + k] + gx[F + 2 * H + k] + r[k] * hh[F + 2 * H + k]);
@@ -293,21 +283,16 @@ impl FastCtsdg {
                 }
             }
         }
-        let logits = self.cls2.apply_b::<FMA, B>(&relu_b(self.cls1.apply_b::<FMA, B>(&h)));
-        std::array::from_fn(|b| {
-            let l = logits[b];
-            let m = l[0].max(l[1]);
-            let (p, q) = ((l[0] - m).exp(), (l[1] - m).exp());
-            [p / (p + q), q / (p + q)]
-        })
+        h
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nn::approx::exp_approx;
     use crate::nn::params::Params;
-    use crate::nn::vrnn::normal_noise;
+    use crate::nn::params::normal_noise;
 
     #[test]
     fn exp_approx_is_close_to_exp() {
@@ -340,7 +325,7 @@ mod tests {
             let xs = tensor_vec(&x).unwrap();
             // The dispatched path (SIMD where the CPU has it) and the portable one.
             let mut portable = vec![0f32; 2 * n];
-            fast.predict_into::<false, BLOCK>(&xs, n, &mut portable);
+            fast.predict_into::<false, BLOCK, false>(&xs, n, &mut portable);
             for (path, got) in [("dispatched", fast.predict(&xs, n)), ("portable", portable), ("one at a time", fast.predict_one_at_a_time(&xs, n))] {
                 let mut worst = 0f32;
                 for i in 0..n {
@@ -350,6 +335,9 @@ mod tests {
                 }
                 assert!(worst < 1e-5, "batch {n}, {path} path: worst difference {worst}");
             }
+            let rep = vrnn.forward(&x, n, None, false).unwrap().rep.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            let worst = fast.last_hidden(&xs, n).iter().zip(&rep).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
+            assert!(worst < 1e-5, "batch {n}: last hidden state differs by {worst}");
             let spread = slow.iter().map(|r| r[1]).fold(f32::NEG_INFINITY, f32::max) - slow.iter().map(|r| r[1]).fold(f32::INFINITY, f32::min);
             assert!(n < 7 || spread > 1e-3, "batch {n}: outputs do not vary ({spread}), the comparison would be empty");
         }

@@ -3,6 +3,8 @@
 //! (`phi_x` then a GRU, the "RNN layer in front" the paper gives every baseline) and
 //! the classifier head `phi`.
 use super::params::{Linear, Mlp2, Params};
+use super::recurrence::{gru_bound, gru_loop};
+pub use super::recurrence::gru_update;
 use super::NnError;
 use crate::dataset::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
@@ -13,26 +15,6 @@ type CResult<T> = candle_core::Result<T>;
 /// Hidden width of `phi_x`, `phi_z` and the VRNN's trunks (paper: 16).
 pub const FEAT_DIM: usize = 16;
 
-/// One GRU update from precomputed projections (PyTorch `nn.GRU` equations):
-/// `r = s(gi_r + gh_r)`, `u = s(gi_u + gh_u)`, `n = tanh(gi_n + r * gh_n)`,
-/// `h' = (1 - u) n + u h`.
-///
-/// # Shapes
-/// `gi = x W_i + b_i: [B, 3H]`, `gh = h W_h + b_h: [B, 3H]` (gate blocks r, u, n),
-/// `h: [B, H]` -> `[B, H]`.
-pub fn gru_update(gi: &Tensor, gh: &Tensor, h: &Tensor, hidden: usize) -> CResult<Tensor> {
-    let ru = candle_nn::ops::sigmoid(&(gi.narrow(1, 0, 2 * hidden)? + gh.narrow(1, 0, 2 * hidden)?)?)?;
-    let r = ru.narrow(1, 0, hidden)?;
-    let u = ru.narrow(1, hidden, hidden)?;
-    let n = (gi.narrow(1, 2 * hidden, hidden)? + (r * gh.narrow(1, 2 * hidden, hidden)?)?)?.tanh()?;
-    // (1 - u) n + u h = n + u (h - n)
-    &n + (u * (h - &n)?)?
-}
-
-/// The GRU's weight bound, PyTorch's U(-1/sqrt(H), 1/sqrt(H)).
-pub fn gru_bound(hidden: usize) -> f64 {
-    1.0 / (hidden as f64).sqrt()
-}
 
 /// `phi_x` (4 -> 16 -> 16, ReLU) followed by a GRU of hidden size `hidden`; the
 /// representation is the last hidden state.
@@ -71,8 +53,19 @@ impl RecurrentEncoder {
 
     /// # Shapes
     /// `x: [T * N, in_dim]` time-major -> last hidden state `[N, H]`.
+    ///
+    /// The recurrence runs as one operation with a hand-written backward pass
+    /// ([`gru_loop`]); [`Self::forward_reference`] is the same network in candle
+    /// operations.
     pub fn forward(&self, x: &Tensor, n: usize) -> CResult<Tensor> {
         let gx = self.rnn_x.forward(&self.phi_x.forward(x)?)?; // [T*N, 3H], all steps at once
+        gru_loop(&gx, &self.rnn_h.w, &self.rnn_h.b, WINDOW_STEPS, n)
+    }
+
+    /// [`Self::forward`] written step by step in candle operations (the reference the
+    /// fused recurrence is tested against).
+    pub fn forward_reference(&self, x: &Tensor, n: usize) -> CResult<Tensor> {
+        let gx = self.rnn_x.forward(&self.phi_x.forward(x)?)?;
         let mut h = Tensor::zeros((n, self.hidden), candle_core::DType::F32, x.device())?;
         for t in 0..WINDOW_STEPS {
             let gh = self.rnn_h.forward(&h)?;
@@ -105,5 +98,36 @@ impl Classifier {
     }
     pub fn detached(&self) -> Self {
         Classifier { l1: self.l1.detached(), l2: self.l2.detached() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::params::normal_noise;
+
+    /// The encoder with the fused recurrence gives the step-by-step candle network's
+    /// last hidden state and parameter gradients (to 1e-5).
+    #[test]
+    fn fused_forward_matches_the_reference() {
+        let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(crate::util::derive_seed(2, "frontend"));
+        let mut p = Params::new();
+        let enc = RecurrentEncoder::new(&mut p, "enc", 32, &mut rng).unwrap();
+        let n = 16;
+        let x = normal_noise(WINDOW_STEPS * n, N_FEATURES, &mut rng).unwrap();
+        let c = normal_noise(n, 32, &mut rng).unwrap();
+        let (a, b) = (enc.forward(&x, n).unwrap(), enc.forward_reference(&x, n).unwrap());
+        let worst = (&a - &b).unwrap().abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap();
+        assert!(worst < 1e-5, "values differ by {worst}");
+        let ga = (a * &c).unwrap().sum_all().unwrap().backward().unwrap();
+        let gb = (b * &c).unwrap().sum_all().unwrap().backward().unwrap();
+        for (name, v) in p.vars() {
+            let (u, w) = (ga.get(v.as_tensor()).expect("fused gradient"), gb.get(v.as_tensor()).expect("reference gradient"));
+            let (u, w) = (u.flatten_all().unwrap().to_vec1::<f32>().unwrap(), w.flatten_all().unwrap().to_vec1::<f32>().unwrap());
+            assert!(w.iter().any(|g| g.abs() > 1e-4), "{name}: gradient vanishes");
+            for (g1, g2) in u.iter().zip(&w) {
+                assert!((g1 - g2).abs() <= 1e-5 * g2.abs().max(1.0), "{name}: {g1} vs {g2}");
+            }
+        }
     }
 }

@@ -14,6 +14,7 @@
 //! - everything runs on one CPU thread ([`init_threads`]), which is both the fastest
 //!   setting for a model this small and what makes runs bit-for-bit reproducible.
 
+pub mod approx;
 pub mod data;
 pub mod fast;
 pub mod frontend;
@@ -22,8 +23,10 @@ pub mod matching;
 pub mod normalizer;
 pub mod optim;
 pub mod params;
+pub mod recurrence;
 pub mod synthetic;
 pub mod vrnn;
+pub mod vrnn_grad;
 
 pub use data::{Split, TrainData};
 pub use normalizer::Normalizer;

@@ -22,7 +22,8 @@
 //! prior and the decoder only depend on `h_{t-1}` and `z_t`, so they run once on all
 //! steps after the loop. Inside the loop one matmul on `h_{t-1}` serves both the
 //! encoder and the GRU.
-use super::frontend::{gru_bound, gru_update, FEAT_DIM};
+use super::frontend::FEAT_DIM;
+use super::recurrence::{gru_bound, gru_update};
 use super::losses::{gauss_nll, kl_diag_gauss, softplus};
 use super::params::{Linear, Mlp2, Params};
 use super::NnError;
@@ -184,9 +185,4 @@ impl Vrnn {
     }
 }
 
-/// Standard-normal noise `[rows, cols]` from the caller's seeded generator.
-pub fn normal_noise(rows: usize, cols: usize, rng: &mut StdRng) -> CResult<Tensor> {
-    use rand_distr::{Distribution, StandardNormal};
-    let v: Vec<f32> = (0..rows * cols).map(|_| StandardNormal.sample(rng)).collect();
-    Tensor::from_vec(v, (rows, cols), &super::DEVICE)
-}
+pub use super::params::{normal_noise, normal_noise_vec};
