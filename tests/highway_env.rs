@@ -95,7 +95,8 @@ fn simulates_both_labels_deterministically_and_streams() {
     common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "R", "--preset", "tiny", "--constant", "pass", "--duration", "300", "--react", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     let s: ctsdg_sim::stream::StreamSummary = serde_json::from_str(&std::fs::read_to_string(st.join("summary.json")).unwrap()).unwrap();
     assert!(s.pairs_resolved > 5, "pairs resolved: {}", s.pairs_resolved);
-    assert_eq!(s.modes.len(), 2);
+    // The default run, the predictor's reactive run and the oracle's.
+    assert_eq!(s.modes.len(), 3, "{:?}", s.modes.iter().map(|m| &m.mode).collect::<Vec<_>>());
     let react = &s.modes[1];
     assert!(react.controlled_vehicles > 0 && react.go_decisions > 0, "{react:?}");
 }

@@ -237,7 +237,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg",
         description: "CTSDG: VRNN, contrastive match learning on q(x) until l_con converges, then L_y + gamma L_v + lambda L_r with a fresh Adam",
-        version: "2",
+        version: "3",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg")),
         build: |s, n, h, seed| ctsdg::build("ctsdg", s, n, h, seed),
@@ -245,7 +245,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-paper",
         description: "CTSDG read literally: l_con, Omega and L_r on phi's 2-d output, fixed-length phase 1, Adam carried into phase 2",
-        version: "2",
+        version: "3",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-paper")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-paper", s, n, h, seed),
@@ -253,7 +253,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-no-lv",
         description: "CTSDG without L_v (ablation)",
-        version: "2",
+        version: "3",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-lv")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-no-lv", s, n, h, seed),
@@ -261,7 +261,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-no-con",
         description: "CTSDG without l_con: L_r on random matches (ablation)",
-        version: "2",
+        version: "3",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-con")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-no-con", s, n, h, seed),
@@ -269,7 +269,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-l1",
         description: "CTSDG with L_beta = l1 (ablation)",
-        version: "2",
+        version: "3",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l1")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-l1", s, n, h, seed),
@@ -277,7 +277,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ctsdg-l2",
         description: "CTSDG with L_beta = l2 (ablation)",
-        version: "2",
+        version: "3",
         reference: false,
         default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l2")),
         build: |s, n, h, seed| ctsdg::build("ctsdg-l2", s, n, h, seed),
@@ -285,7 +285,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "erm",
         description: "ERM: phi_x + GRU front end and classifier, cross-entropy only",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&erm::ErmHparams::default()),
         build: erm::build,
@@ -293,7 +293,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "irm",
         description: "IRM: IRMv1 penalty (per-domain dummy-scale gradient), annealed, on the ERM network",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&irm::IrmHparams::default()),
         build: irm::build,
@@ -301,7 +301,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "mixup",
         description: "Mixup: inter-domain mixup of windows and labels, Beta(alpha, alpha), on the ERM network",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&mixup::MixupHparams::default()),
         build: mixup::build,
@@ -309,7 +309,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "ccsa",
         description: "CCSA: cross-entropy plus contrastive semantic alignment of cross-domain pairs",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&ccsa::CcsaHparams::default()),
         build: ccsa::build,
@@ -317,7 +317,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "dann",
         description: "DANN: domain discriminator behind gradient reversal, Ganin's lambda schedule",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&dann::DannHparams::default()),
         build: dann::build,
@@ -325,7 +325,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "cdann",
         description: "C-DANN: one domain discriminator per class behind gradient reversal",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&cdann::CdannHparams::default()),
         build: cdann::build,
@@ -333,7 +333,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "vrada",
         description: "VRADA: VRNN with a source-domain discriminator behind gradient reversal",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&vrada::VradaHparams::default()),
         build: vrada::build,
@@ -341,7 +341,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "cvae",
         description: "CVAE (DESIRE-style): conditional VAE over the window, latent-conditioned classification head",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&cvae::CvaeHparams::default()),
         build: cvae::build,
@@ -349,7 +349,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "gan",
         description: "GAN (Social-GAN-style): generator/discriminator over both trajectories, classification head",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&gan::GanHparams::default()),
         build: gan::build,
@@ -357,7 +357,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
     AlgorithmEntry {
         name: "gnn",
         description: "GNN (NRI-style): two-node A/B graph, node->edge->node->edge messages, edge readout",
-        version: "1",
+        version: "2",
         reference: false,
         default_hparams: || to_json(&gnn::GnnHparams::default()),
         build: gnn::build,
