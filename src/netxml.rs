@@ -274,19 +274,7 @@ impl Net {
             // meet, the first point of A within MEET_M of B (at the latest, the start
             // of the shared lane).
             let ib = lb.iter().position(|l| *l == la[ia]).unwrap();
-            let fa = crate::math::frenet::FrenetPath::new(pa.clone(), 0.0);
-            let fb = crate::math::frenet::FrenetPath::new(pb.clone(), 0.0);
-            let mut found = (self.lanes[&la[ia]].shape[0], oa[ia], ob[ib]);
-            let mut s = 0.0;
-            while s < oa[ia] {
-                let p = fa.point_at(s);
-                let (sb, db) = fb.project_in(p, 0.0, ob[ib] + 0.5);
-                if db.abs() <= MEET_M {
-                    found = (p, s, sb);
-                    break;
-                }
-                s += 0.1;
-            }
+            let found = crate::math::frenet::first_meeting(&pa, &pb, oa[ia], ob[ib] + 0.5, MEET_M).unwrap_or((self.lanes[&la[ia]].shape[0], oa[ia], ob[ib]));
             (found.0, found.1, found.2, true)
         } else {
             let (p, sa_, sb_) = first_crossing(&pa, &pb)

@@ -78,6 +78,23 @@ impl FrenetPath {
     }
 }
 
+/// Where path `a` first comes within `tol_m` of path `b` (a merge), searched along `a`
+/// in 0.1 m steps up to arc length `until_a_m`, and on `b` up to `until_b_m`: the
+/// point, its arc length on `a` and on `b` (from each path's start).
+pub fn first_meeting(a: &[Vec2], b: &[Vec2], until_a_m: f64, until_b_m: f64, tol_m: f64) -> Option<(Vec2, f64, f64)> {
+    let (fa, fb) = (FrenetPath::new(a.to_vec(), 0.0), FrenetPath::new(b.to_vec(), 0.0));
+    let mut s = 0.0;
+    while s < until_a_m {
+        let p = fa.point_at(s);
+        let (sb, db) = fb.project_in(p, 0.0, until_b_m);
+        if db.abs() <= tol_m {
+            return Some((p, s, sb));
+        }
+        s += 0.1;
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,7 +17,7 @@
 //! Also derived here: which connector yields to which ([`YieldPoint`]: for every pair
 //! of conflicting connectors, the lower-ranked one yields at its start, the stop line),
 //! and the demand (one Poisson stream per route, the rates of SUMO's flows).
-use crate::math::frenet::FrenetPath;
+use crate::math::frenet::{first_meeting, FrenetPath};
 use crate::math::{angle_between_deg, dir_deg, first_crossing, Vec2};
 use crate::netxml::{Geometry, RefPath, MEET_M};
 use crate::scenario::{Domain, Rule};
@@ -643,19 +643,7 @@ pub fn geometry(road: &Road, speed_limit_mps: f64, rule: Rule) -> Result<Geometr
     let shared = la.iter().position(|l| lb.contains(l));
     let (point, ca, cb, merging) = if let Some(ia) = shared {
         let ib = lb.iter().position(|l| *l == la[ia]).unwrap();
-        let fa = FrenetPath::new(pa.clone(), 0.0);
-        let fb = FrenetPath::new(pb.clone(), 0.0);
-        let mut found = (fa.point_at(oa[ia]), oa[ia], ob[ib]);
-        let mut s = 0.0;
-        while s < oa[ia] {
-            let p = fa.point_at(s);
-            let (sb, db) = fb.project_in(p, 0.0, ob[ib] + 0.5);
-            if db.abs() <= MEET_M {
-                found = (p, s, sb);
-                break;
-            }
-            s += 0.1;
-        }
+        let found = first_meeting(&pa, &pb, oa[ia], ob[ib] + 0.5, MEET_M).unwrap_or_else(|| (FrenetPath::new(pa.clone(), 0.0).point_at(oa[ia]), oa[ia], ob[ib]));
         (found.0, found.1, found.2, true)
     } else {
         let (p, a, b) = first_crossing(&pa, &pb).ok_or("the reference paths neither cross nor merge")?;

@@ -123,8 +123,12 @@ impl Reactor {
         let foe = |o: &&Observation| o.route_path != Some(PathId::A);
         let uncleared = |o: &Observation, from: f64| o.on_path[PathId::B as usize].is_some_and(|on| on.s_m >= from && on.s_m - o.length_m <= h + CLEAR_MARGIN_M);
         let fair = self.policy == Policy::Fair;
-        let in_junction = fair && obs.iter().filter(foe).any(|o| uncleared(o, self.entry_b_s));
-        let in_area = fair && obs.iter().filter(foe).any(|o| uncleared(o, -h - 0.5));
+        // A vehicle of a foe route (turning traffic, another approach of a crossing:
+        // `Observation::foe`, s = 0 where its route passes the conflict point) counts
+        // while it is inside the conflict area.
+        let foe_in_area = |o: &Observation| o.foe.is_some_and(|f| f.s_m >= -h - 0.5 && f.s_m - o.length_m <= h + CLEAR_MARGIN_M);
+        let in_junction = fair && obs.iter().filter(foe).any(|o| uncleared(o, self.entry_b_s) || foe_in_area(o));
+        let in_area = fair && obs.iter().filter(foe).any(|o| uncleared(o, -h - 0.5) || foe_in_area(o));
         // Hand back vehicles that cleared the area or left.
         let ids: Vec<String> = self.controlled.keys().cloned().collect();
         for id in ids {
