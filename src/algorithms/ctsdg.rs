@@ -284,7 +284,7 @@ impl Ctsdg {
     /// (`phi(q(x))` for `output`), deterministic (encoder means), row-major
     /// `[N, space.dim()]`.
     ///
-    /// `q(x)` comes from the plain-Rust inference path (`model::fast`, equal to
+    /// `q(x)` comes from the plain-Rust inference path (`nn::fast`, equal to
     /// candle's `Vrnn::forward` to 1e-5), and phi's layers are applied to it row by row.
     pub fn embed(&self, split: &Split, idx: &[usize]) -> Result<Vec<f32>, AlgorithmError> {
         let fast = self.fast_path()?;
@@ -326,22 +326,27 @@ impl Ctsdg {
         Ok(())
     }
 
+    /// The rows a step runs: the batch's anchors, then their partners (an anchor
+    /// without a partner stands in for itself), and which anchors have one (the others
+    /// are masked out of l_con and L_r).
+    fn anchors_and_partners(&self, batch: &Batch) -> Result<(Vec<bool>, Vec<usize>), AlgorithmError> {
+        let matches = self.matches.as_ref().ok_or_else(|| AlgorithmError::Unsupported {
+            algorithm: self.name,
+            msg: "update called before begin_epoch initialised the match function".into(),
+        })?;
+        let has: Vec<bool> = batch.idx.iter().map(|&i| matches.partner[i].is_some()).collect();
+        let mut all: Vec<usize> = batch.idx.to_vec();
+        all.extend(batch.idx.iter().map(|&i| matches.partner[i].unwrap_or(i)));
+        Ok((has, all))
+    }
+
     /// The loss terms of `batch` at the current epoch, as a candle graph and as
     /// numbers. Draws the reparameterisation noise from the algorithm's generator.
     /// `update` computes the same loss and its gradients by hand ([`Self::step_grads`]);
     /// this graph is the reference they are tested against.
     pub fn losses(&mut self, batch: &Batch) -> Result<(Tensor, CtsdgTerms), AlgorithmError> {
-        let matches = self.matches.as_ref().ok_or_else(|| AlgorithmError::Unsupported {
-            algorithm: self.name,
-            msg: "update called before begin_epoch initialised the match function".into(),
-        })?;
-        let b = batch.len();
-        let has: Vec<bool> = batch.idx.iter().map(|&i| matches.partner[i].is_some()).collect();
-        // Anchors, then their partners (an anchor without a partner stands in for itself
-        // and is masked out of l_con and L_r).
-        let mut all: Vec<usize> = batch.idx.to_vec();
-        all.extend(batch.idx.iter().map(|&i| matches.partner[i].unwrap_or(i)));
-        let n = all.len();
+        let (has, all) = self.anchors_and_partners(batch)?;
+        let (b, n) = (batch.len(), all.len());
         let x = batch.data.batch_x(&all)?;
         let eps = normal_noise(x.dims()[0], Z_DIM, &mut self.noise)?;
         let pass = self.vrnn.forward(&x, n, Some(&eps), self.hp.use_lv)?;
@@ -388,19 +393,12 @@ struct PhiLayers {
 impl Ctsdg {
     /// What [`Self::losses`] computes, with the gradient of the total for every
     /// parameter that candle's autograd of that graph gives one, by hand
-    /// (`model::vrnn_grad` and the slice losses of `model::losses`): no candle
+    /// (`nn::vrnn_grad` and the slice losses of `nn::losses`): no candle
     /// operations. Draws the same noise as [`Self::losses`]. The gradients are keyed by
     /// the parameter's tensor id, for [`Adam::step_flat`].
     pub fn step_grads(&mut self, batch: &Batch) -> Result<(CtsdgTerms, Vec<(TensorId, Vec<f32>)>), AlgorithmError> {
-        let matches = self.matches.as_ref().ok_or_else(|| AlgorithmError::Unsupported {
-            algorithm: self.name,
-            msg: "update called before begin_epoch initialised the match function".into(),
-        })?;
-        let b = batch.len();
-        let has: Vec<bool> = batch.idx.iter().map(|&i| matches.partner[i].is_some()).collect();
-        let mut all: Vec<usize> = batch.idx.to_vec();
-        all.extend(batch.idx.iter().map(|&i| matches.partner[i].unwrap_or(i)));
-        let n = all.len();
+        let (has, all) = self.anchors_and_partners(batch)?;
+        let (b, n) = (batch.len(), all.len());
         let x = windows_vec(all.iter().map(|&i| &batch.data.x[i]), n);
         let eps = normal_noise_vec(WINDOW_STEPS * n * Z_DIM, &mut self.noise);
         let w = VrnnWeights::new(&self.vrnn)?;
