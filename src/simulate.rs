@@ -108,6 +108,16 @@ impl RunDir {
         crate::math::Vec2::new(self.rec.geometry.conflict_x_m, self.rec.geometry.conflict_y_m)
     }
 
+    /// Reads only what extraction needs (SUMO: vehicles up to
+    /// [`crate::sim::sumo::EXTRACTION_PAST_M`] past the conflict point, see
+    /// [`SumoZone::extraction_only`]); the closed loop keeps the whole zone.
+    pub fn for_extraction(mut self) -> RunDir {
+        if let Prepared::Sumo { zone, .. } = &mut self.backend {
+            *zone = zone.clone().extraction_only(crate::sim::sumo::EXTRACTION_PAST_M);
+        }
+        self
+    }
+
     /// Starts the domain's backend. `sumo_extra`: extra SUMO command-line options
     /// (output devices), ignored by other backends.
     pub fn start(&self, sumo_extra: &[String]) -> Result<Box<dyn Backend>, SimError> {
@@ -184,7 +194,7 @@ pub fn run_domain(
     std::fs::create_dir_all(out_root).map_err(|e| io(out_root, e))?;
     let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(out_root).map_err(|e| io(out_root, e))?;
     let dir = tmp.path();
-    let rd = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?;
+    let rd = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?.for_extraction();
     let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir"));
     let mut sim = rd.start(&[])?;
     let RunDir { rec, cfg, seed, extraction, .. } = rd;

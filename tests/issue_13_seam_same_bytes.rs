@@ -8,6 +8,12 @@
 //! changed the crossings on purpose (turning traffic now counts as a third vehicle:
 //! `tests/issue_16_complete_foes.rs`). The seam itself left all eight identical. A
 //! change that alters a dataset on purpose must say so and update them.
+//!
+//! Since then, on purpose: extraction reads vehicles only up to 30 m past the conflict
+//! point (issue 12, `SumoZone::extraction_only`), instead of to the end of the exit
+//! lane. Every interactions.csv and windows.csv kept its hash; in domain.json only
+//! `counts.peak_live` (vehicles tracked at once) fell (rule-priority: 25 to 21), so the
+//! domain.json hashes of ZS and the four rule-sweep crossings were updated.
 mod common;
 
 const GOLDEN: &[(&str, &str)] = &[
@@ -20,19 +26,19 @@ const GOLDEN: &[(&str, &str)] = &[
     ("FT-3/domain.json", "5e137822623eedfef7737e4c850736fdf93282e7e0a85f467c10df7b11588f8e"),
     ("FT-3/interactions.csv", "1c96ed713d3110070dbe36fd50988ff94c5715de09e61d06c3740dfcbc2fdca8"),
     ("FT-3/windows.csv", "d6631c4c10b4354bb5c5e53163e13a800634920398d36b49f1657a98539d5a26"),
-    ("ZS/domain.json", "6e9e6bde103fe4903150641cdcbe2a5ff04bfe2b38189844f242d147d7f89c48"),
+    ("ZS/domain.json", "f36aefd807c26d1f8efb59e17bbedccece4774d31d6d36496ad7a6f94b7323e3"),
     ("ZS/interactions.csv", "764a6d9f8c5cca17cac297784734c416d48c6402c935e4ec613d5568245e66fb"),
     ("ZS/windows.csv", "f705f32930b7f0d28fe1e561c548588f3c3fe1cdca87274c95c309b05c3c6a61"),
-    ("rule-allway_stop/domain.json", "255d14f0da05246c60cc9a348a9621a45c53f2d12888c46584e986a490fbfc87"),
+    ("rule-allway_stop/domain.json", "08a8efb4103c1ce1dab67c9e08ed9053dd556f5fdea61b23f0a7c1a52a4564c0"),
     ("rule-allway_stop/interactions.csv", "c996a140370843bc22368fcdeb2f19f03a87aac1a1697db7d2269fd04e76f011"),
     ("rule-allway_stop/windows.csv", "3a106d347a63d12e5e0bcdff008eaeae7af649474b6fe80dbe81967665221825"),
-    ("rule-priority/domain.json", "4510d7511939e8ef5a11c027f6f8110cbf7c578d1d642cbef9880b47d4a71135"),
+    ("rule-priority/domain.json", "909c7362b61d0186b93c39c0435c1724184466968ee7757f0b8a81784f1cb8fe"),
     ("rule-priority/interactions.csv", "528f8ea8e0b6d787373971844afeaabc06fcebaa820d856fe47efb02e2461418"),
     ("rule-priority/windows.csv", "30955c3b44ff0cdfd7b0994c3e9b21aa8fb71bdddc04b514940722367435a80c"),
-    ("rule-stop/domain.json", "dfe6ce2288ecc6300e640545a5116c4caf94a4e7325d1ef54e361780c3d61694"),
+    ("rule-stop/domain.json", "ec4dcaea9371ae74b31a683fd94d929792ae2d9606bf858db2f4860c614d3909"),
     ("rule-stop/interactions.csv", "cff7c920b0a962ab55223a4cfd1b524c4557a85cd613889f853429818fe0209d"),
     ("rule-stop/windows.csv", "50ae3c4a1a8826ecea45e904cc27cb250cbd4a6b0918f6aed2aac259bde5bd04"),
-    ("rule-yield/domain.json", "905d0f0fa7934e30f11977cc1ef7810e8503064760ea4d3a6447b2d96993e177"),
+    ("rule-yield/domain.json", "d7f8d6b9ef02df24e872c284d9de30064176c619ddab475b53e88b5348e06c6e"),
     ("rule-yield/interactions.csv", "2a4672a919028aad8366ff71f2862d6ef9b49dd30cfb43f2ed35cc21865b0645"),
     ("rule-yield/windows.csv", "23279d30847d44f50148533895416b9cee09320fc0f0b0d34f2e49cd401e56d6"),
 ];
@@ -55,7 +61,7 @@ fn datasets_are_byte_identical_to_the_pre_seam_code() {
     for (file, want) in GOLDEN {
         let got = sha256(&std::fs::read(out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}")));
         if got != *want {
-            differ.push(*file);
+            differ.push(format!("{file} (now {got})"));
         }
     }
     assert!(differ.is_empty(), "datasets differ from the pre-seam code: {differ:?}");

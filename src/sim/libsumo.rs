@@ -105,6 +105,16 @@ fn import(env: &SumoEnv) -> Result<Funcs, SimError> {
     })
 }
 
+/// A lane read by [`Libsumo::vehicles_on_lanes`], with the range of lane positions
+/// (metres from the lane's start) whose vehicles are wanted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZoneLane {
+    pub id: String,
+    pub min_pos_m: f64,
+    /// `f64::INFINITY` for the whole lane beyond `min_pos_m`.
+    pub max_pos_m: f64,
+}
+
 /// A vehicle on one of the lanes read by [`Libsumo::vehicles_on_lanes`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LaneVehicle {
@@ -155,34 +165,57 @@ impl Libsumo {
         })
     }
 
-    /// Appends the vehicles currently on each of `lanes` to `out`, front first,
-    /// skipping those whose position along the lane is below the lane's given
-    /// minimum, metres.
-    pub fn vehicles_on_lanes(&mut self, lanes: &[(String, f64)], out: &mut Vec<LaneVehicle>) -> Result<(), SimError> {
+    /// Appends the vehicles currently on each of `lanes` to `out`, front first, keeping
+    /// those whose position along the lane lies in the lane's `[min_pos_m, max_pos_m]`.
+    /// A lane's vehicles are listed from its start to its end, so a lane with only a
+    /// minimum is read from the front until the first vehicle below it, and a lane with
+    /// only a maximum from the back until the first vehicle beyond it: the lane
+    /// positions of vehicles outside the range are read once per lane, not per vehicle.
+    pub fn vehicles_on_lanes(&mut self, lanes: &[ZoneLane], out: &mut Vec<LaneVehicle>) -> Result<(), SimError> {
         let f = self.f.as_ref().ok_or(SimError::NotStarted)?;
         let calls = &mut self.calls;
         Python::attach(|py| {
             let (lv, pos, spd, lpos) = (f.lane_vehicles.bind(py), f.position.bind(py), f.speed.bind(py), f.lane_pos.bind(py));
-            for (i, (lane, min_pos)) in lanes.iter().enumerate() {
+            let lane_pos = |calls: &mut u64, id: &Bound<'_, PyAny>| -> Result<f64, SimError> {
                 *calls += 1;
-                let ids = lv.call1((lane.as_str(),)).map_err(|e| py_err("lane.getLastStepVehicleIDs", py, e))?;
+                lpos.call1((id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getLanePosition", py, e))
+            };
+            let read = |calls: &mut u64, id: &Bound<'_, PyAny>, lane: usize| -> Result<LaneVehicle, SimError> {
+                *calls += 2;
+                let p = pos.call1((id,)).map_err(|e| py_err("vehicle.getPosition", py, e))?;
+                let (x, y): (f64, f64) = p.extract().map_err(|e| py_err("vehicle.getPosition", py, e))?;
+                let v: f64 = spd.call1((id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getSpeed", py, e))?;
+                let id: String = id.extract().map_err(|e| py_err("vehicle id", py, e))?;
+                Ok(LaneVehicle { id, lane, pos: Vec2::new(x, y), speed_mps: v })
+            };
+            for (i, zl) in lanes.iter().enumerate() {
+                *calls += 1;
+                let ids = lv.call1((zl.id.as_str(),)).map_err(|e| py_err("lane.getLastStepVehicleIDs", py, e))?;
                 let ids = ids.cast::<PyTuple>().map_err(|_| SimError::Python { call: "lane.getLastStepVehicleIDs".into(), msg: "not a tuple".into() })?;
-                // libsumo lists a lane's vehicles from its start to its end: read from the
-                // front and stop at the first one before `min_pos`.
-                for id in ids.iter().rev() {
-                    if *min_pos > 0.0 {
-                        *calls += 1;
-                        let lp: f64 = lpos.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getLanePosition", py, e))?;
-                        if lp < *min_pos {
+                let (has_min, has_max) = (zl.min_pos_m > 0.0, zl.max_pos_m.is_finite());
+                if has_max && !has_min {
+                    // From the back; pushed front first like the other lanes.
+                    let first = out.len();
+                    for id in ids.iter() {
+                        if lane_pos(calls, &id)? > zl.max_pos_m {
                             break;
                         }
+                        out.push(read(calls, &id, i)?);
                     }
-                    *calls += 2;
-                    let p = pos.call1((&id,)).map_err(|e| py_err("vehicle.getPosition", py, e))?;
-                    let (x, y): (f64, f64) = p.extract().map_err(|e| py_err("vehicle.getPosition", py, e))?;
-                    let v: f64 = spd.call1((&id,)).and_then(|v| v.extract()).map_err(|e| py_err("vehicle.getSpeed", py, e))?;
-                    let id: String = id.extract().map_err(|e| py_err("vehicle id", py, e))?;
-                    out.push(LaneVehicle { id, lane: i, pos: Vec2::new(x, y), speed_mps: v });
+                    out[first..].reverse();
+                    continue;
+                }
+                for id in ids.iter().rev() {
+                    if has_min || has_max {
+                        let lp = lane_pos(calls, &id)?;
+                        if lp < zl.min_pos_m {
+                            break;
+                        }
+                        if lp > zl.max_pos_m {
+                            continue;
+                        }
+                    }
+                    out.push(read(calls, &id, i)?);
                 }
             }
             Ok(())

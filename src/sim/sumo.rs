@@ -10,13 +10,17 @@
 //! step count times the step length (no `getTime` call). Heading comes from the
 //! vehicle's displacement since the last step (from the lane's direction when it has
 //! not moved), so it costs no call either.
-use super::libsumo::{LaneVehicle, Libsumo};
+use super::libsumo::{LaneVehicle, Libsumo, ZoneLane};
 use super::{Backend, Observation, OnPath, PathId, SimError, CONFLICT_RADIUS_M};
 use crate::math::frenet::FrenetPath;
 use crate::math::Vec2;
 use crate::netxml::{Geometry, Net, RefPath};
 use std::collections::HashMap;
 use std::path::PathBuf;
+
+/// How far past the conflict point extraction reads vehicles, metres
+/// ([`SumoZone::extraction_only`]).
+pub const EXTRACTION_PAST_M: f64 = 30.0;
 
 /// SUMO speed mode of a controlled vehicle: regard the leader, acceleration and
 /// deceleration limits and red lights, but not the right of way at or within
@@ -55,9 +59,10 @@ struct Role {
 /// the observation distance upstream of the conflict point to the lane after it.
 #[derive(Clone)]
 pub struct SumoZone {
-    /// Lanes read each step, with the lane position (m) below which vehicles are
-    /// farther than the observation distance upstream of the conflict point.
-    lanes: Vec<(String, f64)>,
+    /// Lanes read each step: the lane position (m) below which vehicles are farther
+    /// than the observation distance upstream of the conflict point, and the one beyond
+    /// which they are farther downstream than [`SumoZone::extraction_only`] needs.
+    lanes: Vec<ZoneLane>,
     /// For each zone lane: what it is part of, with its arc-length range.
     lane_parts: Vec<Vec<(Part, f64, f64)>>,
     paths: [ZonePath; 2],
@@ -169,7 +174,7 @@ impl SumoZone {
             }
             roles.insert(id.clone(), Role { path, foe });
         }
-        let mut lanes: Vec<(String, f64)> = Vec::new();
+        let mut lanes: Vec<ZoneLane> = Vec::new();
         let mut lane_parts: Vec<Vec<(Part, f64, f64)>> = Vec::new();
         let parts = [(Part::Path(PathId::A), &paths[0]), (Part::Path(PathId::B), &paths[1])].into_iter().chain(foes.iter().enumerate().map(|(k, f)| (Part::Foe(k), f)));
         for (part, p) in parts {
@@ -179,13 +184,13 @@ impl SumoZone {
                     continue;
                 }
                 let min_pos = (cutoff - from).max(0.0);
-                match lanes.iter().position(|x| x.0 == l) {
+                match lanes.iter().position(|x| x.id == l) {
                     Some(k) => {
                         lane_parts[k].push((part, from, to));
-                        lanes[k].1 = lanes[k].1.min(min_pos);
+                        lanes[k].min_pos_m = lanes[k].min_pos_m.min(min_pos);
                     }
                     None => {
-                        lanes.push((l, min_pos));
+                        lanes.push(ZoneLane { id: l, min_pos_m: min_pos, max_pos_m: f64::INFINITY });
                         lane_parts.push(vec![(part, from, to)]);
                     }
                 }
@@ -201,7 +206,31 @@ impl SumoZone {
 
     /// The lanes read each step.
     pub fn lane_ids(&self) -> Vec<&str> {
-        self.lanes.iter().map(|(l, _)| l.as_str()).collect()
+        self.lanes.iter().map(|l| l.id.as_str()).collect()
+    }
+
+    /// The zone that extraction needs: downstream, vehicles are read only up to
+    /// `past_m` beyond the conflict point along every path or foe route whose lane they
+    /// are on (instead of to the end of the lane after the point, which on long exit
+    /// roads holds most of the network's vehicles). Extraction uses a vehicle past the
+    /// point only at the first step it is seen there (its crossing time), which at any
+    /// road speed and step length is within a few metres: `past_m` of
+    /// [`EXTRACTION_PAST_M`] leaves the samples unchanged (the safety measures of
+    /// `stream`, which watch the whole exit lane, keep the full zone).
+    pub fn extraction_only(mut self, past_m: f64) -> SumoZone {
+        for (lane, parts) in self.lanes.iter_mut().zip(&self.lane_parts) {
+            // A lane position is at most the arc length past the lane's range start
+            // (internal passages share one range), so the cut is conservative.
+            let needed = parts.iter().map(|&(part, from, to)| {
+                let reach = match part {
+                    Part::Path(p) => self.paths[p as usize].frenet.origin_m,
+                    Part::Foe(k) => self.foes[k].frenet.origin_m,
+                } + past_m;
+                if reach >= to { f64::INFINITY } else { reach - from }
+            });
+            lane.max_pos_m = needed.fold(f64::NEG_INFINITY, f64::max);
+        }
+        self
     }
 
     fn frame(&self, part: Part) -> &FrenetPath {
