@@ -421,3 +421,265 @@ fn a_recorded_zone_becomes_a_dataset_domain_with_the_simulated_labels_and_proven
     assert!(samples.iter().all(|s| s.veh_a.split(':').next() == s.veh_b.split(':').next()), "a pair mixes recordings");
     assert_eq!(samples.iter().filter(|s| s.veh_a.starts_with("vehicle_tracks_004:")).count(), 4);
 }
+
+#[test]
+fn zone_auto_n_takes_the_busiest_zones_and_rejects_bad_values() {
+    use ctsdg_sim::recorded::zones::{by_busyness, select, ZoneSelectError};
+    let map = parse_map(Path::new("crossing.osm"), &crossing_map(), &UtmProjector::interaction()).unwrap();
+    // Crossing Z01: one pair (e1, n1); merge Z02: none (the ramp car drives alone).
+    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
+    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
+    let ramp = frames_along(&[(21.0, -21.2), (50.0, 0.0), (98.0, 0.0)], 10.0);
+    let tracks = vec![track_of("e1", ew, 0.0), track_of("n1", ns, 1.0), track_of("r1", ramp, 30.0)];
+    let m = Matcher::new(&map, MatchConfig::default());
+    let matched: Vec<_> = tracks.iter().map(|t| m.match_track(t)).collect();
+    let zones = find_zones(&map, &tracks, &matched);
+    assert_eq!(zones.iter().map(|z| z.pairs_5s).collect::<Vec<_>>(), vec![1, 0]);
+    let ids = |v: Vec<&ctsdg_sim::recorded::zones::Zone>| v.iter().map(|z| z.id.clone()).collect::<Vec<_>>();
+    assert_eq!(ids(select(&zones, &["auto:1".into()], "m.osm").unwrap()), vec!["Z01"]);
+    // More than there are: all of them, busiest first; ids and auto mix, no duplicates.
+    assert_eq!(ids(select(&zones, &["auto:5".into()], "m.osm").unwrap()), vec!["Z01", "Z02"]);
+    assert_eq!(ids(select(&zones, &["Z02".into(), "auto:2".into()], "m.osm").unwrap()), vec!["Z02", "Z01"]);
+    // Ties: more tracks first, then the lower id.
+    let mut z = zones.clone();
+    for (i, q) in z.iter_mut().enumerate() {
+        (q.pairs_5s, q.tracks_a, q.tracks_b) = (3, 1, 1);
+        q.id = format!("Z0{}", 9 - i);
+    }
+    assert_eq!(by_busyness(&z).iter().map(|q| q.id.as_str()).collect::<Vec<_>>(), vec!["Z08", "Z09"]);
+    z[0].tracks_b = 2;
+    assert_eq!(by_busyness(&z).iter().map(|q| q.id.as_str()).collect::<Vec<_>>(), vec!["Z09", "Z08"]);
+    // Bad values name the flag and the value.
+    for (v, want) in [("auto:0", "at least 1"), ("auto:x", "positive integer"), ("auto:-2", "positive integer"), ("auto", "zone id (Z01, ...) or auto:N"), ("", "zone id")] {
+        let e = select(&zones, &[v.into()], "m.osm").unwrap_err();
+        assert!(matches!(e, ZoneSelectError::Malformed { .. }), "{v}: {e}");
+        let msg = e.to_string();
+        assert!(msg.starts_with(&format!("--zone {v:?}")) && msg.contains(want), "{msg}");
+    }
+    let e = select(&zones, &["Z07".into()], "m.osm").unwrap_err().to_string();
+    assert!(e.contains("m.osm: no zone Z07 (zones: Z01, Z02)"), "{e}");
+    let e = select(&[], &["auto:1".into()], "m.osm").unwrap_err().to_string();
+    assert!(e.contains("m.osm") && e.contains("no crossing or merge"), "{e}");
+}
+
+#[test]
+fn cli_zone_auto_writes_the_busiest_and_prints_the_busy_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("crossing.osm");
+    std::fs::write(&map, crossing_map()).unwrap();
+    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
+    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
+    let shift = |fr: &[Frame], t0: f64| fr.iter().map(|f| Frame { t_s: f.t_s + t0, ..*f }).collect::<Vec<_>>();
+    let tracks: Vec<(u64, Vec<Frame>)> = (0..3).flat_map(|i| [(2 * i + 1, shift(&ns, 1.0 + 20.0 * i as f64)), (2 * i + 2, shift(&ew, 2.0 + 20.0 * i as f64))]).collect();
+    let tf = dir.path().join("vehicle_tracks_005.csv");
+    std::fs::write(&tf, tracks_csv(&tracks)).unwrap();
+    let out = dir.path().join("data");
+    let run = |zone: &str, out: &Path| Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&tf).arg("--map").arg(&map).arg("--out").arg(out).args(["--list-zones", "--zone", zone, "--name", "rec"]).output().unwrap();
+    let o = run("auto:1", &out);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("busy = pairs_5s"), "{stdout}");
+    let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    assert!(names.contains(&"rec-Z01".to_string()) && !names.contains(&"rec-Z02".to_string()), "{names:?}");
+    let table = std::fs::read_to_string(out.join("zones.csv")).unwrap();
+    assert!(table.lines().next().unwrap().ends_with(",pairs_5s,busy_rank"), "{table}");
+    assert!(table.lines().nth(1).unwrap().ends_with(",3,1"), "{table}");
+    for bad in ["auto:0", "auto:two"] {
+        let out2 = dir.path().join(format!("bad-{bad}"));
+        let o = run(bad, &out2);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && stderr.contains(&format!("--zone \"{bad}\"")), "{stderr}");
+        assert!(!out2.exists(), "{bad}: something was written");
+    }
+}
+
+#[test]
+fn mean_path_recovers_a_known_offset_and_centres_the_windows() {
+    use ctsdg_sim::dataset::read_domain;
+    use ctsdg_sim::recorded::refpath::{mean_offsets, RefPathConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("crossing.osm");
+    std::fs::write(&map, crossing_map()).unwrap();
+    // Eight pairs, 20 s apart. The northbound drivers (path A, lanelet 200, centerline
+    // x = 0) keep 1.2 m to the left of it (x = -1.2; d > 0 is left): each driver its
+    // own offset in 1.2 +- 0.2 m, GPS-like noise +-0.3 m per frame, yaw noise +-2 deg.
+    // The eastbound drivers (path B) keep to the centerline.
+    const OFFSET: f64 = 1.2;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
+    let mut tracks = Vec::new();
+    for i in 0..8u64 {
+        let base = 1.0 + 20.0 * i as f64;
+        let own = OFFSET + rng.random_range(-0.2..0.2);
+        let ns: Vec<Frame> = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0)
+            .into_iter()
+            .map(|f| Frame { t_s: f.t_s + base, pos: Vec2::new(-own + rng.random_range(-0.3..0.3), f.pos.y), psi_rad: f.psi_rad + rng.random_range(-2f64..2.0).to_radians(), ..f })
+            .collect();
+        let dt = if i % 2 == 0 { 1.0 } else { -1.0 };
+        tracks.push((2 * i + 1, ns));
+        tracks.push((2 * i + 2, ew.iter().map(|f| Frame { t_s: f.t_s + base + dt, ..*f }).collect()));
+    }
+    let tf = dir.path().join("vehicle_tracks_006.csv");
+    std::fs::write(&tf, tracks_csv(&tracks)).unwrap();
+    let out = dir.path().join("data");
+    let run = |mode: &str, name: &str| Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&tf).arg("--map").arg(&map).arg("--out").arg(&out).args(["--zone", "Z01", "--name", name, "--reference-path", mode]).output().unwrap();
+    let o = run("auto", "mean");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("mean-Z01/domain.json")).unwrap()).unwrap();
+    let (ra, rb) = (&rec["path_a"]["reference"], &rec["path_b"]["reference"]);
+    assert_eq!(ra["source"], "vehicles", "{ra}");
+    assert_eq!(ra["vehicles"], 8);
+    // Path B's drivers keep to its centerline: it stays.
+    assert_eq!(rb["source"], "centerline", "{rb}");
+    assert_eq!(rb["max_shift_m"], 0.0);
+    assert!(rb["mean_path_max_shift_m"].as_f64().unwrap() < 0.3, "{rb}");
+    // The reported shift is the offset (max within 0.15 m; the mean is lower because the
+    // path tapers back to the centerline beyond the observed part, 2..98 m of 100 m).
+    let (mx, mean) = (ra["max_shift_m"].as_f64().unwrap(), ra["mean_shift_m"].as_f64().unwrap());
+    assert!((mx - OFFSET).abs() < 0.15, "max shift {mx}");
+    assert!(mean > 1.0 && mean <= mx, "mean shift {mean}");
+    assert!(stdout.contains("path A (lanelets [200]): vehicles, moved max") && stdout.contains("path B (lanelets [100, 101, 400]): centerline"), "{stdout}");
+    // Tolerance 0.15 m: the polyline lies at x = -1.2 +- 0.15 along the observed part.
+    let poly: Vec<(f64, f64)> = rec["path_a"]["polyline"].as_array().unwrap().iter().map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect();
+    let inner: Vec<&(f64, f64)> = poly.iter().filter(|p| p.1 > -35.0 && p.1 < 35.0).collect();
+    assert!(inner.len() > 60);
+    for p in &inner {
+        assert!((p.0 + OFFSET).abs() < 0.15, "{p:?}");
+    }
+    // The windows' d values on path A are centred (they were 1.2 m off on the centerline).
+    let samples = read_domain(&out.join("mean-Z01")).unwrap();
+    assert_eq!(samples.len(), 8);
+    let da: Vec<f64> = samples.iter().flat_map(|s| s.window.iter().map(|w| w.d_a_m)).collect();
+    let mean_d = da.iter().sum::<f64>() / da.len() as f64;
+    assert!(mean_d.abs() < 0.1, "mean d_a on the mean path {mean_d}");
+    assert!(samples.iter().all(|s| s.window.iter().all(|w| w.d_b_m.abs() < 0.01)));
+    let o = run("centerline", "center");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let samples_c = read_domain(&out.join("center-Z01")).unwrap();
+    let dc: Vec<f64> = samples_c.iter().flat_map(|s| s.window.iter().map(|w| w.d_a_m)).collect();
+    let mean_c = dc.iter().sum::<f64>() / dc.len() as f64;
+    assert!((mean_c - OFFSET).abs() < 0.15, "mean d_a on the centerline {mean_c}");
+    // Same pairs and labels either way: only the lateral reference moved.
+    assert_eq!(samples.iter().map(|s| (s.veh_a.clone(), s.label)).collect::<Vec<_>>(), samples_c.iter().map(|s| (s.veh_a.clone(), s.label)).collect::<Vec<_>>());
+
+    // The robust station mean ignores one driver 4 m off (a mismatch or a swerve), and
+    // a single driver is not enough (min 5 per station).
+    let line: Vec<Vec2> = (0..=50).map(|i| Vec2::new(i as f64 * 2.0, 0.0)).collect();
+    let ranges = [(1, 0.0, 100.0)];
+    let drive = |y: f64| (1..100).map(|x| (Vec2::new(x as f64, y), Some(1))).collect::<Vec<_>>();
+    let cfg = RefPathConfig::default();
+    let mp = mean_offsets(&line, &ranges, &[drive(1.0), drive(1.0), drive(1.0), drive(1.0), drive(1.0), drive(-3.0)], &cfg);
+    assert_eq!(mp.vehicles, 6);
+    assert!((mp.offset_m[50] - 1.0).abs() < 1e-9, "{}", mp.offset_m[50]);
+    let mp = mean_offsets(&line, &ranges, &[drive(1.0)], &cfg);
+    assert!(mp.offset_m.iter().all(|o| *o == 0.0));
+}
+
+/// A grid of `n` x `n` blocks, 50 m apart, two one-way lanes per street (3 m wide), one
+/// lanelet per block side and direction: 4 n (n + 1) lanelets.
+fn grid_map(n: usize) -> String {
+    let mut lanes = Vec::new();
+    let mut id = 1;
+    for r in 0..=n {
+        for c in 0..n {
+            let (x0, x1, y) = (50.0 * c as f64, 50.0 * (c + 1) as f64, 50.0 * r as f64);
+            // Eastbound south of the street line, westbound north of it.
+            lanes.push((id, [(x0, y), (x1, y)], [(x0, y - 3.0), (x1, y - 3.0)]));
+            lanes.push((id + 1, [(x1, y), (x0, y)], [(x1, y + 3.0), (x0, y + 3.0)]));
+            // Northbound east of the avenue line, southbound west of it (x and y swapped).
+            lanes.push((id + 2, [(y, x0), (y, x1)], [(y + 3.0, x0), (y + 3.0, x1)]));
+            lanes.push((id + 3, [(y, x1), (y, x0)], [(y - 3.0, x1), (y - 3.0, x0)]));
+            id += 4;
+        }
+    }
+    osm_of(&lanes, &[], "")
+}
+
+/// `count` tracks on the grid: along streets and avenues, both directions, with
+/// +-0.5 m position noise, +-5 deg yaw noise, every fifth one leaving the road for 2 s
+/// halfway (6 m to its left, beyond the opposite lane: off the lanelets).
+fn grid_tracks(n: usize, count: usize, seed: u64) -> Vec<Track> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let len = 50.0 * n as f64;
+    (0..count)
+        .map(|i| {
+            let line = 50.0 * rng.random_range(0..=n) as f64;
+            let (a, b, side) = match i % 4 {
+                0 => ((1.0, line - 1.5), (len - 1.0, line - 1.5), Vec2::new(0.0, 3.0)),
+                1 => ((len - 1.0, line + 1.5), (1.0, line + 1.5), Vec2::new(0.0, -3.0)),
+                2 => ((line + 1.5, 1.0), (line + 1.5, len - 1.0), Vec2::new(-3.0, 0.0)),
+                _ => ((line - 1.5, len - 1.0), (line - 1.5, 1.0), Vec2::new(3.0, 0.0)),
+            };
+            let mut frames = frames_along(&[a, b], 10.0);
+            let k = frames.len();
+            for (j, f) in frames.iter_mut().enumerate() {
+                f.pos += Vec2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5));
+                f.psi_rad += rng.random_range(-5f64..5.0).to_radians();
+                if i % 5 == 0 && j > k / 2 && j < k / 2 + 20 {
+                    f.pos += side * 2.0;
+                }
+            }
+            track_of(&format!("g:{i}"), frames, 0.0)
+        })
+        .collect()
+}
+
+#[test]
+fn the_spatial_index_gives_the_same_matches_as_checking_every_lanelet() {
+    // The fixture.
+    let fixture = read_map(&fixtures().join("TestScenarioForScripts.osm")).unwrap();
+    let tracks = read_tracks(&fixtures().join("vehicle_tracks_000.csv")).unwrap();
+    let (fast, slow) = (Matcher::new(&fixture, MatchConfig::default()), Matcher::without_index(&fixture, MatchConfig::default()));
+    for t in &tracks {
+        assert_eq!(fast.match_track(t), slow.match_track(t));
+    }
+    // A larger map (4 x 4 blocks, 80 lanelets) and 40 noisy tracks, some leaving their lanes.
+    let map = parse_map(Path::new("grid.osm"), &grid_map(4), &UtmProjector::interaction()).unwrap();
+    assert_eq!(map.lanelets.len(), 80);
+    let tracks = grid_tracks(4, 40, 3);
+    let (fast, slow) = (Matcher::new(&map, MatchConfig::default()), Matcher::without_index(&map, MatchConfig::default()));
+    let (mut frames, mut off, mut multi) = (0, 0, 0);
+    for t in &tracks {
+        let (a, b) = (fast.match_track(t), slow.match_track(t));
+        assert_eq!(a, b, "{}", t.id);
+        frames += t.frames.len();
+        off += a.off_frames;
+        multi += (a.sequence.len() > 1) as usize;
+    }
+    // The comparison is not vacuous: tracks cross many lanelets and some leave them.
+    assert!(frames > 5000 && off > 0 && multi == tracks.len(), "{frames} {off} {multi}");
+}
+
+/// Tracks matched per second with and without the spatial index on a 10 x 10 block
+/// grid (440 lanelets) with 60 tracks of 500 frames, printed side by side (no timing is
+/// asserted). `cargo nextest run --release --test import_interaction --run-ignored only
+/// --no-capture bench_matching`
+#[test]
+#[ignore]
+fn bench_matching_with_and_without_the_spatial_index() {
+    let n = 10;
+    let map = parse_map(Path::new("grid.osm"), &grid_map(n), &UtmProjector::interaction()).unwrap();
+    let tracks = grid_tracks(n, 60, 5);
+    let frames: usize = tracks.iter().map(|t| t.frames.len()).sum();
+    let rate = |m: &Matcher| {
+        let t0 = std::time::Instant::now();
+        let got: Vec<_> = tracks.iter().map(|t| m.match_track(t)).collect();
+        (tracks.len() as f64 / t0.elapsed().as_secs_f64(), got)
+    };
+    let (slow, s) = rate(&Matcher::without_index(&map, MatchConfig::default()));
+    let (fast, f) = rate(&Matcher::new(&map, MatchConfig::default()));
+    assert_eq!(s, f);
+    println!("map matching, {} lanelets, {} tracks, {} frames: without index {:.1} tracks/s, with index {:.1} tracks/s, ratio {:.1}x", map.lanelets.len(), tracks.len(), frames, slow, fast, fast / slow);
+}
+
+#[test]
+fn header_only_track_files_get_one_error_naming_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("vehicle_tracks_007.csv");
+    std::fs::write(&f, "track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n").unwrap();
+    let e = Import::load(&[f], &fixtures().join("TestScenarioForScripts.osm")).err().unwrap();
+    assert!(matches!(e, ImportError::NoRows { .. }), "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("vehicle_tracks_007.csv") && msg.contains("no vehicle rows"), "{msg}");
+}

@@ -25,13 +25,19 @@ pub struct Args {
     /// Print and write the zone table (OUT/zones.csv).
     #[arg(long)]
     pub list_zones: bool,
-    /// Zones to turn into dataset domains (ids from the zone table, comma-separated):
-    /// each becomes OUT/<name>-<zone>/ with interactions.csv, windows.csv, domain.json.
+    /// Zones to turn into dataset domains, comma-separated: ids from the zone table, or
+    /// auto:N for the N busiest (most pairs_5s; ties: more tracks, then lower id). Each
+    /// becomes OUT/<name>-<zone>/ with interactions.csv, windows.csv, domain.json.
     #[arg(long, value_delimiter = ',')]
     pub zone: Vec<String>,
     /// Domain name prefix.
     #[arg(long, default_value = "interaction")]
     pub name: String,
+    /// Reference paths: auto (the vehicles' mean path where it lies >= 0.5 m off the
+    /// centerline over >= 10 m, with >= 5 vehicles), centerline, or vehicles (the mean
+    /// path whenever >= 5 vehicles drive the path).
+    #[arg(long, default_value = "auto")]
+    pub reference_path: ctsdg_sim::recorded::refpath::MeanPathMode,
     /// Samples kept per class (reservoir sampling, as in simulated extraction).
     #[arg(long, default_value_t = 1000)]
     pub samples_per_class: usize,
@@ -47,15 +53,8 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
     if !a.list_zones && a.zone.is_empty() {
         anyhow::bail!("nothing to do: give --list-zones and/or --zone ID,...");
     }
-    // Every zone id is checked before anything is written.
-    let chosen = a
-        .zone
-        .iter()
-        .map(|id| {
-            let known = if zs.is_empty() { "the map has no crossing or merge".to_string() } else { format!("zones: {}", zs.iter().map(|z| z.id.as_str()).collect::<Vec<_>>().join(", ")) };
-            zs.iter().find(|z| &z.id == id).ok_or_else(|| anyhow::anyhow!("{}: no zone {id} ({known})", a.map.display()))
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    // Every zone item is checked before anything is written.
+    let chosen = zones::select(&zs, &a.zone, &a.map.display().to_string())?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     if a.list_zones {
         print!("{}", zones::format_table(&zs));
@@ -64,9 +63,17 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
         println!("{} zone(s) -> {}", zs.len(), p.display());
     }
     let cfg = ctsdg_sim::extract::ExtractConfig::default();
+    let paths = ctsdg_sim::recorded::refpath::RefPathConfig { mode: a.reference_path, ..Default::default() };
     for z in chosen {
         let domain = format!("{}-{}", a.name, z.id);
-        let rec = ctsdg_sim::recorded::replay::write_domain(&imp, z, &domain, &a.out, &cfg, a.samples_per_class)?;
+        let rec = ctsdg_sim::recorded::replay::write_domain_with(&imp, z, &domain, &a.out, &cfg, a.samples_per_class, &paths)?;
+        for (name, p) in [("A", &rec.path_a), ("B", &rec.path_b)] {
+            let r = &p.reference;
+            println!(
+                "{domain}: path {name} (lanelets {:?}): {}, moved max {:.2} m, mean {:.2} m (vehicles' mean path: {} vehicles, {:.0} m observed, max {:.2} m, mean {:.2} m off the centerline; {})",
+                p.lanelets, r.source, r.max_shift_m, r.mean_shift_m, r.vehicles, r.observed_m, r.mean_path_max_shift_m, r.mean_path_mean_shift_m, r.why
+            );
+        }
         let c = &rec.counts;
         println!(
             "{domain}: {} vehicles, {} candidate pairs, kept {} yield / {} pass (rejected: {} not interactive, {} not observed, {} late, {} crossed between, {} unresolved) -> {}",

@@ -12,11 +12,23 @@
 //! - **Transition cost**: staying, or moving to a successor, is free; moving to any
 //!   other lanelet (a lane change) costs [`MatchConfig::switch_cost`]; leaving or
 //!   rejoining the map costs [`MatchConfig::off_switch_cost`].
+//!
+//! **Spatial index.** [`Matcher::new`] puts every centerline segment, its bounding box
+//! grown by the lanelet's candidate radius (half width + margin), in an R*-tree
+//! (`rstar`); a frame's candidates are then looked for only among the lanelets whose
+//! grown boxes contain the vehicle, a superset of those within their radius, so the
+//! result is the same as checking every lanelet ([`Matcher::without_index`], kept for
+//! the comparison test and the bench) at a fraction of the cost on real-size maps.
 use super::lanelet::LaneletMap;
 use super::tracks::Track;
 use crate::math::frenet::FrenetPath;
 use crate::math::{angle_between_deg, Vec2};
-use std::collections::BTreeMap;
+use rstar::primitives::{GeomWithData, Rectangle};
+use rstar::RTree;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// A centerline segment's grown bounding box, with its lanelet id.
+type SegmentBox = GeomWithData<Rectangle<[f64; 2]>, i64>;
 
 /// Matching settings (documented defaults).
 #[derive(Debug, Clone, PartialEq)]
@@ -59,18 +71,45 @@ pub struct Matcher<'m> {
     map: &'m LaneletMap,
     paths: BTreeMap<i64, FrenetPath>,
     cfg: MatchConfig,
+    index: Option<RTree<SegmentBox>>,
 }
 
 impl<'m> Matcher<'m> {
+    /// The matcher with its spatial index.
     pub fn new(map: &'m LaneletMap, cfg: MatchConfig) -> Matcher<'m> {
-        let paths = map.lanelets.iter().map(|(&id, l)| (id, FrenetPath::new(l.centerline.clone(), 0.0))).collect();
-        Matcher { map, paths, cfg }
+        let mut m = Matcher::without_index(map, cfg);
+        let mut boxes = Vec::new();
+        for (&id, l) in &map.lanelets {
+            // Grown a little more than the radius, so rounding never drops a candidate.
+            let r = l.width_m / 2.0 + m.cfg.margin_m + 1e-6;
+            for w in l.centerline.windows(2) {
+                let (lo, hi) = (w[0].inf(&w[1]), w[0].sup(&w[1]));
+                boxes.push(SegmentBox::new(Rectangle::from_corners([lo.x - r, lo.y - r], [hi.x + r, hi.y + r]), id));
+            }
+        }
+        m.index = Some(RTree::bulk_load(boxes));
+        m
     }
 
-    /// (lanelet, emission cost) of every candidate of one position and heading.
+    /// The matcher without a spatial index: every lanelet is checked for every frame
+    /// (same results as [`Matcher::new`], slower; for comparison).
+    pub fn without_index(map: &'m LaneletMap, cfg: MatchConfig) -> Matcher<'m> {
+        let paths = map.lanelets.iter().map(|(&id, l)| (id, FrenetPath::new(l.centerline.clone(), 0.0))).collect();
+        Matcher { map, paths, cfg, index: None }
+    }
+
+    /// (lanelet, emission cost) of every candidate of one position and heading, in
+    /// order of lanelet id.
     fn candidates(&self, pos: Vec2, heading: Vec2) -> Vec<(i64, f64)> {
         let mut out = Vec::new();
-        for (&id, fp) in &self.paths {
+        let near: Vec<(i64, &FrenetPath)> = match &self.index {
+            Some(tree) => {
+                let ids: BTreeSet<i64> = tree.locate_all_at_point([pos.x, pos.y]).map(|b| b.data).collect();
+                ids.into_iter().map(|id| (id, &self.paths[&id])).collect()
+            }
+            None => self.paths.iter().map(|(&id, fp)| (id, fp)).collect(),
+        };
+        for (id, fp) in near {
             let l = &self.map.lanelets[&id];
             // |d| is the distance to the nearest point of the centerline (ends included).
             let (s, d) = fp.project(pos);

@@ -1,11 +1,12 @@
 //! Recorded traffic: INTERACTION vehicle tracks ([`tracks`]) on lanelet2 maps
 //! ([`lanelet`], projected with [`projection`]), matched to lanelet sequences
 //! ([`matching`]), and the candidate conflict zones where two lanelet paths cross or
-//! merge ([`zones`]). [`Import::load`] reads and matches everything once; the CLI
+//! merge ([`zones`]); reference paths from the vehicles that drive them ([`refpath`]). [`Import::load`] reads and matches everything once; the CLI
 //! (`ctsdg-sim import interaction`) lists the zones.
 pub mod lanelet;
 pub mod matching;
 pub mod projection;
+pub mod refpath;
 pub mod replay;
 pub mod tracks;
 pub mod zones;
@@ -22,6 +23,8 @@ pub enum ImportError {
     Map { path: PathBuf, msg: String },
     #[error("no vehicle_tracks_*.csv in {inputs}")]
     NoTracks { inputs: String },
+    #[error("{tracks}: no vehicle rows (the files hold a header only)")]
+    NoRows { tracks: String },
     #[error("{tracks}: no track comes within {margin_m} m of the lanelets of {map} (tracks x {tx}, y {ty}; map x {mx}, y {my}): tracks and map do not overlap")]
     NoOverlap { tracks: String, map: PathBuf, margin_m: f64, tx: String, ty: String, mx: String, my: String },
 }
@@ -54,6 +57,10 @@ impl Import {
         for f in &track_files {
             all.extend(tracks::read_tracks(f)?);
         }
+        let names = || track_files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+        if all.iter().all(|t| t.frames.is_empty()) {
+            return Err(ImportError::NoRows { tracks: names() });
+        }
         let margin_m = 10.0;
         let (lo, hi) = map.bbox;
         let inside = |p: &crate::math::Vec2| p.x >= lo.x - margin_m && p.x <= hi.x + margin_m && p.y >= lo.y - margin_m && p.y <= hi.y + margin_m;
@@ -63,7 +70,7 @@ impl Import {
                 format!("{:.1}..{:.1}", v.iter().cloned().fold(f64::MAX, f64::min), v.iter().cloned().fold(f64::MIN, f64::max))
             };
             return Err(ImportError::NoOverlap {
-                tracks: track_files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+                tracks: names(),
                 map: map_file.to_path_buf(),
                 margin_m,
                 tx: span(&|f| f.pos.x),

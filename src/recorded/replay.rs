@@ -9,11 +9,12 @@
 //! (B). Vehicles on neither whose track passes within [`CONFLICT_RADIUS_M`] of the
 //! conflict point are foes, `s` measured along their own track.
 use super::lanelet::LaneletMap;
-use super::zones::Zone;
+use super::refpath::{reference_path, PathReference, RefPathConfig};
+use super::zones::{Zone, ZoneKind};
 use super::{Import, ImportError};
 use crate::extract::{Counts, ExtractConfig, Extractor};
 use crate::math::frenet::FrenetPath;
-use crate::math::{cumulative_lengths, Vec2};
+use crate::math::{cumulative_lengths, segment_intersection, Vec2};
 use crate::sim::{Backend, Observation, OnPath, PathId, SimError, CONFLICT_RADIUS_M};
 use serde::Serialize;
 use std::collections::{BTreeSet, HashMap};
@@ -36,11 +37,13 @@ pub struct ZonePath {
     pub polyline: Vec<[f64; 2]>,
     /// Arc length of the conflict point from the path's start, metres.
     pub conflict_s_m: f64,
+    /// Centerline or the vehicles' mean path, and how far the path moved.
+    pub reference: PathReference,
 }
 
-/// The chain through `lane`: first predecessors (lowest id) until `UPSTREAM_M` of
-/// length lies before it, first successors until `DOWNSTREAM_M` after it.
-pub fn zone_path(map: &LaneletMap, lane: i64, point: Vec2) -> ZonePath {
+/// The chain through `lane` and its centerline: (chain, points, (lanelet, from, to)
+/// arc-length ranges, arc length of `lane`'s start).
+fn chain_through(map: &LaneletMap, lane: i64) -> (Vec<i64>, Vec<Vec2>, Vec<(i64, f64, f64)>, f64) {
     let mut chain = vec![lane];
     let mut up = 0.0;
     while up < UPSTREAM_M {
@@ -63,20 +66,80 @@ pub fn zone_path(map: &LaneletMap, lane: i64, point: Vec2) -> ZonePath {
         }
     }
     let mut pts: Vec<Vec2> = Vec::new();
+    let mut ranges = Vec::new();
     let mut lane_from = 0.0;
     for l in &chain {
+        let from = crate::math::polyline_length(&pts);
         if *l == lane {
-            lane_from = crate::math::polyline_length(&pts);
+            lane_from = from;
         }
         for p in &map.lanelets[l].centerline {
             if pts.last().is_none_or(|q| (q - p).norm() > 1e-6) {
                 pts.push(*p);
             }
         }
+        ranges.push((*l, from, crate::math::polyline_length(&pts)));
     }
+    (chain, pts, ranges, lane_from)
+}
+
+/// The chain through `lane` on the map's centerlines: first predecessors (lowest id)
+/// until `UPSTREAM_M` of length lies before it, first successors until `DOWNSTREAM_M`
+/// after it.
+pub fn zone_path(map: &LaneletMap, lane: i64, point: Vec2) -> ZonePath {
+    let (chain, pts, _, lane_from) = chain_through(map, lane);
     let fp = FrenetPath::new(pts.clone(), 0.0);
     let (s, _) = fp.project_in(point, lane_from, lane_from + map.lanelets[&lane].length_m() + 1e-6);
-    ZonePath { lanelets: chain, polyline: pts.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s }
+    ZonePath { lanelets: chain, polyline: pts.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s, reference: PathReference::centerline("the map's centerline (vehicles not consulted)") }
+}
+
+/// A zone's two reference paths (A, B): the lanelet chains of [`zone_path`], each on its
+/// centerline or on the mean path of its vehicles as `cfg` decides
+/// ([`super::refpath`]). Where a path moved, the conflict point's arc length is taken
+/// where the two final paths cross nearest the zone's point (crossings), else at the
+/// same station of the centerline (merges, or no crossing within 10 m).
+pub fn zone_paths(imp: &Import, zone: &Zone, cfg: &RefPathConfig) -> [ZonePath; 2] {
+    let pt = Vec2::new(zone.point[0], zone.point[1]);
+    let built = [zone.lanelet_a, zone.lanelet_b].map(|lane| {
+        let (chain, pts, ranges, lane_from) = chain_through(&imp.map, lane);
+        let fp = FrenetPath::new(pts.clone(), 0.0);
+        let (cs, _) = fp.project_in(pt, lane_from, lane_from + imp.map.lanelets[&lane].length_m() + 1e-6);
+        let set: BTreeSet<i64> = chain.iter().copied().collect();
+        let (poly, rep) = reference_path(imp, lane, &set, &pts, &ranges, cfg);
+        // The same station on the moved path (its points are the stations).
+        let new_s = if rep.source == "vehicles" {
+            let cum = cumulative_lengths(&poly);
+            let x = cs / fp.length_m() * (poly.len() - 1) as f64;
+            let i = (x.floor() as usize).min(poly.len() - 2);
+            cum[i] + (cum[i + 1] - cum[i]) * (x - i as f64)
+        } else {
+            cs
+        };
+        (chain, poly, new_s, rep)
+    });
+    let mut s = [built[0].2, built[1].2];
+    if zone.kind == ZoneKind::Crossing && (built[0].3.source == "vehicles" || built[1].3.source == "vehicles") {
+        let (pa, pb) = (&built[0].1, &built[1].1);
+        let (ca, cb) = (cumulative_lengths(pa), cumulative_lengths(pb));
+        let mut best: Option<(f64, f64, f64)> = None;
+        for i in 0..pa.len() - 1 {
+            for j in 0..pb.len() - 1 {
+                if let Some((t, u)) = segment_intersection(pa[i], pa[i + 1], pb[j], pb[j + 1]) {
+                    let x = pa[i] + (pa[i + 1] - pa[i]) * t;
+                    let dist = (x - pt).norm();
+                    if dist <= 10.0 && best.is_none_or(|b| dist < b.0) {
+                        best = Some((dist, ca[i] + t * (ca[i + 1] - ca[i]), cb[j] + u * (cb[j + 1] - cb[j])));
+                    }
+                }
+            }
+        }
+        if let Some((_, sa, sb)) = best {
+            s = [sa, sb];
+        }
+    }
+    let [a, b] = built;
+    let mk = |(chain, poly, _, rep): (Vec<i64>, Vec<Vec2>, f64, PathReference), s: f64| ZonePath { lanelets: chain, polyline: poly.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s, reference: rep };
+    [mk(a, s[0]), mk(b, s[1])]
 }
 
 struct Veh {
@@ -100,9 +163,15 @@ pub struct Recorded {
 }
 
 impl Recorded {
+    /// The replay on the default reference paths ([`zone_paths`] with
+    /// [`RefPathConfig::default`]).
     pub fn new(imp: &Import, zone: &Zone) -> Recorded {
+        Recorded::with_paths(imp, zone, &zone_paths(imp, zone, &RefPathConfig::default()))
+    }
+
+    /// The replay on the given reference paths (A, B).
+    pub fn with_paths(imp: &Import, zone: &Zone, zp: &[ZonePath; 2]) -> Recorded {
         let pt = Vec2::new(zone.point[0], zone.point[1]);
-        let zp = [zone_path(&imp.map, zone.lanelet_a, pt), zone_path(&imp.map, zone.lanelet_b, pt)];
         let paths = [0, 1].map(|i| FrenetPath::new(zp[i].polyline.iter().map(|p| Vec2::new(p[0], p[1])).collect(), zp[i].conflict_s_m));
         let sets = [0, 1].map(|i| zp[i].lanelets.iter().copied().collect::<BTreeSet<i64>>());
         let mut vehicles: Vec<Veh> = Vec::new();
@@ -218,6 +287,8 @@ pub struct RecordedRecord {
     pub zone: Zone,
     pub path_a: ZonePath,
     pub path_b: ZonePath,
+    /// The settings that chose each path's reference (see `path_a.reference`).
+    pub reference_paths: RefPathConfig,
     pub extraction: ExtractConfig,
     pub samples_per_class: usize,
     pub vehicles: usize,
@@ -234,8 +305,14 @@ fn source(p: &Path) -> Result<SourceFile, ImportError> {
 /// (`interactions.csv`, `windows.csv`, `domain.json`) in a temporary directory renamed
 /// into place, so nothing half-written is left.
 pub fn write_domain(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cfg: &ExtractConfig, per_class: usize) -> Result<RecordedRecord, ImportError> {
+    write_domain_with(imp, zone, domain, out_root, cfg, per_class, &RefPathConfig::default())
+}
+
+/// [`write_domain`] with the reference paths chosen by `paths`.
+pub fn write_domain_with(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cfg: &ExtractConfig, per_class: usize, paths: &RefPathConfig) -> Result<RecordedRecord, ImportError> {
     let pt = Vec2::new(zone.point[0], zone.point[1]);
-    let mut be = Recorded::new(imp, zone);
+    let [path_a, path_b] = zone_paths(imp, zone, paths);
+    let mut be = Recorded::with_paths(imp, zone, &[path_a.clone(), path_b.clone()]);
     let mut ex = Extractor::new(pt, cfg.clone(), domain, per_class);
     let mut obs = Vec::new();
     let mut seen: HashMap<String, ()> = HashMap::new();
@@ -260,8 +337,9 @@ pub fn write_domain(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cf
         tracks: imp.track_files.iter().map(|p| source(p)).collect::<Result<_, _>>()?,
         map: source(&imp.map_file)?,
         zone: zone.clone(),
-        path_a: zone_path(&imp.map, zone.lanelet_a, pt),
-        path_b: zone_path(&imp.map, zone.lanelet_b, pt),
+        path_a,
+        path_b,
+        reference_paths: paths.clone(),
         extraction: cfg.clone(),
         samples_per_class: per_class,
         vehicles: seen.len(),

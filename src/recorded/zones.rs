@@ -166,20 +166,79 @@ fn counts(tracks: &[Track], matched: &[Matched], a: i64, b: i64, pt: Vec2) -> (u
     (ta.len(), tb.len(), pairs)
 }
 
-/// The zone table as text (one header line, one line per zone).
-pub fn format_table(zones: &[Zone]) -> String {
-    let mut s = format!("{:<4} {:<8} {:>7} {:<5} {:>9} {:>9} {:>8} {:>8} {:>8}\n", "id", "kind", "angle", "rule", "lanelet_a", "lanelet_b", "tracks_a", "tracks_b", "pairs_5s");
-    for z in zones {
-        s += &format!("{:<4} {:<8} {:>7.1} {:<5} {:>9} {:>9} {:>8} {:>8} {:>8}\n", z.id, z.kind.name(), z.angle_deg, z.rule, z.lanelet_a, z.lanelet_b, z.tracks_a, z.tracks_b, z.pairs_5s);
+/// What "busy" means for `--zone auto:N`, as printed under the zone table.
+pub const BUSY_RULE: &str = "busy = pairs_5s (pairs of one track on A and one on B reaching the point at most 5 s apart: the candidate pairs); ties: more tracks_a + tracks_b, then lower id";
+
+/// The zones in order of busyness (see [`BUSY_RULE`]): most pairs first; ties by more
+/// tracks on the two lanelets, then by id. Deterministic.
+pub fn by_busyness(zones: &[Zone]) -> Vec<&Zone> {
+    let mut v: Vec<&Zone> = zones.iter().collect();
+    v.sort_by(|x, y| y.pairs_5s.cmp(&x.pairs_5s).then((y.tracks_a + y.tracks_b).cmp(&(x.tracks_a + x.tracks_b))).then(x.id.cmp(&y.id)));
+    v
+}
+
+/// Busyness rank of each zone (1 = busiest), in the order of `zones`.
+pub fn busy_ranks(zones: &[Zone]) -> Vec<usize> {
+    let order = by_busyness(zones);
+    zones.iter().map(|z| 1 + order.iter().position(|o| o.id == z.id).unwrap()).collect()
+}
+
+/// A bad `--zone` value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ZoneSelectError {
+    #[error("--zone {value:?}: {msg}")]
+    Malformed { value: String, msg: String },
+    #[error("{map}: no zone {id} ({known})")]
+    Unknown { map: String, id: String, known: String },
+}
+
+/// The zones a `--zone` list names, in the order given, duplicates dropped: zone ids
+/// (`Z01`), or `auto:N`, the N busiest zones ([`by_busyness`]; all of them when the map
+/// has fewer). Every item is checked before any is returned; `map` names the map in
+/// errors about unknown ids.
+pub fn select<'z>(zones: &'z [Zone], items: &[String], map: &str) -> Result<Vec<&'z Zone>, ZoneSelectError> {
+    let mut out: Vec<&Zone> = Vec::new();
+    for item in items {
+        let item_t = item.trim();
+        let picked: Vec<&Zone> = if let Some(n) = item_t.strip_prefix("auto:") {
+            let n: usize = n.trim().parse().map_err(|_| ZoneSelectError::Malformed { value: item.clone(), msg: format!("N in auto:N must be a positive integer, got {n:?}") })?;
+            if n == 0 {
+                return Err(ZoneSelectError::Malformed { value: item.clone(), msg: "N in auto:N must be at least 1".into() });
+            }
+            if zones.is_empty() {
+                return Err(ZoneSelectError::Unknown { map: map.into(), id: item.clone(), known: "the map has no crossing or merge".into() });
+            }
+            by_busyness(zones).into_iter().take(n).collect()
+        } else if item_t.is_empty() || item_t.starts_with("auto") {
+            return Err(ZoneSelectError::Malformed { value: item.clone(), msg: "expected a zone id (Z01, ...) or auto:N".into() });
+        } else {
+            let known = if zones.is_empty() { "the map has no crossing or merge".to_string() } else { format!("zones: {}", zones.iter().map(|z| z.id.as_str()).collect::<Vec<_>>().join(", ")) };
+            vec![zones.iter().find(|z| z.id == item_t).ok_or_else(|| ZoneSelectError::Unknown { map: map.into(), id: item_t.into(), known })?]
+        };
+        for z in picked {
+            if !out.iter().any(|o| o.id == z.id) {
+                out.push(z);
+            }
+        }
     }
+    Ok(out)
+}
+
+/// The zone table as text (one header line, one line per zone, the busy rule last).
+pub fn format_table(zones: &[Zone]) -> String {
+    let mut s = format!("{:<4} {:<8} {:>7} {:<5} {:>9} {:>9} {:>8} {:>8} {:>8} {:>4}\n", "id", "kind", "angle", "rule", "lanelet_a", "lanelet_b", "tracks_a", "tracks_b", "pairs_5s", "busy");
+    for (z, r) in zones.iter().zip(busy_ranks(zones)) {
+        s += &format!("{:<4} {:<8} {:>7.1} {:<5} {:>9} {:>9} {:>8} {:>8} {:>8} {:>4}\n", z.id, z.kind.name(), z.angle_deg, z.rule, z.lanelet_a, z.lanelet_b, z.tracks_a, z.tracks_b, z.pairs_5s, r);
+    }
+    s += &format!("(busy: rank for --zone auto:N; {BUSY_RULE})\n");
     s
 }
 
-/// The zone table as CSV.
+/// The zone table as CSV (`busy_rank`: 1 = busiest, see [`BUSY_RULE`]).
 pub fn csv_bytes(zones: &[Zone]) -> Vec<u8> {
-    let mut s = String::from("id,kind,x_m,y_m,angle_deg,rule,lanelet_a,lanelet_b,tracks_a,tracks_b,pairs_5s\n");
-    for z in zones {
-        s += &format!("{},{},{:.3},{:.3},{:.2},{},{},{},{},{},{}\n", z.id, z.kind.name(), z.point[0], z.point[1], z.angle_deg, z.rule, z.lanelet_a, z.lanelet_b, z.tracks_a, z.tracks_b, z.pairs_5s);
+    let mut s = String::from("id,kind,x_m,y_m,angle_deg,rule,lanelet_a,lanelet_b,tracks_a,tracks_b,pairs_5s,busy_rank\n");
+    for (z, r) in zones.iter().zip(busy_ranks(zones)) {
+        s += &format!("{},{},{:.3},{:.3},{:.2},{},{},{},{},{},{},{}\n", z.id, z.kind.name(), z.point[0], z.point[1], z.angle_deg, z.rule, z.lanelet_a, z.lanelet_b, z.tracks_a, z.tracks_b, z.pairs_5s, r);
     }
     s.into_bytes()
 }
