@@ -55,8 +55,14 @@
 //! react = true                    # also the reactive-vehicle run (safety, delay)
 //! ```
 //!
+//! Splits (and in-domain targets) may name the suite's recorded domains (`[[recorded]]`
+//! entries, see `scenario::RecordedDomain`) like simulated ones. Closed-loop jobs need a
+//! simulator: a split with a recorded target gets none (listed in
+//! [`ClosedLoopSpec::skipped_splits`], said in the report); the in-domain ceiling needs
+//! only windows and runs on recorded targets too.
+//!
 //! Without a `[benchmark]` section a suite runs leave-one-domain-out over all its
-//! domains with every registered method and 3 seeds.
+//! domains (recorded ones included) with every registered method and 3 seeds.
 use crate::algorithms::{self, ALGORITHMS};
 use crate::model::TrainOptions;
 use crate::scenario::Suite;
@@ -133,6 +139,10 @@ pub struct ClosedLoopSpec {
     pub methods: Vec<String>,
     pub duration_s: f64,
     pub react: bool,
+    /// Splits with a recorded target domain: no closed-loop jobs (there is no simulator
+    /// to stream on), the report says so.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub skipped_splits: Vec<String>,
 }
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -229,6 +239,10 @@ pub struct BenchConfig {
     /// grid order: labelled as references in every table and plot.
     #[serde(default)]
     pub references: Vec<String>,
+    /// The recorded (`[[recorded]]`) domains among the splits' and in-domain domains,
+    /// suite order: read as they are, never simulated, marked in the tables.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub recorded: Vec<String>,
 }
 
 /// The preset's training options when the file does not give them: the paper's loop
@@ -284,7 +298,7 @@ impl BenchConfig {
     fn resolve(raw: RawBench, suite: &Suite, preset: Option<&str>, train: Option<&str>) -> Result<BenchConfig, ConfigError> {
         let file = &suite.file;
         let err = |field: &str, msg: String| ConfigError { file: file.clone(), field: format!("benchmark.{field}"), msg };
-        let names: Vec<&str> = suite.domains.iter().map(|d| d.name.as_str()).collect();
+        let names: Vec<&str> = suite.all_domain_names();
         let check_domains = |field: &str, ds: &[String]| -> Result<(), ConfigError> {
             if ds.is_empty() {
                 return Err(err(field, "is empty".into()));
@@ -569,7 +583,8 @@ impl BenchConfig {
                 if !(30.0..=86_400.0).contains(&d) {
                     return Err(err("closed_loop.duration_s", format!("must be in [30, 86400], got {d}")));
                 }
-                Some(ClosedLoopSpec { methods: ms, duration_s: d, react: c.react.unwrap_or(true) })
+                let skipped_splits = splits.iter().filter(|s| s.target.iter().any(|t| suite.recorded_domain(t).is_some())).map(|s| s.name.clone()).collect();
+                Some(ClosedLoopSpec { methods: ms, duration_s: d, react: c.react.unwrap_or(true), skipped_splits })
             }
         };
         let in_domain = match &raw.in_domain {
@@ -577,6 +592,14 @@ impl BenchConfig {
             Some(r) => Some(resolve_in_domain(r, &splits, &methods, &hparams, suite, &err)?),
         };
         let references = methods.iter().filter(|m| algorithms::find(m).is_ok_and(|e| e.reference)).cloned().collect();
+        let in_domain_uses = |d: &String| in_domain.as_ref().is_some_and(|i: &InDomainSpec| i.targets.contains(d));
+        let recorded = suite
+            .recorded
+            .iter()
+            .map(|r| &r.name)
+            .filter(|d| in_domain_uses(d) || splits.iter().any(|s| s.source.contains(d) || s.target.contains(d)))
+            .cloned()
+            .collect();
         Ok(BenchConfig {
             splits,
             methods,
@@ -590,6 +613,7 @@ impl BenchConfig {
             closed_loop,
             in_domain,
             references,
+            recorded,
         })
     }
 
@@ -597,6 +621,16 @@ impl BenchConfig {
     pub fn domains_used<'a>(&self, suite: &'a Suite) -> Vec<&'a crate::scenario::Domain> {
         let in_domain = |d: &String| self.in_domain.as_ref().is_some_and(|i| i.targets.contains(d));
         suite.domains.iter().filter(|d| in_domain(&d.name) || self.splits.iter().any(|s| s.source.contains(&d.name) || s.target.contains(&d.name))).collect()
+    }
+
+    /// The recorded domains any split (or the in-domain ceiling) uses, suite order.
+    pub fn recorded_used<'a>(&self, suite: &'a Suite) -> Vec<&'a crate::scenario::RecordedDomain> {
+        suite.recorded.iter().filter(|r| self.recorded.contains(&r.name)).collect()
+    }
+
+    /// Whether `domain` is a recorded domain of this grid.
+    pub fn is_recorded(&self, domain: &str) -> bool {
+        self.recorded.iter().any(|r| r == domain)
     }
 
     /// Whether `method` is a reference predictor.
@@ -655,7 +689,7 @@ fn resolve_in_domain(
     if !(train_fraction > 0.0 && train_fraction < 1.0) {
         return Err(err("in_domain.train_fraction", format!("must be in (0, 1), got {train_fraction}")));
     }
-    let names: Vec<&str> = suite.domains.iter().map(|d| d.name.as_str()).collect();
+    let names: Vec<&str> = suite.all_domain_names();
     let targets: Vec<String> = match &r.targets {
         Some(ts) => {
             if ts.is_empty() {

@@ -1,12 +1,14 @@
 //! The datasets a grid reads: every domain a split uses is simulated (nets built
 //! first) unless its dataset directory already holds a run of the same domain
 //! parameters and extraction preset. Each domain's files are fingerprinted; the
-//! fingerprints go into the job keys.
+//! fingerprints go into the job keys. Recorded domains (`[[recorded]]`) are never
+//! simulated: [`check_recorded`] reads and fingerprints them where they are.
 use super::BenchError;
-use crate::scenario::{Domain, Preset, Suite};
+use crate::dataset::{DatasetError, Sample};
+use crate::scenario::{recorded_item, Domain, Preset, RecordedDomain, ScenarioError, Suite};
 use crate::simulate::{self, WorkerMsg};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// What [`ensure`] found or made.
 #[derive(Debug, Clone, Default)]
@@ -127,4 +129,66 @@ pub fn ensure(
         status.fingerprints.insert(d.name.clone(), fingerprint(&data_dir.join(&d.name))?);
     }
     Ok(status)
+}
+
+/// Samples of `domains` in the order given: a name in `recorded` from its own
+/// directory, relabelled with that name (the suite's name of the domain, which need
+/// not be the one its files were written with), every other from `data_dir/<name>`.
+pub fn read_domains(data_dir: &Path, recorded: &BTreeMap<String, PathBuf>, domains: &[String]) -> Result<Vec<Sample>, DatasetError> {
+    let mut out = Vec::new();
+    for d in domains {
+        match recorded.get(d) {
+            Some(dir) => {
+                let mut s = crate::dataset::read_domain(dir)?;
+                for x in &mut s {
+                    x.domain = d.clone();
+                }
+                out.extend(s);
+            }
+            None => out.extend(crate::dataset::read_domains(data_dir, std::slice::from_ref(d))?),
+        }
+    }
+    Ok(out)
+}
+
+/// A recorded domain as `bench` found it.
+#[derive(Debug, Clone)]
+pub struct RecordedStatus {
+    /// The domain directory, absolute when it could be resolved.
+    pub dir: PathBuf,
+    /// SHA-256 of its `interactions.csv` and `windows.csv` (as [`fingerprint`]).
+    pub fingerprint: String,
+    /// Windows per class (yield, pass).
+    pub counts: [usize; 2],
+}
+
+/// Checks every recorded domain of `recorded` (read as it is, never simulated): the
+/// directory exists and holds a readable dataset domain with at least one window.
+/// Errors name the suite file, the `[[recorded]]` entry and its `dataset` field.
+pub fn check_recorded(suite: &Suite, recorded: &[&RecordedDomain]) -> Result<BTreeMap<String, RecordedStatus>, ScenarioError> {
+    let mut out = BTreeMap::new();
+    for r in recorded {
+        let err = |msg: String| ScenarioError { file: suite.file.clone(), domain: Some(recorded_item(&r.name)), field: "dataset".into(), msg };
+        let shown = format!("'{}' ({})", r.dataset_as_written, r.dataset.display());
+        if !r.dataset.is_dir() {
+            return Err(err(format!("{shown} is not a directory (give a dataset domain directory, relative to the suite file)")));
+        }
+        for f in [crate::dataset::INTERACTIONS_CSV, crate::dataset::WINDOWS_CSV] {
+            if !r.dataset.join(f).is_file() {
+                return Err(err(format!("{shown} is not a dataset domain: it has no {f} (make one with `ctsdg-sim import interaction`)")));
+            }
+        }
+        let samples = crate::dataset::read_domain(&r.dataset).map_err(|e| err(format!("{shown} is not a readable dataset domain: {e}")))?;
+        if samples.is_empty() {
+            return Err(err(format!("{shown} holds no windows")));
+        }
+        let mut counts = [0usize; 2];
+        for s in &samples {
+            counts[s.label.class()] += 1;
+        }
+        let fingerprint = fingerprint(&r.dataset).map_err(|e| err(e.to_string()))?;
+        let dir = std::fs::canonicalize(&r.dataset).unwrap_or(r.dataset.clone());
+        out.insert(r.name.clone(), RecordedStatus { dir, fingerprint, counts });
+    }
+    Ok(out)
 }

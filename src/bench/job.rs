@@ -215,7 +215,7 @@ pub fn run(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
 
 /// Trains the job's model on its sources.
 fn train_model(job: &JobFile) -> Result<crate::model::TrainedModel, BenchError> {
-    let source = crate::dataset::read_domains(&job.data_dir, &job.spec.source)?;
+    let source = job.read_domains(&job.spec.source)?;
     train_on(job, &source)
 }
 
@@ -235,8 +235,8 @@ fn train_on(job: &JobFile, source: &[crate::dataset::Sample]) -> Result<crate::m
 /// Trains on the sources, saves the model to `model/`, scores the targets.
 fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let spec = &job.spec;
-    let source = crate::dataset::read_domains(&job.data_dir, &spec.source)?;
-    let target = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
+    let source = job.read_domains(&spec.source)?;
+    let target = job.read_domains(&spec.target)?;
     score(dir, train_on(job, &source)?, &target)
 }
 
@@ -257,7 +257,7 @@ pub const HOLDOUT_FILE: &str = "holdout.json";
 fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let spec = &job.spec;
     let params = spec.in_domain.clone().ok_or_else(|| BenchError::Job("in-domain job without in_domain parameters".into()))?;
-    let all = crate::dataset::read_domains(&job.data_dir, &spec.target)?;
+    let all = job.read_domains(&spec.target)?;
     let h = crate::nn::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split")).map_err(crate::model::ModelError::from)?;
     let pick = |idx: &[usize]| -> Vec<crate::dataset::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
     let (train, test) = (pick(&h.train), pick(&h.test));

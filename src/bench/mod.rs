@@ -187,6 +187,9 @@ pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
     let bytes = std::fs::read(&p).map_err(io(&p))?;
     let mut plan: Plan = serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a benchmark plan: {e}") })?;
     plan.data_dir = out.join(&plan.data_dir);
+    for dir in plan.recorded.values_mut() {
+        *dir = out.join(&*dir);
+    }
     Ok(plan)
 }
 
@@ -218,7 +221,10 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
     std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
 
-    // 1. Datasets (simulation workers get all the cores; training waits for them).
+    // 1. Datasets: recorded ones read where they are (checked first, before any
+    // simulation), simulated ones made when stale (simulation workers get all the
+    // cores; training waits for them).
+    let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
     let domains = cfg.domains_used(&suite);
     let stale: Vec<String> = domains.iter().filter(|d| !data::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
     if !stale.is_empty() {
@@ -234,7 +240,9 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     }
 
     // 2. The plan.
-    let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &status.fingerprints);
+    let mut fingerprints = status.fingerprints.clone();
+    fingerprints.extend(rec_domains.iter().map(|(d, r)| (d.clone(), r.fingerprint.clone())));
+    let jobs = plan::jobs(&suite.name, suite.seed, &cfg, &fingerprints);
     let abs_data = std::fs::canonicalize(&data_dir).unwrap_or(data_dir.clone());
     // bench.json is committed: no absolute path of this machine in it.
     let rel_data = crate::util::relative_path(&data_dir, &opts.out).unwrap_or(abs_data.clone());
@@ -252,6 +260,7 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
         config: cfg.clone(),
         sweep,
         data_dir: rel_data,
+        recorded: rec_domains.iter().map(|(d, r)| (d.clone(), crate::util::relative_path(&r.dir, &opts.out).unwrap_or(r.dir.clone()))).collect(),
         jobs: jobs.clone(),
     };
     let plan_path = opts.out.join(PLAN_FILE);
@@ -299,6 +308,7 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
             data_dir: abs_data.clone(),
             scenario: Some(std::fs::canonicalize(&opts.scenario).unwrap_or(opts.scenario.clone())),
             nets_root: Some(std::fs::canonicalize(&opts.nets_root).unwrap_or(opts.nets_root.clone())),
+            recorded: spec.source.iter().chain(&spec.target).filter_map(|d| rec_domains.get(d).map(|r| (d.clone(), r.dir.clone()))).collect(),
         };
         let jp = dir.join(JOB_FILE);
         crate::util::write_atomic(&jp, &serde_json::to_vec_pretty(&jf).expect("job serialises")).map_err(io(&jp))?;

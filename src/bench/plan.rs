@@ -121,6 +121,18 @@ pub struct JobFile {
     pub scenario: Option<PathBuf>,
     #[serde(default)]
     pub nets_root: Option<PathBuf>,
+    /// Recorded domains the job reads, with their directories (absolute); the other
+    /// domains are `data_dir/<name>`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub recorded: BTreeMap<String, PathBuf>,
+}
+
+impl JobFile {
+    /// Samples of `domains`, in the order given (recorded ones relabelled with their
+    /// suite name).
+    pub fn read_domains(&self, domains: &[String]) -> Result<Vec<crate::dataset::Sample>, crate::dataset::DatasetError> {
+        super::data::read_domains(&self.data_dir, &self.recorded, domains)
+    }
 }
 
 /// `bench.json`: what the grid is, for `collect` (which needs nothing else).
@@ -136,6 +148,10 @@ pub struct Plan {
     /// Dataset directory the jobs read (in `bench.json`: relative to the output
     /// directory; [`crate::bench::read_plan`] resolves it).
     pub data_dir: PathBuf,
+    /// Recorded domains of the grid and their directories (in `bench.json`: relative
+    /// to the output directory; [`crate::bench::read_plan`] resolves them).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub recorded: BTreeMap<String, PathBuf>,
     pub jobs: Vec<PlannedJob>,
 }
 
@@ -151,6 +167,14 @@ impl Plan {
     }
     pub fn tsne(&self) -> &TsneSpec {
         &self.config.tsne
+    }
+    /// Samples of `domains` (recorded ones from their own directories).
+    pub fn read_domains(&self, domains: &[String]) -> Result<Vec<crate::dataset::Sample>, crate::dataset::DatasetError> {
+        super::data::read_domains(&self.data_dir, &self.recorded, domains)
+    }
+    /// Whether `domain` is a recorded domain.
+    pub fn is_recorded(&self, domain: &str) -> bool {
+        self.recorded.contains_key(domain) || self.config.is_recorded(domain)
     }
 }
 
@@ -223,7 +247,12 @@ pub fn jobs(suite: &str, suite_seed: u64, cfg: &BenchConfig, fingerprints: &BTre
     // Closed-loop jobs last, so that their offline twins usually finish first and
     // lend them their models.
     if let Some(cl) = &cfg.closed_loop {
-        let offline: Vec<PlannedJob> = out.iter().filter(|j| j.spec.kind == JobKind::Offline && cl.methods.contains(&j.spec.method)).cloned().collect();
+        // No closed loop on a recorded target: there is no simulator to stream on.
+        let offline: Vec<PlannedJob> = out
+            .iter()
+            .filter(|j| j.spec.kind == JobKind::Offline && cl.methods.contains(&j.spec.method) && !cl.skipped_splits.contains(&j.spec.split))
+            .cloned()
+            .collect();
         for j in offline {
             let spec = JobSpec { kind: JobKind::ClosedLoop, closed_loop: Some(ClosedLoopParams { duration_s: cl.duration_s, react: cl.react, version: CLOSED_LOOP_VERSION }), ..j.spec };
             out.push(PlannedJob { key: spec.key(), spec });

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 mod bench;
 mod bench_slurm;
 mod bench_train;
+mod compare;
 mod evaluate;
 mod import;
 mod nets;
@@ -42,6 +43,8 @@ enum Cmd {
     /// Import recorded traffic (INTERACTION tracks on a lanelet2 map).
     #[command(subcommand)]
     Import(import::ImportCmd),
+    /// Compare two dataset domains (e.g. synthetic against recorded), each measure with a distance.
+    Compare(compare::Args),
     /// Train a predictor on source domains of a dataset.
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
@@ -79,6 +82,7 @@ pub fn main() -> ExitCode {
         Cmd::BenchStream(a) => bench_stream::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Import(c) => import::run(c),
+        Cmd::Compare(a) => compare::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),
         Cmd::Bench(a) => bench::run(a),

@@ -2,6 +2,7 @@
 //! (`results.jsonl`) into tables (Markdown in `README.md`, and `tables/*.{md,csv,tex}`)
 //! and plots (`plots/*.{svg,png}`). Reads nothing else but the trained models needed
 //! for the t-SNE figure; never trains or simulates.
+pub mod compare;
 pub mod plots;
 pub mod stats;
 pub mod table;
@@ -195,7 +196,7 @@ fn add_in_domain_rows(t: &mut Table, plan: &Plan, s: &Summary, methods: &[String
     let Some(d) = &plan.config.in_domain else { return };
     let planned = plan.config.seeds.len();
     for target in &d.targets {
-        let label = bench::plan::in_domain_label(target);
+        let label = bench::plan::in_domain_label(&domain_label(plan, target));
         let runs: Vec<Vec<Run>> = methods.iter().map(|m| s.in_domain_runs(target, m)).collect();
         let cells: Vec<Option<Cell>> = runs.iter().map(|r| Cell::from_runs(r, planned, 100.0)).collect();
         let notes = methods.iter().enumerate().filter_map(|(i, m)| d.needs_sources.get(m).map(|n| (i, format!("needs >= {n} sources")))).collect();
@@ -210,8 +211,26 @@ fn add_in_domain_rows(t: &mut Table, plan: &Plan, s: &Summary, methods: &[String
             })
             .collect();
         t.rows.push(Row::Data { label, cells, notes, best });
-        t.rows.push(Row::Gap { label: format!("gap {target} (in-domain - LODO)"), values: gaps });
+        t.rows.push(Row::Gap { label: format!("gap {} (in-domain - LODO)", domain_label(plan, target)), values: gaps });
     }
+}
+
+/// Mark of a recorded domain in table labels.
+pub const RECORDED_MARK: &str = " (recorded)";
+
+/// A domain's name in table labels: recorded domains carry [`RECORDED_MARK`].
+pub fn domain_label(plan: &Plan, domain: &str) -> String {
+    if plan.is_recorded(domain) { format!("{domain}{RECORDED_MARK}") } else { domain.to_string() }
+}
+
+/// A split's row label: its name, with its recorded domains marked
+/// (`A,B / int-rec (recorded)`).
+pub fn split_label(plan: &Plan, sp: &bench::SplitSpec) -> String {
+    if !sp.source.iter().chain(&sp.target).any(|d| plan.is_recorded(d)) {
+        return sp.name.clone();
+    }
+    let side = |ds: &[String]| ds.iter().map(|d| domain_label(plan, d)).collect::<Vec<_>>().join(",");
+    format!("{} / {}", side(&sp.source), side(&sp.target))
 }
 
 /// A table of any per-(split, method) runs, rows grouped and averaged as in
@@ -244,7 +263,7 @@ pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, scale
             idx.push(t.rows.len());
             let rs: Vec<Vec<Run>> = methods.iter().map(|m| runs(&sp.name, m)).collect();
             let cells = rs.iter().map(|r| Cell::from_runs(r, planned, scale)).collect();
-            t.rows.push(Row::data(sp.name.clone(), cells));
+            t.rows.push(Row::data(split_label(plan, sp), cells));
             set_best(&mut t, idx[idx.len() - 1], &rs);
             for (acc, r) in group_runs.iter_mut().zip(rs) {
                 acc.extend(r);
@@ -297,7 +316,7 @@ pub fn paired_table(plan: &Plan, s: &Summary) -> Option<Table> {
         for sp in &splits {
             let b = s.runs(&sp.name, base, None);
             let cells = others.iter().map(|m| cell(&sp.name, m, &s.runs(&sp.name, m, None), &b, planned)).collect();
-            t.rows.push(Row::data(sp.name.clone(), cells));
+            t.rows.push(Row::data(split_label(plan, sp), cells));
         }
         if splits.len() > 1 {
             let label = format!("pooled ({g})");
@@ -637,6 +656,40 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
             d.train_fraction * 100.0,
             d.targets.join(", "),
             if d.needs_sources.is_empty() { String::new() } else { format!("; {} need several source domains", d.needs_sources.keys().cloned().collect::<Vec<_>>().join(", ")) }
+        );
+    }
+    if !plan.recorded.is_empty() || !cfg.recorded.is_empty() {
+        let sims: Vec<String> = {
+            let mut seen: Vec<String> = Vec::new();
+            for sp in plan.splits() {
+                for d in sp.source.iter().chain(&sp.target) {
+                    if !plan.is_recorded(d) && !seen.contains(d) {
+                        seen.push(d.clone());
+                    }
+                }
+            }
+            seen
+        };
+        let rec: Vec<String> = cfg
+            .recorded
+            .iter()
+            .map(|d| match plan.recorded.get(d).and_then(|p| crate::util::relative_path(p, out)) {
+                Some(p) => format!("{d} (`{}`)", p.display()),
+                None => d.clone(),
+            })
+            .collect();
+        let _ = writeln!(
+            r,
+            "Domains: recorded (read from their dataset directories as they are, never simulated; marked{RECORDED_MARK} in the tables): {}; simulated: {}.\n",
+            rec.join(", "),
+            if sims.is_empty() { "none".to_string() } else { sims.join(", ") }
+        );
+    }
+    if let Some(cl) = cfg.closed_loop.as_ref().filter(|c| !c.skipped_splits.is_empty()) {
+        let _ = writeln!(
+            r,
+            "Closed loop not run on {} (a recorded target domain has no simulator to stream the predictor in); their closed-loop rows stay empty.\n",
+            cl.skipped_splits.join("; ")
         );
     }
     if let Ok(text) = std::fs::read_to_string(out.join(RUN_FILE)) {

@@ -132,7 +132,7 @@ pub fn figures(out: &Path, plan: &Plan, _s: &Summary, pdir: &Path) -> Result<(Ve
         }
         let model = TrainedModel::load(&dir.join(MODEL_DIR)).map_err(|e| e.to_string())?;
         if samples.is_none() {
-            let all = crate::dataset::read_domains(&plan.data_dir, &domains).map_err(|e| e.to_string())?;
+            let all = plan.read_domains(&domains).map_err(|e| e.to_string())?;
             samples = Some(subsample(&all, &domains, spec.points_per_domain));
         }
         let ss = samples.as_ref().unwrap();

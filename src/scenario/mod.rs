@@ -4,7 +4,9 @@
 //!
 //! Layout of a file (see `scenarios/paper.toml` and the README for every field):
 //! `[suite]` (name, seed), `[[domain]]` tables, and `[[sweep]]` tables that expand a
-//! `base` domain over a list or range of values of one field.
+//! `base` domain over a list or range of values of one field; `[[recorded]]` tables
+//! (`name`, `dataset` relative to the file, optional `description`) name recorded
+//! dataset domains that benchmark splits may use next to the simulated ones.
 pub mod backend;
 mod drivers;
 mod sweep;
@@ -20,12 +22,50 @@ use std::path::{Path, PathBuf};
 
 /// One clear error: file, domain (if any), field, message.
 #[derive(Debug, thiserror::Error)]
-#[error("{file}: {}{field}: {msg}", domain.as_ref().map(|d| format!("domain {d}: ")).unwrap_or_default())]
+#[error("{file}: {}{field}: {msg}", place(domain))]
 pub struct ScenarioError {
     pub file: PathBuf,
     pub domain: Option<String>,
     pub field: String,
     pub msg: String,
+}
+
+/// Prefix of an error's item: `domain NAME: `, or a `[[recorded]] ...` entry as it is.
+fn place(domain: &Option<String>) -> String {
+    match domain {
+        Some(d) if d.starts_with(RECORDED_ENTRY) => format!("{d}: "),
+        Some(d) => format!("domain {d}: "),
+        None => String::new(),
+    }
+}
+
+/// How errors name a `[[recorded]]` entry: `[[recorded]] NAME` (or `#N` without a name).
+pub const RECORDED_ENTRY: &str = "[[recorded]]";
+
+/// The item of an error about the `[[recorded]]` entry `name`.
+pub fn recorded_item(name: &str) -> String {
+    format!("{RECORDED_ENTRY} {name}")
+}
+
+/// A recorded dataset domain named in a suite (`[[recorded]]`): a directory in the
+/// dataset layout (`interactions.csv`, `windows.csv`, e.g. made by `ctsdg-sim import
+/// interaction`), read as it is and never simulated.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RecordedDomain {
+    pub name: String,
+    /// The domain directory, resolved against the suite file's directory.
+    pub dataset: PathBuf,
+    /// `dataset` as written in the suite file.
+    pub dataset_as_written: String,
+    pub description: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RecordedSpec {
+    name: String,
+    dataset: String,
+    description: Option<String>,
 }
 
 /// Speed with an explicit unit, written `"25 mph"`, `"40 km/h"` or `"11 m/s"`.
@@ -294,6 +334,9 @@ pub struct Suite {
     pub description: Option<String>,
     pub file: PathBuf,
     pub domains: Vec<Domain>,
+    /// Recorded dataset domains (`[[recorded]]`), file order.
+    #[serde(default)]
+    pub recorded: Vec<RecordedDomain>,
     /// Extraction presets by name (built-in `quick` and `full`, overridable in the file).
     pub presets: std::collections::BTreeMap<String, Preset>,
 }
@@ -301,6 +344,16 @@ pub struct Suite {
 impl Suite {
     pub fn domain(&self, name: &str) -> Option<&Domain> {
         self.domains.iter().find(|d| d.name == name)
+    }
+
+    /// A recorded domain by name.
+    pub fn recorded_domain(&self, name: &str) -> Option<&RecordedDomain> {
+        self.recorded.iter().find(|d| d.name == name)
+    }
+
+    /// Every domain name: the simulated ones (file order), then the recorded ones.
+    pub fn all_domain_names(&self) -> Vec<&str> {
+        self.domains.iter().map(|d| d.name.as_str()).chain(self.recorded.iter().map(|r| r.name.as_str())).collect()
     }
 
     /// A preset by name, with the error listing the ones that exist.
@@ -314,7 +367,7 @@ impl Suite {
     }
 }
 
-const TOP_KEYS: &[&str] = &["suite", "domain", "sweep", "benchmark", "extraction"];
+const TOP_KEYS: &[&str] = &["suite", "domain", "recorded", "sweep", "benchmark", "extraction"];
 
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Suite, ScenarioError> {
@@ -365,7 +418,8 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
             raws.extend(expanded);
         }
     }
-    if raws.is_empty() {
+    let recorded = parse_recorded(&table, file)?;
+    if raws.is_empty() && recorded.is_empty() {
         return Err(err(None, "domain", "the suite has no domains".into()));
     }
     let mut domains: Vec<Domain> = Vec::new();
@@ -376,6 +430,9 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
         let spec: DomainSpec = de_value(raw).map_err(|(f, m)| err(Some(&name), &f, m))?;
         let d = validate(spec, &header).map_err(|e| err(Some(&name), &e.field, e.msg))?;
         domains.push(d);
+    }
+    if let Some(r) = recorded.iter().find(|r| domains.iter().any(|d| d.name == r.name)) {
+        return Err(err(Some(&recorded_item(&r.name)), "name", format!("'{}' is also the name of a [[domain]]: give the recorded domain another name", r.name)));
     }
     let mut presets: std::collections::BTreeMap<String, Preset> =
         ["quick", "full"].iter().map(|n| (n.to_string(), Preset::builtin(n).unwrap())).collect();
@@ -405,7 +462,35 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
                 .map_err(|e| err(Some(&d.name), &e.field, format!("{} (with preset '{pname}')", e.msg)))?;
         }
     }
-    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, presets })
+    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, recorded, presets })
+}
+
+/// The `[[recorded]]` tables: name and dataset directory (relative to the suite file's
+/// directory). Only their form is checked here; `bench` reads the directories.
+fn parse_recorded(table: &toml::Table, file: &Path) -> Result<Vec<RecordedDomain>, ScenarioError> {
+    let err = |item: String, field: &str, msg: String| ScenarioError { file: file.to_path_buf(), domain: Some(item), field: field.to_string(), msg };
+    let Some(v) = table.get("recorded") else { return Ok(Vec::new()) };
+    let arr = v.as_array().ok_or_else(|| err(RECORDED_ENTRY.into(), "recorded", "must be an array of tables ([[recorded]])".into()))?;
+    let base = file.parent().unwrap_or(Path::new(""));
+    let mut out: Vec<RecordedDomain> = Vec::new();
+    for (i, r) in arr.iter().enumerate() {
+        let item = match r.get("name").and_then(|n| n.as_str()) {
+            Some(n) => recorded_item(n),
+            None => format!("{RECORDED_ENTRY} #{}", i + 1),
+        };
+        let spec: RecordedSpec = de_value(r.clone()).map_err(|(f, m)| err(item.clone(), &f, m))?;
+        if spec.name.is_empty() || spec.name.contains(['/', '\\', ',']) || spec.name.starts_with('.') {
+            return Err(err(item, "name", format!("'{}' is not usable as a domain name", spec.name)));
+        }
+        if spec.dataset.trim().is_empty() {
+            return Err(err(item, "dataset", "is empty (give the domain directory, relative to the suite file)".into()));
+        }
+        if out.iter().any(|o| o.name == spec.name) {
+            return Err(err(item, "name", "duplicate recorded domain name".into()));
+        }
+        out.push(RecordedDomain { name: spec.name, dataset: base.join(&spec.dataset), dataset_as_written: spec.dataset, description: spec.description });
+    }
+    Ok(out)
 }
 
 /// Deserialises a TOML value, reporting the failing field's dotted path.

@@ -122,6 +122,7 @@ pub fn plan_of(suite: &Path) -> ctsdg_sim::bench::Plan {
         config: cfg,
         sweep: config::sweep_info(&s).unwrap(),
         data_dir: PathBuf::from("/nonexistent"),
+        recorded: Default::default(),
         jobs,
     }
 }
