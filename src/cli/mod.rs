@@ -7,6 +7,7 @@ mod bench;
 mod bench_slurm;
 mod bench_train;
 mod evaluate;
+mod export;
 mod import;
 mod nets;
 mod progress;
@@ -42,6 +43,9 @@ enum Cmd {
     /// Import recorded traffic (INTERACTION tracks on a lanelet2 map).
     #[command(subcommand)]
     Import(import::ImportCmd),
+    /// Export a simulated domain as recorded traffic (INTERACTION tracks on a lanelet2 map).
+    #[command(subcommand)]
+    Export(export::ExportCmd),
     /// Train a predictor on source domains of a dataset.
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
@@ -79,6 +83,7 @@ pub fn main() -> ExitCode {
         Cmd::BenchStream(a) => bench_stream::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Import(c) => import::run(c),
+        Cmd::Export(c) => export::run(c),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),
         Cmd::Bench(a) => bench::run(a),

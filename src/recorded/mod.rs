@@ -2,7 +2,10 @@
 //! ([`lanelet`], projected with [`projection`]), matched to lanelet sequences
 //! ([`matching`]), and the candidate conflict zones where two lanelet paths cross or
 //! merge ([`zones`]). [`Import::load`] reads and matches everything once; the CLI
-//! (`ctsdg-sim import interaction`) lists the zones.
+//! (`ctsdg-sim import interaction`) lists the zones. [`export`] goes the other way: a
+//! simulated SUMO domain as INTERACTION tracks on a lanelet2 map of its net.
+pub mod export;
+pub mod export_map;
 pub mod lanelet;
 pub mod matching;
 pub mod projection;

@@ -44,6 +44,13 @@ impl UtmProjector {
         let (x, y) = krueger(lat_deg, lon_deg, self.lon0_deg);
         (x - self.origin.0, y - self.origin.1)
     }
+
+    /// The inverse of [`UtmProjector::forward`]: (lat, lon) in degrees of local metric
+    /// (x east, y north). `forward(inverse(x, y))` is (x, y) to well under a millimetre
+    /// within a few hundred kilometres of the origin (tested).
+    pub fn inverse(&self, x: f64, y: f64) -> (f64, f64) {
+        krueger_inverse(x + self.origin.0, y + self.origin.1, self.lon0_deg)
+    }
 }
 
 /// Transverse Mercator (scale [`UTM_K0`], no false easting/northing) by Krüger's
@@ -75,6 +82,65 @@ pub fn krueger(lat_deg: f64, lon_deg: f64, lon0_deg: f64) -> (f64, f64) {
         y += a * (k * xi).sin() * (k * eta).cosh();
     }
     (UTM_K0 * big_a * x, UTM_K0 * big_a * y)
+}
+
+/// The inverse of [`krueger`]: (lat, lon) in degrees of (easting, northing) in metres
+/// from the central meridian `lon0_deg` and the equator. Krüger's inverse series (the
+/// beta coefficients, to n^4) gives the conformal latitude and the longitude; the
+/// geodetic latitude follows from the conformal one by fixed-point iteration (a
+/// contraction with factor e^2); two Newton steps on [`krueger`] itself then remove the
+/// truncation difference between the forward and inverse series.
+pub fn krueger_inverse(easting_m: f64, northing_m: f64, lon0_deg: f64) -> (f64, f64) {
+    let f = WGS84_F;
+    let e = (f * (2.0 - f)).sqrt();
+    let n = f / (2.0 - f);
+    let (n2, n3, n4) = (n * n, n * n * n, n * n * n * n);
+    let big_a = WGS84_A_M / (1.0 + n) * (1.0 + n2 / 4.0 + n4 / 64.0);
+    let beta = [
+        n / 2.0 - 2.0 * n2 / 3.0 + 37.0 * n3 / 96.0 - n4 / 360.0,
+        n2 / 48.0 + n3 / 15.0 - 437.0 * n4 / 1440.0,
+        17.0 * n3 / 480.0 - 37.0 * n4 / 840.0,
+        4397.0 * n4 / 161280.0,
+    ];
+    let xi = northing_m / (UTM_K0 * big_a);
+    let eta = easting_m / (UTM_K0 * big_a);
+    let (mut xi1, mut eta1) = (xi, eta);
+    for (j, b) in beta.iter().enumerate() {
+        let k = 2.0 * (j as f64 + 1.0);
+        xi1 -= b * (k * xi).sin() * (k * eta).cosh();
+        eta1 -= b * (k * xi).cos() * (k * eta).sinh();
+    }
+    // Conformal latitude and longitude difference.
+    let chi = (xi1.sin() / eta1.cosh()).asin();
+    let lam = eta1.sinh().atan2(xi1.cos());
+    // atanh(sin chi) = atanh(sin phi) - e atanh(e sin phi), solved for phi.
+    let q = chi.sin().atanh();
+    let mut phi = chi;
+    for _ in 0..30 {
+        let next = (q + e * (e * phi.sin()).atanh()).tanh().asin();
+        let done = (next - phi).abs() < 1e-15;
+        phi = next;
+        if done {
+            break;
+        }
+    }
+    let (mut lat, mut lon) = (phi.to_degrees(), lon0_deg + lam.to_degrees());
+    // Newton on the forward projection (numerical Jacobian, steps of 1e-7 deg ~ 1 cm).
+    for _ in 0..2 {
+        let (x0, y0) = krueger(lat, lon, lon0_deg);
+        let (rx, ry) = (easting_m - x0, northing_m - y0);
+        if rx.abs() < 1e-9 && ry.abs() < 1e-9 {
+            break;
+        }
+        let h = 1e-7;
+        let (xl, yl) = krueger(lat + h, lon, lon0_deg);
+        let (xo, yo) = krueger(lat, lon + h, lon0_deg);
+        let (j11, j12, j21, j22) = ((xl - x0) / h, (xo - x0) / h, (yl - y0) / h, (yo - y0) / h);
+        let det = j11 * j22 - j12 * j21;
+        lat += (j22 * rx - j12 * ry) / det;
+        lon += (-j21 * rx + j11 * ry) / det;
+    }
+    (lat, lon)
 }
 
 /// The same projection by the USGS series (Snyder, "Map Projections: A Working Manual",
@@ -114,5 +180,32 @@ mod tests {
         assert!((y - UTM_K0 * 4_984_944.378).abs() < 2e-3, "{y}");
         let (_, ys) = snyder(45.0, 3.0, 3.0);
         assert!((y - ys).abs() < 1e-3, "{y} {ys}");
+    }
+
+    #[test]
+    fn inverse_undoes_forward_over_the_range_maps_use() {
+        // INTERACTION's maps lie within a few km of their local origin, but the check
+        // covers +-500 km east and north (and the origin itself), on a grid.
+        let p = UtmProjector::interaction();
+        let mut worst: f64 = 0.0;
+        for i in -10..=10 {
+            for j in -10..=10 {
+                let (x, y) = (i as f64 * 50_000.0 + 0.123, j as f64 * 50_000.0 - 0.456);
+                let (lat, lon) = p.inverse(x, y);
+                let (x2, y2) = p.forward(lat, lon);
+                worst = worst.max((x2 - x).abs()).max((y2 - y).abs());
+            }
+        }
+        assert!(worst < 1e-3, "forward(inverse(x)) differs by {worst} m");
+        // Small local coordinates (metres from the origin), as the export writes them.
+        for (x, y) in [(0.0, 0.0), (1.6, -1.6), (-150.0, 52.8), (1015.598, 962.247)] {
+            let (lat, lon) = p.inverse(x, y);
+            let (x2, y2) = p.forward(lat, lon);
+            assert!((x2 - x).abs() < 1e-6 && (y2 - y).abs() < 1e-6, "({x}, {y}) -> ({lat}, {lon}) -> ({x2}, {y2})");
+        }
+        // The series inverse alone already agrees with Snyder's forward series.
+        let (lat, lon) = krueger_inverse(300_000.0, 5_000_000.0, 3.0);
+        let (xs, ys) = snyder(lat, lon, 3.0);
+        assert!((xs - 300_000.0).abs() < 1e-2 && (ys - 5_000_000.0).abs() < 1e-2, "{xs} {ys}");
     }
 }
