@@ -8,6 +8,7 @@ mod bench_slurm;
 mod bench_train;
 mod compare;
 mod evaluate;
+mod export;
 mod import;
 mod nets;
 mod progress;
@@ -45,6 +46,9 @@ enum Cmd {
     Import(import::ImportCmd),
     /// Compare two dataset domains (e.g. synthetic against recorded), each measure with a distance.
     Compare(compare::Args),
+    /// Export a simulated domain as recorded traffic (INTERACTION tracks on a lanelet2 map).
+    #[command(subcommand)]
+    Export(export::ExportCmd),
     /// Train a predictor on source domains of a dataset.
     Train(train::Args),
     /// Evaluate a trained model on target domains of a dataset.
@@ -83,6 +87,7 @@ pub fn main() -> ExitCode {
         Cmd::Train(a) => train::run(a),
         Cmd::Import(c) => import::run(c),
         Cmd::Compare(a) => compare::run(a),
+        Cmd::Export(c) => export::run(c),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::BenchTrain(a) => bench_train::run(a),
         Cmd::Bench(a) => bench::run(a),
