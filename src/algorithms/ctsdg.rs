@@ -585,12 +585,16 @@ impl Algorithm for Ctsdg {
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
         // Every batch size takes the plain-Rust path (nn::fast): 4-8x faster than
         // candle's and equal to 1e-5 (tested there and below).
+        // The input is read in place (no copy into a vector first).
         let fast = self.fast_path()?;
-        let xs = x.flatten_all()?.to_vec1::<f32>()?;
-        Ok(Tensor::from_vec(fast.predict(&xs, n), (n, 2), x.device())?)
+        let p = crate::nn::fast::with_values(x, |xs| fast.predict(xs, n))?;
+        Ok(Tensor::from_vec(p, (n, 2), x.device())?)
     }
     fn latent(&self, x: &Tensor, n: usize) -> Result<Option<Tensor>, AlgorithmError> {
         Ok(Some(self.vrnn.detached().forward(x, n, None, false)?.rep))
+    }
+    fn fast_network(&self) -> Result<Option<&crate::nn::fast::FastCtsdg>, AlgorithmError> {
+        Ok(Some(self.fast_path()?))
     }
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError> {
         Ok(self.params.snapshot().map_err(AlgorithmError::from)?)

@@ -206,6 +206,13 @@ pub trait Algorithm {
     fn latent(&self, _x: &Tensor, _n: usize) -> Result<Option<Tensor>, AlgorithmError> {
         Ok(None)
     }
+    /// The plain-Rust copy of the prediction network ([`crate::nn::fast`]) when the
+    /// method's `predict` runs one (CTSDG and its ablations), for callers that drive it
+    /// step by step (the streaming loop keeps each live pair's step projections);
+    /// `None` (the default): only `predict`.
+    fn fast_network(&self) -> Result<Option<&crate::nn::fast::FastCtsdg>, AlgorithmError> {
+        Ok(None)
+    }
     /// Deep copies of all weights, by name.
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError>;
     /// Overwrites all weights; the message names the missing or mismatched tensor.

@@ -40,7 +40,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("domain {}: {} s simulated per run, {:.1} live pairs per step on average (max {})", r.domain, r.duration_s, r.mean_live_pairs, r.max_live_pairs);
     println!("loop wall time, constant predictor: {:?} s", r.loop_constant_s.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
     println!("loop wall time, {}: {:?} s", r.model, r.loop_model_s.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
+    println!("loop wall time, the model predicting every window afresh: {:?} s", r.loop_model_fresh_s.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
     println!("ratio (model / constant): {:.3}x; prediction latency per step p50 {:.0} us, p99 {:.0} us; {:.0} windows/s in the loop", r.ratio, r.latency_us_p50, r.latency_us_p99, r.loop_windows_per_s);
+    println!("  of the live windows {:.1}% unchanged since the last step (prediction reused), {:.2} of 10 steps projected per changed window", 100.0 * r.reused_share, r.steps_projected_per_changed_window);
+    println!("ratio, every window afresh (no cache) / constant: {:.3}x; latency p50 {:.0} us, p99 {:.0} us", r.ratio_fresh, r.fresh_latency_us_p50, r.fresh_latency_us_p99);
+    let r2 = |v: &[f64]| v.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>();
+    println!("loop CPU seconds (process, SUMO included): constant {:?}, model {:?}, afresh {:?}", r2(&r.loop_constant_cpu_s), r2(&r.loop_model_cpu_s), r2(&r.loop_model_fresh_cpu_s));
+    println!("CPU ratio (model / constant): {:.3}x, afresh {:.3}x; prediction CPU time per step p50 {:.0} us, p99 {:.0} us (afresh p50 {:.0} us, p99 {:.0} us)", r.ratio_cpu, r.ratio_fresh_cpu, r.latency_cpu_us_p50, r.latency_cpu_us_p99, r.fresh_latency_cpu_us_p50, r.fresh_latency_cpu_us_p99);
     for (b, w) in &r.raw_windows_per_s {
         println!("raw throughput at batch {b:>4}: {w:>9.0} windows/s");
     }

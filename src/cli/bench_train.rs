@@ -54,10 +54,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         measure("erm", &none, 0, a.batch_size, a.steps, 20, &infer)?,
     ];
     println!("one CPU thread; step = forward + backward + Adam, batch {}; {} timed steps", a.batch_size, a.steps);
-    println!("| method | phase | params | ms/step median (p10-p90) | windows/s @1 | @256 | @1024 |");
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    println!("| method | phase | params | ms/step median (p10-p90) | windows/s @1 | @256 | @1024 | windows per CPU s @1 | @256 | @1024 |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for r in &rows {
-        let w: Vec<String> = r.infer_windows_per_s.iter().map(|(_, w)| format!("{w:.0}")).collect();
+        let w: Vec<String> = r.infer_windows_per_s.iter().chain(&r.infer_windows_per_cpu_s).map(|(_, w)| format!("{w:.0}")).collect();
         println!(
             "| {} | {} | {} | {:.3} ({:.3}-{:.3}) | {} |",
             r.method, r.phase, r.n_params, r.step_ms_median, r.step_ms_p10, r.step_ms_p90, w.join(" | ")
@@ -66,14 +66,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
     let paths = ctsdg_sim::model::speed::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
     println!();
-    println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, input tensor built beforehand)");
-    println!("| batch | nn::fast windows/s | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, windows per CPU second of the thread; input tensor built beforehand, except for Algorithm::predict)");
+    println!("| batch | nn::fast windows/s | Algorithm::predict (tensor per call) | predict / fast | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for r in &paths {
         println!(
-            "| {} | {:.0} | {:.0} | {:.2}x | {:.0} | {:.2}x | {:.1e} |",
+            "| {} | {:.0} | {:.0} | {:.3} | {:.0} | {:.2}x | {:.0} | {:.2}x | {:.1e} |",
             r.batch,
             r.fast_windows_per_s,
+            r.predict_windows_per_s,
+            r.predict_windows_per_s / r.fast_windows_per_s,
             r.fast_unblocked_windows_per_s,
             r.fast_windows_per_s / r.fast_unblocked_windows_per_s,
             r.candle_windows_per_s,

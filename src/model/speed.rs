@@ -20,6 +20,9 @@ pub struct SpeedReport {
     pub step_ms_p90: f64,
     /// Prediction throughput (windows per second) at each batch size.
     pub infer_windows_per_s: Vec<(usize, f64)>,
+    /// The same per CPU second of the thread (other jobs on a shared machine do not
+    /// count).
+    pub infer_windows_per_cpu_s: Vec<(usize, f64)>,
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -56,19 +59,20 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
         }
     }
     times.sort_by(f64::total_cmp);
-    let mut infer = Vec::new();
+    let (mut infer, mut infer_cpu) = (Vec::new(), Vec::new());
     for &b in infer_batches {
         let windows: Vec<_> = (0..b).map(|i| data.train.x[i % n]).collect();
         let x = windows_tensor(windows.iter(), b)?;
         alg.predict(&x, b)?; // warm-up
         let reps = (100_000 / b).max(5);
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), thread_cpu_s());
         for _ in 0..reps {
             // Includes building the input tensor, as a caller would.
             let x = windows_tensor(windows.iter(), b)?;
             alg.predict(&x, b)?;
         }
         infer.push((b, (reps * b) as f64 / t0.elapsed().as_secs_f64()));
+        infer_cpu.push((b, (reps * b) as f64 / (thread_cpu_s() - c0)));
     }
     Ok(SpeedReport {
         method: method.to_string(),
@@ -79,6 +83,7 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
         step_ms_p10: percentile(&times, 0.1),
         step_ms_p90: percentile(&times, 0.9),
         infer_windows_per_s: infer,
+        infer_windows_per_cpu_s: infer_cpu,
     })
 }
 
@@ -93,13 +98,17 @@ pub struct InferenceComparison {
     pub candle_windows_per_s: f64,
     /// `nn::fast` one window at a time through every layer (before blocking).
     pub fast_unblocked_windows_per_s: f64,
+    /// `Algorithm::predict` of a registry-built CTSDG (same network, other weights)
+    /// with its input tensor built per call from windows, as callers run it.
+    pub predict_windows_per_s: f64,
     /// Largest absolute difference of the two paths' probabilities.
     pub max_abs_diff: f32,
 }
 
 /// Times both inference paths of an untrained CTSDG (the cost does not depend on the
 /// weights) on synthetic windows at each batch size, best of `rounds` interleaved
-/// rounds of about `windows_per_round` windows each.
+/// rounds of about `windows_per_round` windows each, in CPU time of the thread (so
+/// that other jobs on a shared machine count less; cache sharing still does).
 pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: usize) -> Result<Vec<InferenceComparison>, ModelError> {
     use crate::nn::frontend::Classifier;
     use crate::nn::vrnn::{normal_noise, Vrnn, H_DIM};
@@ -109,6 +118,8 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
     let vrnn = Vrnn::new(&mut p, &mut rng)?;
     let phi = Classifier::new(&mut p, "phi", H_DIM, 2, &mut rng)?;
     let fast = crate::nn::fast::FastCtsdg::new(&vrnn, &phi)?;
+    let entry = algorithms::find("ctsdg")?;
+    let alg = (entry.build)(&InputSpec::default(), 2, &entry.resolve_hparams(&Default::default()), 0)?;
     let mut out = Vec::new();
     for &b in batches {
         let x = normal_noise(crate::dataset::WINDOW_STEPS * b, crate::dataset::N_FEATURES, &mut rng)?;
@@ -119,26 +130,34 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
         };
         let max_abs_diff = fast.predict(&xs, b).iter().zip(candle()?).map(|(a, c)| (a - c).abs()).fold(0f32, f32::max);
         let reps = (windows_per_round / b).max(3);
-        let (mut best_fast, mut best_candle, mut best_one) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        // The same windows window-major, as a caller holds them.
+        let windows: Vec<crate::nn::normalizer::Window> = (0..b).map(|i| std::array::from_fn(|t| std::array::from_fn(|f| xs[(t * b + i) * crate::dataset::N_FEATURES + f]))).collect();
+        let (mut best_fast, mut best_candle, mut best_one, mut best_predict) = (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for _ in 0..rounds {
-            let t0 = Instant::now();
+            let t0 = thread_cpu_s();
             for _ in 0..reps {
                 std::hint::black_box(fast.predict(std::hint::black_box(&xs), b));
             }
-            best_fast = best_fast.min(t0.elapsed().as_secs_f64());
-            let t0 = Instant::now();
+            best_fast = best_fast.min(thread_cpu_s() - t0);
+            let t0 = thread_cpu_s();
+            for _ in 0..reps {
+                let x = windows_tensor(std::hint::black_box(&windows).iter(), b)?;
+                std::hint::black_box(alg.predict(&x, b)?);
+            }
+            best_predict = best_predict.min(thread_cpu_s() - t0);
+            let t0 = thread_cpu_s();
             for _ in 0..reps {
                 std::hint::black_box(fast.predict_one_at_a_time(std::hint::black_box(&xs), b));
             }
-            best_one = best_one.min(t0.elapsed().as_secs_f64());
-            let t0 = Instant::now();
+            best_one = best_one.min(thread_cpu_s() - t0);
+            let t0 = thread_cpu_s();
             for _ in 0..reps {
                 std::hint::black_box(candle()?);
             }
-            best_candle = best_candle.min(t0.elapsed().as_secs_f64());
+            best_candle = best_candle.min(thread_cpu_s() - t0);
         }
         let w = (reps * b) as f64;
-        out.push(InferenceComparison { batch: b, fast_windows_per_s: w / best_fast, candle_windows_per_s: w / best_candle, fast_unblocked_windows_per_s: w / best_one, max_abs_diff });
+        out.push(InferenceComparison { batch: b, fast_windows_per_s: w / best_fast, candle_windows_per_s: w / best_candle, fast_unblocked_windows_per_s: w / best_one, predict_windows_per_s: w / best_predict, max_abs_diff });
     }
     Ok(out)
 }
@@ -173,9 +192,18 @@ impl EpochShares {
 
 /// CPU time of this process so far, seconds (user + system, all threads).
 pub fn process_cpu_s() -> f64 {
+    cpu_clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+/// CPU time of the calling thread so far, seconds (user + system).
+pub fn thread_cpu_s() -> f64 {
+    cpu_clock_s(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+fn cpu_clock_s(clock: libc::clockid_t) -> f64 {
     let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant libc defines.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
     if rc != 0 {
         return f64::NAN;
     }

@@ -97,8 +97,9 @@ impl TrainedModel {
         for chunk in windows.chunks(4096) {
             let norm: Vec<Window> = chunk.iter().map(|w| self.normalizer.apply(w)).collect();
             let x = windows_tensor(norm.iter(), norm.len())?;
-            let p = self.algorithm.predict(&x, norm.len())?.to_vec2::<f32>()?;
-            out.extend(p.into_iter().map(|r| [r[0], r[1]]));
+            let p = self.algorithm.predict(&x, norm.len())?;
+            let classes = p.dims2()?.1;
+            out.extend(p.flatten_all()?.to_vec1::<f32>()?.chunks_exact(classes).map(|r| [r[0], r[1]]));
         }
         Ok(out)
     }

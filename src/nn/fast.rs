@@ -27,6 +27,15 @@ const FG: usize = FEAT_DIM + 3 * H_DIM;
 /// Windows run side by side through each layer (see `Dense::apply_b`).
 const BLOCK: usize = 4;
 
+/// What one window step contributes to the recurrence before it meets `h_{t-1}`:
+/// `on_x(phi_x(x_t))` (the encoder's first layer | the GRU input projection, with
+/// their biases). A function of the step's normalised input alone, so a caller that
+/// sees the same step again (a sliding window) can keep it ([`FastCtsdg::project_steps`],
+/// [`FastCtsdg::predict_projected`]).
+pub type StepProjection = [f32; FG];
+/// The length of a [`StepProjection`].
+pub const STEP_PROJECTION_DIM: usize = FG;
+
 /// A dense layer `y = x W + b` with `W` row-major `[IN, OUT]`.
 #[derive(Clone)]
 struct Dense<const IN: usize, const OUT: usize> {
@@ -36,6 +45,20 @@ struct Dense<const IN: usize, const OUT: usize> {
 
 fn tensor_vec(t: &Tensor) -> candle_core::Result<Vec<f32>> {
     t.flatten_all()?.to_vec1::<f32>()
+}
+
+/// Runs `f` on the values of the f32 tensor `t` in row-major order: borrowed from the
+/// tensor's storage when it is a contiguous CPU tensor (no copy), else copied.
+pub fn with_values<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::Result<R> {
+    {
+        let (storage, layout) = t.storage_and_layout();
+        if let (candle_core::Storage::Cpu(cpu), Some((from, to))) = (&*storage, layout.contiguous_offsets()) {
+            if let Ok(all) = cpu.as_slice::<f32>() {
+                return Ok(f(&all[from..to]));
+            }
+        }
+    }
+    Ok(f(&tensor_vec(t)?))
 }
 
 impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
@@ -250,11 +273,22 @@ impl FastCtsdg {
     /// `row(b, t)`.
     #[inline(always)]
     fn states<const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> [f32; N_FEATURES]) -> [[f32; H]; B] {
+        self.recur::<FMA, B>(|t| self.project::<FMA, B>(&std::array::from_fn(|b| row(b, t))))
+    }
+
+    /// [`StepProjection`]s of `B` steps at once.
+    #[inline(always)]
+    fn project<const FMA: bool, const B: usize>(&self, xs: &[[f32; N_FEATURES]; B]) -> [StepProjection; B] {
+        self.on_x.apply_b::<FMA, B>(&self.phi_x.apply_b::<FMA, B>(xs))
+    }
+
+    /// The recurrence of `B` windows from `h_0 = 0`, the projections of their step `t`
+    /// given by `gx_at(t)`; returns the last hidden states.
+    #[inline(always)]
+    fn recur<const FMA: bool, const B: usize>(&self, gx_at: impl Fn(usize) -> [StepProjection; B]) -> [[f32; H]; B] {
         let mut h = [[0f32; H]; B];
         for t in 0..WINDOW_STEPS {
-            let xs: [[f32; N_FEATURES]; B] = std::array::from_fn(|b| row(b, t));
-            let px = self.phi_x.apply_b::<FMA, B>(&xs);
-            let gx = self.on_x.apply_b::<FMA, B>(&px);
+            let gx = gx_at(t);
             let hh = self.on_h.apply_b::<FMA, B>(&h);
             let mut e1 = [[0f32; F]; B];
             for b in 0..B {
@@ -284,6 +318,100 @@ impl FastCtsdg {
             }
         }
         h
+    }
+
+    /// The [`StepProjection`] of each (normalised) window step in `xs`, into `out`.
+    ///
+    /// # Panics
+    /// If `out` is shorter than `xs`.
+    pub fn project_steps(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
+        assert!(out.len() >= xs.len(), "fast path: {} projections for {} steps", out.len(), xs.len());
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has AVX-512F and FMA (checked on the line above).
+                unsafe { self.project_avx512(xs, out) };
+                return;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: as above, for AVX2 and FMA.
+                unsafe { self.project_avx2(xs, out) };
+                return;
+            }
+        }
+        self.project_into::<false>(xs, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn project_avx512(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
+        self.project_into::<true>(xs, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn project_avx2(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
+        self.project_into::<true>(xs, out)
+    }
+
+    #[inline(always)]
+    fn project_into<const FMA: bool>(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
+        for (x, o) in xs.iter().zip(out) {
+            *o = self.project::<FMA, 1>(&[*x])[0];
+        }
+    }
+
+    /// `[p_yield, p_pass]` of `n` windows given by the [`StepProjection`]s of their steps,
+    /// `proj(i)[t]` for step `t` of window `i`, into `out[..n]`: what
+    /// [`Self::predict`] gives for the windows themselves, bit for bit (the same
+    /// operations in the same order), without projecting every step again.
+    ///
+    /// # Panics
+    /// If `out` is shorter than `n`.
+    pub fn predict_projected<'a>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
+        assert!(out.len() >= n, "fast path: {} outputs for {n} windows", out.len());
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has AVX-512F and FMA (checked on the line above).
+                unsafe { self.projected_avx512(proj, n, out) };
+                return;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: as above, for AVX2 and FMA.
+                unsafe { self.projected_avx2(proj, n, out) };
+                return;
+            }
+        }
+        self.projected_into::<false>(proj, n, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn projected_avx512<'a>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
+        self.projected_into::<true>(proj, n, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn projected_avx2<'a>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
+        self.projected_into::<true>(proj, n, out)
+    }
+
+    #[inline(always)]
+    fn projected_into<'a, const FMA: bool>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
+        let full = n / BLOCK * BLOCK;
+        for i0 in (0..full).step_by(BLOCK) {
+            let p: [&[StepProjection; WINDOW_STEPS]; BLOCK] = std::array::from_fn(|b| proj(i0 + b));
+            let h = self.recur::<FMA, BLOCK>(|t| std::array::from_fn(|b| p[b][t]));
+            for (b, hb) in h.iter().enumerate() {
+                out[i0 + b] = self.classify::<FMA>(hb);
+            }
+        }
+        for i in full..n {
+            let p = proj(i);
+            out[i] = self.classify::<FMA>(&self.recur::<FMA, 1>(|t| [p[t]])[0]);
+        }
     }
 }
 

@@ -1,6 +1,8 @@
 //! Speed of the streaming loop: the same simulation + extraction loop run with a
 //! trained predictor and with a constant one (no model work), alternated, as a
-//! wall-time ratio; plus the model's raw throughput at large batches.
+//! wall-time ratio; the model both through the loop's incremental path ([`super::live`])
+//! and predicting every window afresh each step (the path before it); plus the model's
+//! raw throughput at large batches.
 use super::{ConstantPredictor, ModelPredictor, Predictor, StreamError, StreamOptions, Window};
 use crate::scenario::Preset;
 use serde::{Deserialize, Serialize};
@@ -15,12 +17,50 @@ pub struct StreamBenchReport {
     /// Loop wall times with the constant predictor and with the model, seconds.
     pub loop_constant_s: Vec<f64>,
     pub loop_model_s: Vec<f64>,
+    /// The model predicting every live window afresh each step (no [`super::live`] cache).
+    #[serde(default)]
+    pub loop_model_fresh_s: Vec<f64>,
     /// Median model loop / median constant loop.
     pub ratio: f64,
+    /// Median fresh-model loop / median constant loop.
+    #[serde(default)]
+    pub ratio_fresh: f64,
+    /// The same in CPU seconds of the process over each loop (SUMO included), which
+    /// other jobs on a shared machine do not inflate.
+    #[serde(default)]
+    pub loop_constant_cpu_s: Vec<f64>,
+    #[serde(default)]
+    pub loop_model_cpu_s: Vec<f64>,
+    #[serde(default)]
+    pub loop_model_fresh_cpu_s: Vec<f64>,
+    #[serde(default)]
+    pub ratio_cpu: f64,
+    #[serde(default)]
+    pub ratio_fresh_cpu: f64,
+    /// Prediction CPU time per step with live pairs (the loop's thread), microseconds.
+    #[serde(default)]
+    pub latency_cpu_us_p50: f64,
+    #[serde(default)]
+    pub latency_cpu_us_p99: f64,
+    #[serde(default)]
+    pub fresh_latency_cpu_us_p50: f64,
+    #[serde(default)]
+    pub fresh_latency_cpu_us_p99: f64,
     pub mean_live_pairs: f64,
     pub max_live_pairs: usize,
     pub latency_us_p50: f64,
     pub latency_us_p99: f64,
+    /// The same without the cache.
+    #[serde(default)]
+    pub fresh_latency_us_p50: f64,
+    #[serde(default)]
+    pub fresh_latency_us_p99: f64,
+    /// Share of the live windows equal to the pair's window at the last step
+    /// (prediction reused), and window steps projected afresh per changed window.
+    #[serde(default)]
+    pub reused_share: f64,
+    #[serde(default)]
+    pub steps_projected_per_changed_window: f64,
     /// Model windows/s inside the loop.
     pub loop_windows_per_s: f64,
     /// Raw model throughput, windows/s, by batch size.
@@ -34,17 +74,31 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
         crate::model::TrainedModel::load(model_dir).map_err(|e| StreamError::Predictor { name: model_dir.display().to_string(), msg: e.to_string() })
     };
     let opts = StreamOptions { duration_s, react: false, record_windows: false, sumo_ssm: false, policy: Default::default() };
-    let (mut lc, mut lm) = (Vec::new(), Vec::new());
-    let mut last = None;
+    let (mut lc, mut lm, mut lf) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut cc, mut cm, mut cf) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut last, mut last_fresh) = (None, None);
     for _ in 0..repeats.max(1) {
         let mut c: Vec<Box<dyn Predictor>> = vec![Box::new(ConstantPredictor { name: "constant".into(), p_pass: 1.0 })];
-        lc.push(super::run(net_dir, &work.join("constant"), preset, &mut c, &opts)?.timing.loop_s);
+        let sc = super::run(net_dir, &work.join("constant"), preset, &mut c, &opts)?;
+        lc.push(sc.timing.loop_s);
+        cc.push(sc.timing.loop_cpu_s);
         let mut m: Vec<Box<dyn Predictor>> = vec![Box::new(ModelPredictor { name: "model".into(), model: load()? })];
         let s = super::run(net_dir, &work.join("model"), preset, &mut m, &opts)?;
         lm.push(s.timing.loop_s);
+        cm.push(s.timing.loop_cpu_s);
+        let mut f: Vec<Box<dyn Predictor>> = vec![Box::new(Fresh(ModelPredictor { name: "model".into(), model: load()? }))];
+        let sf = super::run(net_dir, &work.join("fresh"), preset, &mut f, &opts)?;
+        lf.push(sf.timing.loop_s);
+        cf.push(sf.timing.loop_cpu_s);
+        // Same demand and seed: the same live pairs, the same predictions (to rounding
+        // for models predicted in batches of another composition; CTSDG's are equal).
+        same_predictions(&work.join("model/pairs.jsonl"), &work.join("fresh/pairs.jsonl"))?;
         last = Some(s);
+        last_fresh = Some(sf);
     }
-    let s = last.unwrap();
+    let (s, sf) = (last.unwrap(), last_fresh.unwrap());
+    let t = &s.timing;
+    let changed = t.windows.saturating_sub(t.windows_reused);
     // Raw throughput on windows taken from a real distribution of scales.
     let model = load()?;
     let mut raw = Vec::new();
@@ -71,8 +125,23 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
         duration_s,
         model: format!("{} ({})", model.config.method, model_dir.display()),
         ratio: crate::util::median(&lm) / crate::util::median(&lc),
+        ratio_fresh: crate::util::median(&lf) / crate::util::median(&lc),
+        ratio_cpu: crate::util::median(&cm) / crate::util::median(&cc),
+        ratio_fresh_cpu: crate::util::median(&cf) / crate::util::median(&cc),
+        loop_constant_cpu_s: cc,
+        loop_model_cpu_s: cm,
+        loop_model_fresh_cpu_s: cf,
+        latency_cpu_us_p50: t.latency_cpu_us_p50,
+        latency_cpu_us_p99: t.latency_cpu_us_p99,
+        fresh_latency_cpu_us_p50: sf.timing.latency_cpu_us_p50,
+        fresh_latency_cpu_us_p99: sf.timing.latency_cpu_us_p99,
         loop_constant_s: lc,
         loop_model_s: lm,
+        loop_model_fresh_s: lf,
+        fresh_latency_us_p50: sf.timing.latency_us_p50,
+        fresh_latency_us_p99: sf.timing.latency_us_p99,
+        reused_share: if t.windows > 0 { t.windows_reused as f64 / t.windows as f64 } else { 0.0 },
+        steps_projected_per_changed_window: if changed > 0 { t.steps_projected as f64 / changed as f64 } else { 0.0 },
         mean_live_pairs: s.timing.mean_live_pairs,
         max_live_pairs: s.timing.max_live_pairs,
         latency_us_p50: s.timing.latency_us_p50,
@@ -80,4 +149,42 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
         loop_windows_per_s: s.timing.windows_per_s,
         raw_windows_per_s: raw,
     })
+}
+
+/// A model that predicts every live window afresh each step (the loop without the
+/// [`super::live`] cache), to time against it.
+struct Fresh(ModelPredictor);
+
+impl Predictor for Fresh {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError> {
+        self.0.predict(windows)
+    }
+}
+
+/// Checks that two runs' `pairs.jsonl` hold the same pairs with the same predictions
+/// (to 1e-5).
+fn same_predictions(a: &Path, b: &Path) -> Result<(), StreamError> {
+    let read = |p: &Path| -> Result<Vec<super::metrics::PairRecord>, StreamError> {
+        let text = std::fs::read_to_string(p).map_err(|e| super::io(p, e))?;
+        text.lines().enumerate().map(|(i, l)| serde_json::from_str(l).map_err(|e| super::io(p, format!("line {}: {e}", i + 1)))).collect()
+    };
+    let (ra, rb) = (read(a)?, read(b)?);
+    let differ = |msg: String| Err(StreamError::Predictor { name: "model".into(), msg: format!("{} and {}: {msg}", a.display(), b.display()) });
+    if ra.len() != rb.len() {
+        return differ(format!("{} and {} pairs", ra.len(), rb.len()));
+    }
+    for (x, y) in ra.iter().zip(&rb) {
+        if (&x.veh_a, &x.veh_b) != (&y.veh_a, &y.veh_b) || x.predictions.keys().ne(y.predictions.keys()) {
+            return differ(format!("pair {} differs", x.pair_id));
+        }
+        for (px, py) in x.predictions.values().zip(y.predictions.values()) {
+            if px.len() != py.len() || px.iter().zip(py).any(|((tx, qx), (ty, qy))| tx != ty || (qx - qy).abs() > 1e-5) {
+                return differ(format!("pair {}: the predictions differ", x.pair_id));
+            }
+        }
+    }
+    Ok(())
 }

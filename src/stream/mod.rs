@@ -23,6 +23,7 @@ pub mod metrics;
 pub mod plot;
 pub mod react;
 pub mod bench;
+pub mod live;
 pub mod ssm;
 
 use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
@@ -64,6 +65,17 @@ pub trait Predictor {
     fn predict_pairs(&mut self, pairs: &[LivePair], windows: &[Window]) -> Result<Vec<f32>, StreamError> {
         let _ = pairs;
         self.predict(windows)
+    }
+    /// What the streaming loop calls each step: the predictions for the live pairs into
+    /// `out`, with `cache` this predictor's state over the run ([`live`]; fresh at the
+    /// start of each run). The default ignores the cache ([`Self::predict_pairs`]);
+    /// models reuse what did not change since the last step.
+    fn predict_live(&mut self, pairs: &[LivePair], windows: &[Window], cache: &mut live::LiveCache, out: &mut Vec<f32>) -> Result<(), StreamError> {
+        let _ = cache;
+        let p = self.predict_pairs(pairs, windows)?;
+        out.clear();
+        out.extend(p);
+        Ok(())
     }
 }
 
@@ -110,6 +122,9 @@ impl Predictor for ModelPredictor {
     fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError> {
         let p = self.model.predict_proba(windows).map_err(|e| StreamError::Predictor { name: self.name.clone(), msg: e.to_string() })?;
         Ok(p.into_iter().map(|r| r[1]).collect())
+    }
+    fn predict_live(&mut self, pairs: &[LivePair], windows: &[Window], cache: &mut live::LiveCache, out: &mut Vec<f32>) -> Result<(), StreamError> {
+        cache.predict(&self.model, pairs, windows, out).map_err(|e| StreamError::Predictor { name: self.name.clone(), msg: e.to_string() })
     }
 }
 
@@ -160,6 +175,24 @@ pub struct Timing {
     /// Wall time of the whole loop, and the part spent predicting, seconds.
     pub loop_s: f64,
     pub predict_s: f64,
+    /// Of `windows`: those equal to the pair's window at the last step, whose
+    /// prediction was reused, and the window steps projected afresh by CTSDG's network
+    /// (the others were kept; [`live`]).
+    #[serde(default)]
+    pub windows_reused: u64,
+    #[serde(default)]
+    pub steps_projected: u64,
+    /// CPU seconds of the process over the loop (SUMO runs in it too), and of the
+    /// loop's thread predicting; the prediction CPU time per step with live pairs,
+    /// microseconds. On a shared machine these do not count the other jobs' time.
+    #[serde(default)]
+    pub loop_cpu_s: f64,
+    #[serde(default)]
+    pub predict_cpu_s: f64,
+    #[serde(default)]
+    pub latency_cpu_us_p50: f64,
+    #[serde(default)]
+    pub latency_cpu_us_p99: f64,
 }
 
 /// `summary.json`.
@@ -242,6 +275,12 @@ fn run_mode(
     let mut n_pairs_total = 0usize;
     let mut non_finite: HashSet<(String, String)> = HashSet::new();
     let mut crossings: HashMap<String, f64> = HashMap::new();
+    // Kept across steps: each predictor's per-pair state and output, the windows.
+    let mut caches: Vec<live::LiveCache> = predictors.iter().map(|_| live::LiveCache::default()).collect();
+    let mut outs: Vec<Vec<f32>> = vec![Vec::new(); predictors.len()];
+    let mut xs: Vec<Window> = Vec::new();
+    let mut lat_cpu = Vec::new();
+    let cpu_loop = crate::model::speed::process_cpu_s();
     let t_loop = Instant::now();
     loop {
         let t = sim.step()?;
@@ -263,15 +302,18 @@ fn run_mode(
             }
             false
         });
-        let mut p0: Vec<f32> = Vec::new();
+        let mut p0: &[f32] = &[];
         if !pairs.is_empty() {
-            let xs: Vec<Window> = pairs.iter().map(|p| window_features(&p.window)).collect();
-            let t0 = Instant::now();
-            let mut outs = Vec::with_capacity(predictors.len());
-            for pr in predictors.iter_mut() {
-                outs.push(pr.predict_pairs(&pairs, &xs)?);
+            xs.clear();
+            xs.extend(pairs.iter().map(|p| window_features(&p.window)));
+            let (t0, c0) = (Instant::now(), crate::model::speed::thread_cpu_s());
+            for ((pr, cache), out) in predictors.iter_mut().zip(&mut caches).zip(&mut outs) {
+                pr.predict_live(&pairs, &xs, cache, out)?;
             }
             let dt = t0.elapsed().as_secs_f64();
+            let dc = crate::model::speed::thread_cpu_s() - c0;
+            lat_cpu.push(dc * 1e6);
+            timing.predict_cpu_s += dc;
             lat.push(dt * 1e6);
             timing.predict_s += dt;
             timing.steps_with_pairs += 1;
@@ -289,10 +331,10 @@ fn run_mode(
                     }
                 }
             }
-            p0 = outs.swap_remove(0);
+            p0 = &outs[0];
         }
         if let Some(r) = reactor.as_mut() {
-            r.act(sim.as_mut(), &ex, &obs, &pairs, &p0)?;
+            r.act(sim.as_mut(), &ex, &obs, &pairs, p0)?;
         }
         collided.extend(sim.collisions()?);
         // Resolve pairs whose first vehicle crossed; drop those that left uncrossed.
@@ -329,6 +371,9 @@ fn run_mode(
         }
     }
     timing.loop_s = t_loop.elapsed().as_secs_f64();
+    timing.loop_cpu_s = crate::model::speed::process_cpu_s() - cpu_loop;
+    timing.windows_reused = caches.iter().map(|c| c.stats.reused).sum();
+    timing.steps_projected = caches.iter().map(|c| c.stats.steps_projected).sum();
     sim.close()?;
     // Mark the pairs that pass the offline filters with their trigger moment (the
     // extractor kept every accepted pair: no class quota in the loop).
@@ -349,6 +394,8 @@ fn run_mode(
     dropped += open.len();
     timing.latency_us_p50 = metrics::percentile(&lat, 50.0);
     timing.latency_us_p99 = metrics::percentile(&lat, 99.0);
+    timing.latency_cpu_us_p50 = metrics::percentile(&lat_cpu, 50.0);
+    timing.latency_cpu_us_p99 = metrics::percentile(&lat_cpu, 99.0);
     timing.windows_per_s = if timing.predict_s > 0.0 { timing.windows as f64 / timing.predict_s } else { 0.0 };
     timing.mean_live_pairs = if timing.steps_with_pairs > 0 { n_pairs_total as f64 / timing.steps_with_pairs as f64 } else { 0.0 };
     safety.finish();
