@@ -238,25 +238,30 @@ impl FastCtsdg {
             let r = (t * n + i) * N_FEATURES;
             [x[r], x[r + 1], x[r + 2], x[r + 3]]
         };
-        let width = if HIDDEN { H } else { 2 };
-        let mut put = |i0: usize, h: &[[f32; H]]| {
-            for (b, hb) in h.iter().enumerate() {
-                let o = &mut out[width * (i0 + b)..width * (i0 + b + 1)];
-                if HIDDEN {
-                    o.copy_from_slice(hb);
-                } else {
-                    o.copy_from_slice(&self.classify::<FMA>(hb));
-                }
-            }
-        };
         // Windows in blocks of `BL` (independent chains that overlap), the rest one by
-        // one.
+        // one. No closure does arithmetic: a closure that is not inlined is compiled
+        // without the caller's target features (`mul_add` would be a library call).
         let full = n / BL * BL;
         for i0 in (0..full).step_by(BL) {
-            put(i0, &self.states::<FMA, BL>(|b, t| row(i0 + b, t)));
+            let h = self.states::<FMA, BL>(|b, t| row(i0 + b, t));
+            for (b, hb) in h.iter().enumerate() {
+                self.put::<FMA, HIDDEN>(hb, &mut out[..], i0 + b);
+            }
         }
         for i in full..n {
-            put(i, &self.states::<FMA, 1>(|_, t| row(i, t)));
+            let h = self.states::<FMA, 1>(|_, t| row(i, t));
+            self.put::<FMA, HIDDEN>(&h[0], &mut out[..], i);
+        }
+    }
+
+    /// Window `i`'s output from its last hidden state: the state itself (`HIDDEN`) or
+    /// the class probabilities.
+    #[inline(always)]
+    fn put<const FMA: bool, const HIDDEN: bool>(&self, h: &[f32; H], out: &mut [f32], i: usize) {
+        if HIDDEN {
+            out[H * i..H * (i + 1)].copy_from_slice(h);
+        } else {
+            out[2 * i..2 * (i + 1)].copy_from_slice(&self.classify::<FMA>(h));
         }
     }
 
@@ -273,7 +278,13 @@ impl FastCtsdg {
     /// `row(b, t)`.
     #[inline(always)]
     fn states<const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> [f32; N_FEATURES]) -> [[f32; H]; B] {
-        self.recur::<FMA, B>(|t| self.project::<FMA, B>(&std::array::from_fn(|b| row(b, t))))
+        // Projected here, not in a closure: a closure is not compiled with the
+        // caller's target features, and `mul_add` without FMA is a library call.
+        let mut gx = [[[0f32; FG]; B]; WINDOW_STEPS];
+        for (t, g) in gx.iter_mut().enumerate() {
+            *g = self.project::<FMA, B>(&std::array::from_fn(|b| row(b, t)));
+        }
+        self.recur::<FMA, B>(&gx)
     }
 
     /// [`StepProjection`]s of `B` steps at once.
@@ -283,12 +294,11 @@ impl FastCtsdg {
     }
 
     /// The recurrence of `B` windows from `h_0 = 0`, the projections of their step `t`
-    /// given by `gx_at(t)`; returns the last hidden states.
+    /// in `gx_all[t]`; returns the last hidden states.
     #[inline(always)]
-    fn recur<const FMA: bool, const B: usize>(&self, gx_at: impl Fn(usize) -> [StepProjection; B]) -> [[f32; H]; B] {
+    fn recur<const FMA: bool, const B: usize>(&self, gx_all: &[[StepProjection; B]; WINDOW_STEPS]) -> [[f32; H]; B] {
         let mut h = [[0f32; H]; B];
-        for t in 0..WINDOW_STEPS {
-            let gx = gx_at(t);
+        for gx in gx_all {
             let hh = self.on_h.apply_b::<FMA, B>(&h);
             let mut e1 = [[0f32; F]; B];
             for b in 0..B {
@@ -402,15 +412,21 @@ impl FastCtsdg {
     fn projected_into<'a, const FMA: bool>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
         let full = n / BLOCK * BLOCK;
         for i0 in (0..full).step_by(BLOCK) {
-            let p: [&[StepProjection; WINDOW_STEPS]; BLOCK] = std::array::from_fn(|b| proj(i0 + b));
-            let h = self.recur::<FMA, BLOCK>(|t| std::array::from_fn(|b| p[b][t]));
+            let mut gx = [[[0f32; FG]; BLOCK]; WINDOW_STEPS];
+            for b in 0..BLOCK {
+                let p = proj(i0 + b);
+                for t in 0..WINDOW_STEPS {
+                    gx[t][b] = p[t];
+                }
+            }
+            let h = self.recur::<FMA, BLOCK>(&gx);
             for (b, hb) in h.iter().enumerate() {
                 out[i0 + b] = self.classify::<FMA>(hb);
             }
         }
         for i in full..n {
             let p = proj(i);
-            out[i] = self.classify::<FMA>(&self.recur::<FMA, 1>(|t| [p[t]])[0]);
+            out[i] = self.classify::<FMA>(&self.recur::<FMA, 1>(&std::array::from_fn(|t| [p[t]]))[0]);
         }
     }
 }
