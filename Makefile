@@ -18,7 +18,9 @@ ifneq ($(CARGO_NEXTEST),yes)
 	cargo install cargo-nextest --locked
 endif
 	cargo nextest run --release --no-fail-fast
-	$(MAKE) test-slurm
+	@# nextest built $(BIN) too (with the dev-dependencies' features): `make build`
+	@# here would compile the crate and its dependencies a second time.
+	scripts/slurm_cluster_test.sh $(BIN)
 
 # Starts a one-node Slurm cluster (installing Debian's packages if missing), runs a tiny
 # grid through --executor slurm, compares its tables with the local executor's, and
