@@ -311,6 +311,13 @@ fn bad_recorded_entries_get_one_error_naming_the_file_the_entry_and_the_field() 
     let e = fails(&suite);
     assert!(e.contains("mixed.toml") && e.contains("[[recorded]] rec: dataset:") && e.contains("'nowhere/rec'") && e.contains("is not a directory"), "{e}");
     assert!(!data.exists(), "nothing simulated");
+    // The Slurm executor checks the entry at submission, before it queues a prepare
+    // job (and before it looks for sbatch: the suite is wrong wherever it runs).
+    let o = bench_cmd(&suite, &out, &data, &nets).args(["--executor", "slurm"]).output().unwrap();
+    assert!(!o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("[[recorded]] rec: dataset:") && e.contains("is not a directory"), "{e}");
+    assert!(!data.exists() && !out.join("slurm").join("submitted.json").exists(), "nothing submitted");
     // A directory that is not a dataset domain (a dataset of domains, say).
     std::fs::create_dir_all(tmp.path().join("empty")).unwrap();
     let suite = mixed_suite(tmp.path(), &[("rec", "empty")], bench);

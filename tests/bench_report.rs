@@ -128,4 +128,33 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
         assert_eq!(tests.len(), 3);
         assert_ne!(tests[0], tests[1], "each seed holds out other windows");
     }
+
+    // The report lists the datasets it read (as their domain.json says), and warns about
+    // each one that stopped short of its preset's windows (the tiny preset's 3000 s are
+    // short of "pass" windows on some of these domains) and about no other.
+    let check = |readme: &str| {
+        let line = readme.lines().find(|l| l.starts_with("Datasets (`../data`, preset tiny): ")).unwrap_or_else(|| panic!("no datasets line: {readme}"));
+        let mut shorts = 0;
+        for d in ["A", "B", "C"] {
+            let rec = ctsdg_sim::simulate::load_record(&tmp.path().join("data").join(d)).unwrap();
+            let [y, p] = rec.counts.kept;
+            assert!(line.contains(&format!("{d} {y} yield + {p} pass ({}, {:.0} s simulated)", rec.stopped.replace('_', " "), rec.simulated_s)), "{d}: {line}");
+            let short = y < 12 || p < 12;
+            shorts += short as usize;
+            assert_eq!(line.contains(&format!("**{d} is short:** it stopped ({}) with {y} yield and {p} pass windows of the 12 per class", rec.stopped.replace('_', " "))), short, "{d}: {line}");
+        }
+        shorts
+    };
+    let before = check(&readme);
+    // Make one domain's record short (or, if it was short, complete) and collect again.
+    let rec_path = tmp.path().join("data").join("B").join("domain.json");
+    let mut rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&rec_path).unwrap()).unwrap();
+    let was_short = rec["counts"]["kept"].as_array().unwrap().iter().any(|k| k.as_u64().unwrap() < 12);
+    rec["counts"]["kept"] = if was_short { serde_json::json!([12, 12]) } else { serde_json::json!([12, 7]) };
+    rec["stopped"] = if was_short { "complete".into() } else { "time_limit".into() };
+    std::fs::write(&rec_path, serde_json::to_string(&rec).unwrap()).unwrap();
+    let o = std::process::Command::new(bin()).args(["bench", "collect"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let after = check(&std::fs::read_to_string(out.join("README.md")).unwrap());
+    assert_eq!(after, if was_short { before - 1 } else { before + 1 });
 }

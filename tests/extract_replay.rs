@@ -23,8 +23,8 @@ fn replayed_fcd_confirms_every_samples_crossing_order() {
     let scen = common::scenario_with(tmp.path(), "paper.toml", common::TINY_PRESET);
     let ds = tmp.path().join("ds");
     let nets = tmp.path().join("nets");
-    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-2,ZS", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
-    for domain in ["FT-2", "ZS"] {
+    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-3,ZS", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    for domain in ["FT-3", "ZS"] {
         let dir = ds.join(domain);
         let rows: Vec<Row> = csv::Reader::from_path(dir.join("interactions.csv")).unwrap().deserialize().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), 60, "{domain}: 30 per class");

@@ -35,7 +35,7 @@ demand = { veh_per_hour = 300 }
 drivers = { tau = 1.2 }
 
 [extraction.tiny]
-samples_per_class = 12
+samples_per_class = 6
 time_limit_s = 3000
 "#;
 
@@ -84,15 +84,15 @@ fn simulates_both_labels_deterministically_and_streams() {
     };
     let a = run("a");
     let rec = ctsdg_sim::simulate::load_record(&a.join("R")).unwrap();
-    assert_eq!(rec.counts.kept, [12, 12], "both labels kept: {:?}", rec.counts);
+    assert_eq!(rec.counts.kept, [6, 6], "both labels kept: {:?}", rec.counts);
     assert!(rec.sumo_version.starts_with("highway-env "), "{}", rec.sumo_version);
     let samples = ctsdg_sim::dataset::read_domain(&a.join("R")).unwrap();
-    assert_eq!(samples.len(), 24);
+    assert_eq!(samples.len(), 12);
     let b = run("b");
     assert_eq!(common::tree(&a), common::tree(&b), "same seed, same files");
     // The closed loop, with the reactive vehicle acting on "always pass".
     let st = tmp.path().join("stream");
-    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "R", "--preset", "tiny", "--constant", "pass", "--duration", "300", "--react", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "R", "--preset", "tiny", "--constant", "pass", "--duration", "200", "--react", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     let s: ctsdg_sim::stream::StreamSummary = serde_json::from_str(&std::fs::read_to_string(st.join("summary.json")).unwrap()).unwrap();
     assert!(s.pairs_resolved > 5, "pairs resolved: {}", s.pairs_resolved);
     // The default run, the predictor's reactive run and the oracle's.

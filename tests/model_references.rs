@@ -59,21 +59,21 @@ fn cv_tta_accuracy_equals_a_recomputation_from_the_csv_files() {
     let tmp = tempfile::tempdir().unwrap();
     let scen = common::scenario_with(tmp.path(), "paper.toml", common::TINY_PRESET);
     let (ds, nets) = (tmp.path().join("ds"), tmp.path().join("nets"));
-    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-2,FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-1,FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     for method in ["cv-tta", "gap-tta"] {
         let model = tmp.path().join(method);
-        let text = common::run_bin(&["train", "--data", ds.to_str().unwrap(), "--source", "FT-2", "--method", method, "--out", model.to_str().unwrap(), "--quiet"]);
+        let text = common::run_bin(&["train", "--data", ds.to_str().unwrap(), "--source", "FT-1", "--method", method, "--out", model.to_str().unwrap(), "--quiet"]);
         assert!(text.contains(&format!("{method}: 0 epochs")), "no epoch loop for a reference: {text}");
         let cfg: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(model.join("config.json")).unwrap()).unwrap();
         assert_eq!(cfg["converged"], serde_json::Value::Null, "{method}");
         let json = tmp.path().join(format!("{method}.json"));
-        common::run_bin(&["evaluate", "--model", model.to_str().unwrap(), "--data", ds.to_str().unwrap(), "--target", "FT-2,FT-3", "--json", json.to_str().unwrap()]);
+        common::run_bin(&["evaluate", "--model", model.to_str().unwrap(), "--data", ds.to_str().unwrap(), "--target", "FT-1,FT-3", "--json", json.to_str().unwrap()]);
         let out: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         assert!(out["nll"].as_f64().unwrap().is_finite() && out["nll"].as_f64().unwrap() <= (1e3f64).ln() + 1e-6, "{method}: {out}");
         if method != "cv-tta" {
             continue;
         }
-        for d in ["FT-2", "FT-3"] {
+        for d in ["FT-1", "FT-3"] {
             let (correct, n) = recompute(&ds.join(d));
             let got = &out["per_domain"][d];
             assert_eq!(got["n"].as_u64().unwrap() as usize, n, "{d}");
@@ -86,7 +86,7 @@ fn cv_tta_accuracy_equals_a_recomputation_from_the_csv_files() {
     // A reference model streams like any model.
     let st = tmp.path().join("stream");
     let model = tmp.path().join("cv-tta");
-    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-2", "--preset", "tiny", "--model", model.to_str().unwrap(), "--duration", "300", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-1", "--preset", "tiny", "--model", model.to_str().unwrap(), "--duration", "300", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     let pairs = std::fs::read_to_string(st.join("pairs.jsonl")).unwrap();
     assert!(pairs.lines().count() > 0 && pairs.contains("cv-tta"), "no streamed pair scored by cv-tta");
 }

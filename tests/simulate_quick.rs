@@ -1,23 +1,30 @@
-//! The quick preset yields at least 500 balanced samples for each of the four paper
-//! domains, and every file of the dataset agrees with the others.
+//! Every file of a simulated dataset agrees with the others, on each of the four paper
+//! domains: balanced classes, 10 Hz windows ending at the recorded trigger moment,
+//! labels that follow the crossing times. Run at a small preset (12 windows per class):
+//! that the quick preset itself gives 500 balanced windows per domain is what the main
+//! job, `make run`, shows (its report lists every dataset's counts and warns about a
+//! domain that stopped short).
 mod common;
 use ctsdg_sim::dataset::{self, Label, WINDOW_STEPS};
 
+const SMALL: &str = "[extraction.small]\nsamples_per_class = 12\ntime_limit_s = 20000\n";
+
 #[test]
-fn quick_preset_gives_500_balanced_samples_per_paper_domain() {
+fn a_small_preset_gives_balanced_consistent_samples_on_every_paper_domain() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = tmp.path().join("ds");
     let nets = tmp.path().join("nets");
-    let text = common::run_bin(&["simulate", common::scenario("paper.toml").to_str().unwrap(), "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    let scen = common::scenario_with(tmp.path(), "paper.toml", SMALL);
+    let text = common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "small", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     assert!(text.contains("kept P"), "summary table: {text}");
     for domain in ["FT-1", "FT-2", "FT-3", "ZS"] {
         let dir = ds.join(domain);
         let samples = dataset::read_domain(&dir).unwrap();
         let pass = samples.iter().filter(|s| s.label == Label::Pass).count();
-        assert!(samples.len() >= 500, "{domain}: {} samples", samples.len());
+        assert_eq!(samples.len(), 24, "{domain}: {} samples", samples.len());
         assert_eq!(pass * 2, samples.len(), "{domain}: unbalanced ({pass} pass of {})", samples.len());
         let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
-        assert_eq!(rec.counts.kept, [250, 250]);
+        assert_eq!(rec.counts.kept, [12, 12]);
         assert_eq!(rec.stopped, "complete");
         for s in &samples {
             assert_eq!(s.domain, domain);

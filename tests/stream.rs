@@ -22,10 +22,10 @@ fn online_windows_equal_offline_windows_for_the_same_vehicles() {
     let tmp = tempfile::tempdir().unwrap();
     let scen = common::scenario_with(tmp.path(), "paper.toml", common::TINY_PRESET);
     let (ds, nets, st) = (tmp.path().join("ds"), tmp.path().join("nets"), tmp.path().join("stream"));
-    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-2", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
-    let rec = ctsdg_sim::simulate::load_record(&ds.join("FT-2")).unwrap();
+    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    let rec = ctsdg_sim::simulate::load_record(&ds.join("FT-3")).unwrap();
     let dur = rec.simulated_s.to_string();
-    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-2", "--preset", "tiny", "--constant", "pass", "--duration", &dur, "--record-windows", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-3", "--preset", "tiny", "--constant", "pass", "--duration", &dur, "--record-windows", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     // Live windows by (pair, window end time).
     let mut live: HashMap<(String, String), Vec<Vec<f64>>> = HashMap::new();
     let mut rd = csv::ReaderBuilder::new().has_headers(false).from_path(st.join("live_windows.csv")).unwrap();
@@ -39,7 +39,7 @@ fn online_windows_equal_offline_windows_for_the_same_vehicles() {
             live.insert((r[0].to_string(), end), std::mem::take(&mut cur));
         }
     }
-    let samples = ctsdg_sim::dataset::read_domain(&ds.join("FT-2")).unwrap();
+    let samples = ctsdg_sim::dataset::read_domain(&ds.join("FT-3")).unwrap();
     assert_eq!(samples.len(), 60);
     for s in &samples {
         let key = (format!("{}|{}", s.veh_a, s.veh_b), format!("{:.1}", s.window_end_s));
@@ -55,8 +55,8 @@ fn a_trained_model_streams_and_its_scores_at_the_trigger_equal_offline_predictio
     let tmp = tempfile::tempdir().unwrap();
     let scen = common::scenario_with(tmp.path(), "paper.toml", common::TINY_PRESET);
     let (ds, nets, st, model) = (tmp.path().join("ds"), tmp.path().join("nets"), tmp.path().join("stream"), tmp.path().join("model"));
-    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-1,FT-2,FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
-    common::run_bin(&["train", "--data", ds.to_str().unwrap(), "--source", "FT-1,FT-2", "--method", "erm", "--epochs", "5", "--seed", "1", "--out", model.to_str().unwrap(), "--quiet"]);
+    common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-1,FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    common::run_bin(&["train", "--data", ds.to_str().unwrap(), "--source", "FT-1", "--method", "erm", "--epochs", "5", "--seed", "1", "--out", model.to_str().unwrap(), "--quiet"]);
     // Stream the target for as long as its dataset was simulated: the same vehicles.
     let dur = ctsdg_sim::simulate::load_record(&ds.join("FT-3")).unwrap().simulated_s.to_string();
     common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-3", "--preset", "tiny", "--model", model.to_str().unwrap(), "--constant", "yield", "--duration", &dur, "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);

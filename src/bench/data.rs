@@ -61,11 +61,12 @@ pub fn check_not_foreign(data_dir: &Path, suite: &str, domains: &[&str], preset_
 }
 
 /// Simulated seconds per wall-clock second of one simulation worker, measured on the
-/// quick paper datasets (4 domains, 129 400 s simulated in about 35 s on 2 cores).
-pub const SIM_S_PER_WALL_S: f64 = 1800.0;
-/// Simulated seconds per balanced sample (per class) on the paper's domains (FT-1 needed
-/// 41 300 s for 250, FT-2 45 800).
-pub const SIM_S_PER_SAMPLE: f64 = 180.0;
+/// quick paper datasets with SUMO's sublane model (4 domains, 169 460 s simulated in
+/// 246 s on 2 cores at load 5-12, 2026-12-15: about 344; an idle machine is faster).
+pub const SIM_S_PER_WALL_S: f64 = 400.0;
+/// Simulated seconds per balanced sample (per class) on the paper's domains: 169 460 s
+/// for 4 x 250 (FT-2, the slowest, needed 83 500 s for its 250 "pass" windows).
+pub const SIM_S_PER_SAMPLE: f64 = 170.0;
 
 /// Wall seconds a domain's simulation costs before its first step (building the net,
 /// starting the worker's interpreter and SUMO).

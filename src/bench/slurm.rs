@@ -462,6 +462,12 @@ fn sbatch(s: &SlurmOptions, extra: &[String], script: &Path) -> Result<String, B
 /// submitting (and says what was submitted) when a stop is requested.
 pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(super::BenchEvent)) -> Result<SubmitSummary, BenchError> {
     s.validate()?;
+    // The suite and its recorded domains are checked here, on the login node, before
+    // anything is queued (the prepare job would find a bad `[[recorded]]` entry only
+    // once it ran).
+    let suite = crate::scenario::load(&opts.scenario)?;
+    let cfg = super::BenchConfig::load_presets(&suite, opts.preset.as_deref(), opts.train_preset.as_deref())?;
+    super::data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
     if slurm_cmd("sbatch", &["--version".to_string()])?.is_none() {
         return Err(BenchError::Slurm("sbatch is not installed (is this a Slurm login node?)".into()));
     }
@@ -479,8 +485,6 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
             )));
         }
     }
-    let suite = crate::scenario::load(&opts.scenario)?;
-    let cfg = super::BenchConfig::load_presets(&suite, opts.preset.as_deref(), opts.train_preset.as_deref())?;
     let preset = suite.preset(&cfg.preset)?.clone();
     let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
     let domains = cfg.domains_used(&suite);

@@ -38,15 +38,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     eprintln!("bench-stream: {} s of {}, constant vs model, {} repetition(s) ...", a.duration, d.name, a.repeats);
     let r = stream::bench::run(&jobs[0].net_dir, work.path(), &preset, &a.model, a.duration, a.repeats)?;
     println!("domain {}: {} s simulated per run, {:.1} live pairs per step on average (max {})", r.domain, r.duration_s, r.mean_live_pairs, r.max_live_pairs);
-    println!("loop wall time, constant predictor: {:?} s", r.loop_constant_s.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
-    println!("loop wall time, {}: {:?} s", r.model, r.loop_model_s.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
-    println!("loop wall time, the model predicting every window afresh: {:?} s", r.loop_model_fresh_s.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>());
-    println!("ratio (model / constant): {:.3}x; prediction latency per step p50 {:.0} us, p99 {:.0} us; {:.0} windows/s in the loop", r.ratio, r.latency_us_p50, r.latency_us_p99, r.loop_windows_per_s);
-    println!("  of the live windows {:.1}% unchanged since the last step (prediction reused), {:.2} of 10 steps projected per changed window", 100.0 * r.reused_share, r.steps_projected_per_changed_window);
-    println!("ratio, every window afresh (no cache) / constant: {:.3}x; latency p50 {:.0} us, p99 {:.0} us", r.ratio_fresh, r.fresh_latency_us_p50, r.fresh_latency_us_p99);
     let r2 = |v: &[f64]| v.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>();
-    println!("loop CPU seconds (process, SUMO included): constant {:?}, model {:?}, afresh {:?}", r2(&r.loop_constant_cpu_s), r2(&r.loop_model_cpu_s), r2(&r.loop_model_fresh_cpu_s));
-    println!("CPU ratio (model / constant): {:.3}x, afresh {:.3}x; prediction CPU time per step p50 {:.0} us, p99 {:.0} us (afresh p50 {:.0} us, p99 {:.0} us)", r.ratio_cpu, r.ratio_fresh_cpu, r.latency_cpu_us_p50, r.latency_cpu_us_p99, r.fresh_latency_cpu_us_p50, r.fresh_latency_cpu_us_p99);
+    println!("loop wall time, constant predictor: {:?} s", r2(&r.loop_constant_s));
+    println!("loop wall time, {} (every window afresh, batched): {:?} s", r.model, r2(&r.loop_model_s));
+    println!("loop wall time, the model through the per-pair cache: {:?} s", r2(&r.loop_model_cached_s));
+    println!("ratio (model / constant): {:.3}x; prediction latency per step p50 {:.0} us, p99 {:.0} us; {:.0} windows/s in the loop", r.ratio, r.latency_us_p50, r.latency_us_p99, r.loop_windows_per_s);
+    println!("ratio through the cache / constant: {:.3}x; latency p50 {:.0} us, p99 {:.0} us", r.ratio_cached, r.cached_latency_us_p50, r.cached_latency_us_p99);
+    println!("  of the live windows {:.1}% unchanged since the last step (prediction reused by the cache), {:.2} of 10 steps projected per changed window", 100.0 * r.reused_share, r.steps_projected_per_changed_window);
+    println!("loop CPU seconds (process, SUMO included): constant {:?}, model {:?}, cached {:?}", r2(&r.loop_constant_cpu_s), r2(&r.loop_model_cpu_s), r2(&r.loop_model_cached_cpu_s));
+    println!("CPU ratio (model / constant): {:.3}x, cached {:.3}x; prediction CPU time per step p50 {:.0} us, p99 {:.0} us (cached p50 {:.0} us, p99 {:.0} us)", r.ratio_cpu, r.ratio_cached_cpu, r.latency_cpu_us_p50, r.latency_cpu_us_p99, r.cached_latency_cpu_us_p50, r.cached_latency_cpu_us_p99);
     for (b, w) in &r.raw_windows_per_s {
         println!("raw throughput at batch {b:>4}: {w:>9.0} windows/s");
     }

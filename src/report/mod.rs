@@ -618,6 +618,38 @@ pub struct RunRecord {
 
 pub const RUN_FILE: &str = "run.json";
 
+/// The simulated datasets the grid read (from their `domain.json`): windows per class,
+/// why each simulation stopped and the simulated time, with a warning for every domain
+/// that stopped short of its preset's samples (its rows rest on fewer windows). Empty
+/// when the dataset directory is gone.
+fn datasets_line(out: &Path, plan: &Plan, sims: &[String]) -> String {
+    let dir = out.join(&plan.data_dir);
+    let mut sims = sims.to_vec();
+    sims.sort();
+    let recs: Vec<(&String, crate::simulate::DatasetRecord)> = sims.iter().filter_map(|d| crate::simulate::load_record(&dir.join(d)).ok().map(|r| (d, r))).collect();
+    if recs.is_empty() {
+        return String::new();
+    }
+    let cells: Vec<String> = recs
+        .iter()
+        .map(|(d, r)| format!("{d} {} yield + {} pass ({}, {:.0} s simulated)", r.counts.kept[0], r.counts.kept[1], r.stopped.replace('_', " "), r.simulated_s))
+        .collect();
+    let shown = crate::util::relative_path(&dir, out).unwrap_or(plan.data_dir.clone());
+    let mut line = format!("Datasets (`{}`, preset {}): {}.", shown.display(), plan.preset, cells.join("; "));
+    for (d, r) in &recs {
+        if r.counts.kept.iter().any(|&k| (k as usize) < r.samples_per_class) {
+            line += &format!(
+                " **{d} is short:** it stopped ({}) with {} yield and {} pass windows of the {} per class its preset asks for.",
+                r.stopped.replace('_', " "),
+                r.counts.kept[0],
+                r.counts.kept[1],
+                r.samples_per_class
+            );
+        }
+    }
+    line + "\n\n"
+}
+
 fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: &[(String, PathBuf)], warnings: &[String]) -> String {
     let mut r = String::new();
     let cfg = &plan.config;
@@ -658,18 +690,18 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
             if d.needs_sources.is_empty() { String::new() } else { format!("; {} need several source domains", d.needs_sources.keys().cloned().collect::<Vec<_>>().join(", ")) }
         );
     }
-    if !plan.recorded.is_empty() || !cfg.recorded.is_empty() {
-        let sims: Vec<String> = {
-            let mut seen: Vec<String> = Vec::new();
-            for sp in plan.splits() {
-                for d in sp.source.iter().chain(&sp.target) {
-                    if !plan.is_recorded(d) && !seen.contains(d) {
-                        seen.push(d.clone());
-                    }
+    let sims: Vec<String> = {
+        let mut seen: Vec<String> = Vec::new();
+        for sp in plan.splits() {
+            for d in sp.source.iter().chain(&sp.target) {
+                if !plan.is_recorded(d) && !seen.contains(d) {
+                    seen.push(d.clone());
                 }
             }
-            seen
-        };
+        }
+        seen
+    };
+    if !plan.recorded.is_empty() || !cfg.recorded.is_empty() {
         let rec: Vec<String> = cfg
             .recorded
             .iter()
@@ -685,6 +717,7 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
             if sims.is_empty() { "none".to_string() } else { sims.join(", ") }
         );
     }
+    r += &datasets_line(out, plan, &sims);
     if let Some(cl) = cfg.closed_loop.as_ref().filter(|c| !c.skipped_splits.is_empty()) {
         let _ = writeln!(
             r,

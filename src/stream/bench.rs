@@ -1,8 +1,8 @@
 //! Speed of the streaming loop: the same simulation + extraction loop run with a
 //! trained predictor and with a constant one (no model work), alternated, as a
-//! wall-time ratio; the model both through the loop's incremental path ([`super::live`])
-//! and predicting every window afresh each step (the path before it); plus the model's
-//! raw throughput at large batches.
+//! wall-time and CPU-time ratio; the model both as the loop runs it (every live window
+//! predicted afresh each step, in one batch) and through the per-pair cache of
+//! [`super::live`]; plus the model's raw throughput at large batches.
 use super::{ConstantPredictor, ModelPredictor, Predictor, StreamError, StreamOptions, Window};
 use crate::scenario::Preset;
 use serde::{Deserialize, Serialize};
@@ -17,14 +17,14 @@ pub struct StreamBenchReport {
     /// Loop wall times with the constant predictor and with the model, seconds.
     pub loop_constant_s: Vec<f64>,
     pub loop_model_s: Vec<f64>,
-    /// The model predicting every live window afresh each step (no [`super::live`] cache).
+    /// The model through the per-pair cache of [`super::live`].
     #[serde(default)]
-    pub loop_model_fresh_s: Vec<f64>,
+    pub loop_model_cached_s: Vec<f64>,
     /// Median model loop / median constant loop.
     pub ratio: f64,
-    /// Median fresh-model loop / median constant loop.
+    /// Median cached-model loop / median constant loop.
     #[serde(default)]
-    pub ratio_fresh: f64,
+    pub ratio_cached: f64,
     /// The same in CPU seconds of the process over each loop (SUMO included), which
     /// other jobs on a shared machine do not inflate.
     #[serde(default)]
@@ -32,31 +32,31 @@ pub struct StreamBenchReport {
     #[serde(default)]
     pub loop_model_cpu_s: Vec<f64>,
     #[serde(default)]
-    pub loop_model_fresh_cpu_s: Vec<f64>,
+    pub loop_model_cached_cpu_s: Vec<f64>,
     #[serde(default)]
     pub ratio_cpu: f64,
     #[serde(default)]
-    pub ratio_fresh_cpu: f64,
+    pub ratio_cached_cpu: f64,
     /// Prediction CPU time per step with live pairs (the loop's thread), microseconds.
     #[serde(default)]
     pub latency_cpu_us_p50: f64,
     #[serde(default)]
     pub latency_cpu_us_p99: f64,
     #[serde(default)]
-    pub fresh_latency_cpu_us_p50: f64,
+    pub cached_latency_cpu_us_p50: f64,
     #[serde(default)]
-    pub fresh_latency_cpu_us_p99: f64,
+    pub cached_latency_cpu_us_p99: f64,
     pub mean_live_pairs: f64,
     pub max_live_pairs: usize,
     pub latency_us_p50: f64,
     pub latency_us_p99: f64,
-    /// The same without the cache.
+    /// The same through the cache.
     #[serde(default)]
-    pub fresh_latency_us_p50: f64,
+    pub cached_latency_us_p50: f64,
     #[serde(default)]
-    pub fresh_latency_us_p99: f64,
-    /// Share of the live windows equal to the pair's window at the last step
-    /// (prediction reused), and window steps projected afresh per changed window.
+    pub cached_latency_us_p99: f64,
+    /// Through the cache: the share of the live windows equal to the pair's window at
+    /// the last step (prediction reused), and window steps projected per changed window.
     #[serde(default)]
     pub reused_share: f64,
     #[serde(default)]
@@ -76,7 +76,7 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
     let opts = StreamOptions { duration_s, react: false, record_windows: false, sumo_ssm: false, policy: Default::default() };
     let (mut lc, mut lm, mut lf) = (Vec::new(), Vec::new(), Vec::new());
     let (mut cc, mut cm, mut cf) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut last, mut last_fresh) = (None, None);
+    let (mut last, mut last_cached) = (None, None);
     for _ in 0..repeats.max(1) {
         let mut c: Vec<Box<dyn Predictor>> = vec![Box::new(ConstantPredictor { name: "constant".into(), p_pass: 1.0 })];
         let sc = super::run(net_dir, &work.join("constant"), preset, &mut c, &opts)?;
@@ -86,18 +86,18 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
         let s = super::run(net_dir, &work.join("model"), preset, &mut m, &opts)?;
         lm.push(s.timing.loop_s);
         cm.push(s.timing.loop_cpu_s);
-        let mut f: Vec<Box<dyn Predictor>> = vec![Box::new(Fresh(ModelPredictor { name: "model".into(), model: load()? }))];
-        let sf = super::run(net_dir, &work.join("fresh"), preset, &mut f, &opts)?;
+        let mut f: Vec<Box<dyn Predictor>> = vec![Box::new(Cached(ModelPredictor { name: "model".into(), model: load()? }))];
+        let sf = super::run(net_dir, &work.join("cached"), preset, &mut f, &opts)?;
         lf.push(sf.timing.loop_s);
         cf.push(sf.timing.loop_cpu_s);
         // Same demand and seed: the same live pairs, the same predictions (to rounding
         // for models predicted in batches of another composition; CTSDG's are equal).
-        same_predictions(&work.join("model/pairs.jsonl"), &work.join("fresh/pairs.jsonl"))?;
+        same_predictions(&work.join("model/pairs.jsonl"), &work.join("cached/pairs.jsonl"))?;
         last = Some(s);
-        last_fresh = Some(sf);
+        last_cached = Some(sf);
     }
-    let (s, sf) = (last.unwrap(), last_fresh.unwrap());
-    let t = &s.timing;
+    let (s, sf) = (last.unwrap(), last_cached.unwrap());
+    let t = &sf.timing;
     let changed = t.windows.saturating_sub(t.windows_reused);
     // Raw throughput on windows taken from a real distribution of scales.
     let model = load()?;
@@ -125,21 +125,21 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
         duration_s,
         model: format!("{} ({})", model.config.method, model_dir.display()),
         ratio: crate::util::median(&lm) / crate::util::median(&lc),
-        ratio_fresh: crate::util::median(&lf) / crate::util::median(&lc),
+        ratio_cached: crate::util::median(&lf) / crate::util::median(&lc),
         ratio_cpu: crate::util::median(&cm) / crate::util::median(&cc),
-        ratio_fresh_cpu: crate::util::median(&cf) / crate::util::median(&cc),
+        ratio_cached_cpu: crate::util::median(&cf) / crate::util::median(&cc),
         loop_constant_cpu_s: cc,
         loop_model_cpu_s: cm,
-        loop_model_fresh_cpu_s: cf,
-        latency_cpu_us_p50: t.latency_cpu_us_p50,
-        latency_cpu_us_p99: t.latency_cpu_us_p99,
-        fresh_latency_cpu_us_p50: sf.timing.latency_cpu_us_p50,
-        fresh_latency_cpu_us_p99: sf.timing.latency_cpu_us_p99,
+        loop_model_cached_cpu_s: cf,
+        latency_cpu_us_p50: s.timing.latency_cpu_us_p50,
+        latency_cpu_us_p99: s.timing.latency_cpu_us_p99,
+        cached_latency_cpu_us_p50: t.latency_cpu_us_p50,
+        cached_latency_cpu_us_p99: t.latency_cpu_us_p99,
         loop_constant_s: lc,
         loop_model_s: lm,
-        loop_model_fresh_s: lf,
-        fresh_latency_us_p50: sf.timing.latency_us_p50,
-        fresh_latency_us_p99: sf.timing.latency_us_p99,
+        loop_model_cached_s: lf,
+        cached_latency_us_p50: t.latency_us_p50,
+        cached_latency_us_p99: t.latency_us_p99,
         reused_share: if t.windows > 0 { t.windows_reused as f64 / t.windows as f64 } else { 0.0 },
         steps_projected_per_changed_window: if changed > 0 { t.steps_projected as f64 / changed as f64 } else { 0.0 },
         mean_live_pairs: s.timing.mean_live_pairs,
@@ -151,16 +151,19 @@ pub fn run(net_dir: &Path, work: &Path, preset: &Preset, model_dir: &Path, durat
     })
 }
 
-/// A model that predicts every live window afresh each step (the loop without the
-/// [`super::live`] cache), to time against it.
-struct Fresh(ModelPredictor);
+/// The model through the per-pair cache of [`super::live`] (reusing what did not change
+/// since the last step), to time against the loop's default.
+struct Cached(ModelPredictor);
 
-impl Predictor for Fresh {
+impl Predictor for Cached {
     fn name(&self) -> &str {
         self.0.name()
     }
     fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError> {
         self.0.predict(windows)
+    }
+    fn predict_live(&mut self, pairs: &[crate::extract::LivePair], windows: &[Window], cache: &mut super::live::LiveCache, out: &mut Vec<f32>) -> Result<(), StreamError> {
+        cache.predict(&self.0.model, pairs, windows, out).map_err(|e| StreamError::Predictor { name: self.0.name.clone(), msg: e.to_string() })
     }
 }
 

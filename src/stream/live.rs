@@ -16,6 +16,12 @@
 //! below); models without the plain-Rust network predict the changed windows through
 //! [`TrainedModel::predict_proba`] in one batch. The buffers are kept between steps:
 //! a step allocates only for pairs it has not seen before.
+//!
+//! Not the streaming loop's default ([`super::ModelPredictor`] predicts every window
+//! afresh, batched): on the jammed merge of `bench-sim.toml` no window was ever equal to
+//! the pair's last one (drivers drift laterally every step), and the bookkeeping cost
+//! more than the kept projections saved. `bench-stream` times both paths side by side
+//! and checks that they predict the same.
 use super::Window;
 use crate::dataset::WINDOW_STEPS;
 use crate::extract::LivePair;

@@ -68,8 +68,9 @@ pub trait Predictor {
     }
     /// What the streaming loop calls each step: the predictions for the live pairs into
     /// `out`, with `cache` this predictor's state over the run ([`live`]; fresh at the
-    /// start of each run). The default ignores the cache ([`Self::predict_pairs`]);
-    /// models reuse what did not change since the last step.
+    /// start of each run). The default ignores the cache ([`Self::predict_pairs`]); a
+    /// predictor may reuse what did not change since the last step (`bench-stream`
+    /// times a model that does against one that does not).
     fn predict_live(&mut self, pairs: &[LivePair], windows: &[Window], cache: &mut live::LiveCache, out: &mut Vec<f32>) -> Result<(), StreamError> {
         let _ = cache;
         let p = self.predict_pairs(pairs, windows)?;
@@ -109,7 +110,11 @@ impl Predictor for OraclePredictor {
     }
 }
 
-/// A trained model (its saved normaliser is applied to raw windows).
+/// A trained model (its saved normaliser is applied to raw windows), predicting every
+/// live window of a step afresh in one batch (CTSDG through the blocked plain-Rust
+/// path). The per-pair cache of [`live`] gives the same predictions but measured slower
+/// (`bench-stream`: no window repeats while drivers drift laterally), so it is not the
+/// default.
 pub struct ModelPredictor {
     pub name: String,
     pub model: crate::model::TrainedModel,
@@ -122,9 +127,6 @@ impl Predictor for ModelPredictor {
     fn predict(&mut self, windows: &[Window]) -> Result<Vec<f32>, StreamError> {
         let p = self.model.predict_proba(windows).map_err(|e| StreamError::Predictor { name: self.name.clone(), msg: e.to_string() })?;
         Ok(p.into_iter().map(|r| r[1]).collect())
-    }
-    fn predict_live(&mut self, pairs: &[LivePair], windows: &[Window], cache: &mut live::LiveCache, out: &mut Vec<f32>) -> Result<(), StreamError> {
-        cache.predict(&self.model, pairs, windows, out).map_err(|e| StreamError::Predictor { name: self.name.clone(), msg: e.to_string() })
     }
 }
 
@@ -175,9 +177,10 @@ pub struct Timing {
     /// Wall time of the whole loop, and the part spent predicting, seconds.
     pub loop_s: f64,
     pub predict_s: f64,
-    /// Of `windows`: those equal to the pair's window at the last step, whose
-    /// prediction was reused, and the window steps projected afresh by CTSDG's network
-    /// (the others were kept; [`live`]).
+    /// Of `windows`, for predictors that use the per-pair cache of [`live`] (0
+    /// otherwise): those equal to the pair's window at the last step, whose prediction
+    /// was reused, and the window steps projected afresh by CTSDG's network (the
+    /// others were kept).
     #[serde(default)]
     pub windows_reused: u64,
     #[serde(default)]
