@@ -1,122 +1,74 @@
 //! Recorded domains in benchmark suites (issue 14.2): a tiny suite whose splits mix two
-//! recorded domains (imported with the real `import interaction` from hand-made
-//! INTERACTION tracks on a hand-made lanelet2 map) with simulated ones (real SUMO):
+//! recorded domains (from the round trip: two simulated merge domains written as
+//! INTERACTION tracks and lanelet2 maps by `export interaction` and read back by
+//! `import interaction`) with simulated ones (real SUMO):
 //! train on simulated and test on recorded, train on recorded and test on recorded,
 //! train on both; real training, the table's recorded rows, closed loop skipped on
 //! recorded targets; job keys that follow the recorded files; bad entries.
-//!
-//! The recorded domains come from [`recorded_domain`]: switch its body to the
-//! `export interaction` round trip of a simulated domain when that lands.
 mod bench_support;
 use bench_support::*;
-use ctsdg_sim::math::Vec2;
-use ctsdg_sim::recorded::projection::UtmProjector;
-use ctsdg_sim::recorded::tracks::Frame;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Inverse of the importer's projection by Newton's method, so that the test map can
-/// be written in metric coordinates.
-fn inverse(proj: &UtmProjector, x: f64, y: f64) -> (f64, f64) {
-    let (mut lat, mut lon) = (y / 110_574.0, x / 111_320.0);
-    for _ in 0..20 {
-        let (fx, fy) = proj.forward(lat, lon);
-        let h = 1e-7;
-        let (ax, ay) = proj.forward(lat + h, lon);
-        let (bx, by) = proj.forward(lat, lon + h);
-        let (j11, j12, j21, j22) = ((ax - fx) / h, (bx - fx) / h, (ay - fy) / h, (by - fy) / h);
-        let det = j11 * j22 - j12 * j21;
-        let (rx, ry) = (x - fx, y - fy);
-        lat += (j22 * rx - j12 * ry) / det;
-        lon += (-j21 * rx + j11 * ry) / det;
-    }
-    (lat, lon)
+/// Two small merge domains (real SUMO) to export as recorded traffic: each at 300 s
+/// gives both classes (about 10 windows each at seed 7).
+const SOURCE: &str = r#"
+[suite]
+name = "recorded-src"
+seed = 7
+
+[[domain]]
+name = "m1"
+speed_limit = "50 km/h"
+rule = "yield"
+duration_s = 300
+paths = { intersect_angle_deg = 20, length_m = 150 }
+topology = { kind = "merge", lanes_before = 1, lanes_after = 1, downstream_length_m = 100 }
+demand = { veh_per_hour = 700 }
+drivers = { types = 4, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] } }
+
+[[domain]]
+name = "m2"
+speed_limit = "50 km/h"
+rule = "yield"
+duration_s = 300
+paths = { intersect_angle_deg = 30, length_m = 150 }
+topology = { kind = "merge", lanes_before = 1, lanes_after = 1, downstream_length_m = 100 }
+demand = { veh_per_hour = 900 }
+drivers = { types = 4, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] } }
+
+[extraction.all]
+samples_per_class = 100000
+time_limit_s = 300
+"#;
+
+fn run_bin(args: &[&std::ffi::OsStr]) {
+    let o = Command::new(bin()).args(args).output().unwrap();
+    assert!(o.status.success(), "ctsdg-sim {args:?}: {}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
 }
 
-/// A lanelet2 map of a crossing: lanelets 100 -> 101 eastbound along y = 0, lanelet 200
-/// northbound along x = 0, crossing 101 at the origin; 200 yields (stop sign).
-fn crossing_map() -> String {
-    let proj = UtmProjector::interaction();
-    let lanes: [(i64, [(f64, f64); 2], [(f64, f64); 2]); 3] = [
-        (100, [(-60.0, 1.5), (-2.0, 1.5)], [(-60.0, -1.5), (-2.0, -1.5)]),
-        (101, [(-2.0, 1.5), (60.0, 1.5)], [(-2.0, -1.5), (60.0, -1.5)]),
-        (200, [(-1.5, -60.0), (-1.5, 60.0)], [(1.5, -60.0), (1.5, 60.0)]),
-    ];
-    let (mut nodes, mut ways, mut rels) = (String::new(), String::new(), String::new());
-    let mut nid = 1;
-    for (id, l, r) in &lanes {
-        for (k, pts) in [(1, l), (2, r)] {
-            ways.push_str(&format!("<way id=\"{}\">", id * 10 + k));
-            for &(x, y) in pts.iter() {
-                let (lat, lon) = inverse(&proj, x, y);
-                nodes.push_str(&format!("<node id=\"{nid}\" lat=\"{lat:.12}\" lon=\"{lon:.12}\"/>\n"));
-                ways.push_str(&format!("<nd ref=\"{nid}\"/>"));
-                nid += 1;
-            }
-            ways.push_str("<tag k=\"type\" v=\"line_thin\"/></way>\n");
-        }
-        let reg = if *id == 200 { "<member type=\"relation\" ref=\"9001\" role=\"regulatory_element\"/>" } else { "" };
-        rels.push_str(&format!(
-            "<relation id=\"{id}\"><member type=\"way\" ref=\"{}\" role=\"left\"/><member type=\"way\" ref=\"{}\" role=\"right\"/>{reg}<tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"road\"/><tag k=\"one_way\" v=\"yes\"/></relation>\n",
-            id * 10 + 1,
-            id * 10 + 2
-        ));
-    }
-    let extra = concat!(
-        "<node id=\"8001\" lat=\"-0.00002\" lon=\"-0.00002\"/><node id=\"8002\" lat=\"-0.00002\" lon=\"-0.00003\"/>",
-        "<way id=\"7001\"><nd ref=\"8001\"/><nd ref=\"8002\"/><tag k=\"type\" v=\"traffic_sign\"/><tag k=\"subtype\" v=\"de206\"/></way>\n",
-        "<relation id=\"9001\"><member type=\"relation\" ref=\"101\" role=\"right_of_way\"/><member type=\"relation\" ref=\"200\" role=\"yield\"/><member type=\"way\" ref=\"7001\" role=\"refers\"/><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/></relation>\n",
-    );
-    format!("<?xml version=\"1.0\"?>\n<osm version=\"0.6\" generator=\"test\">\n{nodes}{ways}{rels}{extra}</osm>\n")
-}
-
-/// 10 Hz frames from `a` to `b` at `v` m/s.
-fn frames(a: (f64, f64), b: (f64, f64), v: f64, t0: f64) -> Vec<Frame> {
-    let (a, b) = (Vec2::new(a.0, a.1), Vec2::new(b.0, b.1));
-    let dir = (b - a) / (b - a).norm();
-    let n = ((b - a).norm() / (v * 0.1)).round() as usize;
-    (0..n).map(|k| Frame { frame_id: k as u64 + 1, t_s: t0 + 0.1 * k as f64, pos: a + (b - a) * (k as f64 / n as f64), vel: dir * v, psi_rad: dir.y.atan2(dir.x) }).collect()
-}
-
-/// `pairs` encounters 25 s apart of a northbound car (path A, stop sign) and an
-/// eastbound one (path B) starting `dt` later, `dt` alternating in sign (so both
-/// classes), A at `v_a` and B at `v_b` m/s, as an INTERACTION track file.
-fn tracks_csv(pairs: usize, v_a: f64, v_b: f64) -> String {
-    let mut s = String::from("track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n");
-    for i in 0..pairs {
-        let mag = 0.5 + 0.9 * ((i * 7) % 11) as f64 / 10.0;
-        let dt = if i % 2 == 0 { mag } else { -mag };
-        let base = 5.0 + 25.0 * i as f64;
-        // Each reaches the crossing point 5 s after it starts: B crosses `dt` after A.
-        let (ta, tb) = (base, base + dt);
-        for (id, fr) in [(2 * i + 1, frames((0.0, -5.0 * v_a), (0.0, 55.0), v_a, ta)), (2 * i + 2, frames((-5.0 * v_b, 0.0), (55.0, 0.0), v_b, tb))] {
-            for f in fr {
-                s += &format!("{id},{},{},car,{:.3},{:.3},{:.3},{:.3},{:.4},4.5,1.8\n", (f.t_s * 10.0).round() as u64, (f.t_s * 1000.0).round() as u64, f.pos.x, f.pos.y, f.vel.x, f.vel.y, f.psi_rad);
-            }
-        }
-    }
-    s
-}
-
-/// Makes a recorded dataset domain `dataset/<name>-Z01` and returns its directory:
-/// hand-made tracks (`pairs` encounters, speeds `v_a`, `v_b`) on the crossing map,
-/// imported with the real `ctsdg-sim import interaction`. Swap the body for the
-/// `export interaction` round trip of a simulated domain to test on exported data.
-fn recorded_domain(work: &Path, name: &str, pairs: usize, v_a: f64, v_b: f64) -> PathBuf {
-    let src = work.join(format!("{name}-src"));
-    std::fs::create_dir_all(&src).unwrap();
-    let map = src.join("crossing.osm");
-    std::fs::write(&map, crossing_map()).unwrap();
-    let tracks = src.join("vehicle_tracks_000.csv");
-    std::fs::write(&tracks, tracks_csv(pairs, v_a, v_b)).unwrap();
-    let dataset = work.join("recorded");
-    let o = Command::new(bin()).args(["import", "interaction", "--tracks"]).arg(&tracks).arg("--map").arg(&map).arg("--out").arg(&dataset).args(["--zone", "Z01", "--name", name]).output().unwrap();
-    assert!(o.status.success(), "import: {}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    let dir = dataset.join(format!("{name}-Z01"));
-    let s = ctsdg_sim::dataset::read_domain(&dir).unwrap();
-    let pass = s.iter().filter(|x| x.label == ctsdg_sim::dataset::Label::Pass).count();
-    assert!(pass > 0 && pass < s.len(), "{name}: both classes wanted, {pass} pass of {}", s.len());
-    dir
+/// The recorded dataset domains rec1 and rec2 under `work/recorded/`, from the round
+/// trip: [`SOURCE`]'s domains m1 and m2 simulated, written as INTERACTION tracks and
+/// lanelet2 maps by `export interaction`, and read back by `import interaction` at the
+/// zone the export names. Returns (rec1, rec2) and their paths relative to `work`.
+fn recorded_domains(work: &Path) -> [(PathBuf, String); 2] {
+    let scen = work.join("recorded-src.toml");
+    std::fs::write(&scen, SOURCE).unwrap();
+    let (ds, nets, dataset) = (work.join("sim-src"), work.join("nets-src"), work.join("recorded"));
+    let os = |s: &str| std::ffi::OsString::from(s);
+    run_bin(&[&os("simulate"), scen.as_os_str(), &os("--preset"), &os("all"), &os("--out"), ds.as_os_str(), &os("--nets"), nets.as_os_str()]);
+    [("m1", "rec1"), ("m2", "rec2")].map(|(domain, name)| {
+        let ex = work.join(format!("export-{domain}"));
+        run_bin(&[&os("export"), &os("interaction"), &os("--dataset"), ds.as_os_str(), &os("--domain"), &os(domain), &os("--out"), ex.as_os_str()]);
+        let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
+        run_bin(&[&os("import"), &os("interaction"), &os("--tracks"), ex.as_os_str(), &os("--map"), ex.join(&rec.map_file).as_os_str(), &os("--out"), dataset.as_os_str(), &os("--zone"), &os(&rec.zone), &os("--name"), &os(name)]);
+        let rel = format!("recorded/{name}-{}", rec.zone);
+        let dir = work.join(&rel);
+        let s = ctsdg_sim::dataset::read_domain(&dir).unwrap();
+        let pass = s.iter().filter(|x| x.label == ctsdg_sim::dataset::Label::Pass).count();
+        assert!(pass > 0 && pass < s.len(), "{name}: both classes wanted, {pass} pass of {}", s.len());
+        (dir, rel)
+    })
 }
 
 /// The tiny suite's domains A and B plus `[[recorded]]` entries (name, directory
@@ -170,9 +122,8 @@ points_per_domain = 10
 #[test]
 fn a_split_grid_mixing_recorded_and_simulated_domains_runs_end_to_end() {
     let tmp = tempfile::tempdir().unwrap();
-    let rec1 = recorded_domain(tmp.path(), "rec1", 16, 10.0, 10.0);
-    let rec2 = recorded_domain(tmp.path(), "rec2", 16, 8.0, 11.0);
-    let suite = mixed_suite(tmp.path(), &[("rec1", "recorded/rec1-Z01"), ("rec2", "recorded/rec2-Z01")], MIXED);
+    let [(rec1, rel1), (rec2, rel2)] = recorded_domains(tmp.path());
+    let suite = mixed_suite(tmp.path(), &[("rec1", &rel1), ("rec2", &rel2)], MIXED);
     let (out, data, nets) = (tmp.path().join("out"), tmp.path().join("data"), tmp.path().join("nets"));
     let rec_before = [std::fs::read(rec1.join("windows.csv")).unwrap(), std::fs::read(rec2.join("interactions.csv")).unwrap()];
     let o = run_ok(bench_cmd(&suite, &out, &data, &nets));
@@ -204,14 +155,14 @@ fn a_split_grid_mixing_recorded_and_simulated_domains_runs_end_to_end() {
             assert!(["rec1", "rec2", "B"].contains(&d.as_str()), "{d}");
         }
     }
-    // cv-tta is a rule: on the recorded domains (constant speeds) it is exact.
-    for l in lines.iter().filter(|l| l["method"] == "cv-tta" && l["split"].as_str().unwrap().ends_with("rec2")) {
-        assert_eq!(l["offline"]["accuracy"].as_f64().unwrap(), 1.0, "{l}");
-    }
+    // cv-tta is a rule (no training): on rec2 every split and seed scores the same.
+    let cv: Vec<f64> = lines.iter().filter(|l| l["method"] == "cv-tta" && l["split"].as_str().unwrap().ends_with("rec2")).map(|l| l["offline"]["accuracy"].as_f64().unwrap()).collect();
+    assert_eq!(cv.len(), 4);
+    assert!(cv.iter().all(|a| *a == cv[0] && (0.0..=1.0).contains(a)), "{cv:?}");
 
     // bench.json: the recorded directories relative to the output directory.
     let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
-    assert_eq!(plan["recorded"]["rec1"], "../recorded/rec1-Z01");
+    assert_eq!(plan["recorded"]["rec1"], format!("../{rel1}"));
     assert_eq!(plan["config"]["recorded"], serde_json::json!(["rec1", "rec2"]));
 
     // The table: recorded domains marked, one row per split plus the in-domain rows.
@@ -235,7 +186,7 @@ fn a_split_grid_mixing_recorded_and_simulated_domains_runs_end_to_end() {
     for r in &rows[..4] {
         assert!(r[1..].iter().all(|c| unmarked(c).ends_with("n=2")), "{r:?}");
     }
-    assert!(readme.contains("Domains: recorded") && readme.contains("rec1 (`../recorded/rec1-Z01`)") && readme.contains("simulated: A, B"), "{readme}");
+    assert!(readme.contains("Domains: recorded") && readme.contains(&format!("rec1 (`../{rel1}`)")) && readme.contains("simulated: A, B"), "{readme}");
     let csv = std::fs::read_to_string(out.join("tables/accuracy.csv")).unwrap();
     assert!(csv.contains("A / rec1 (recorded)"), "{csv}");
     // The t-SNE figure read the recorded domains' windows from their directories.
@@ -261,10 +212,9 @@ fn keys_of(suite: &Path) -> Vec<(String, ctsdg_sim::bench::JobSpec)> {
 #[test]
 fn changing_a_recorded_file_changes_the_keys_of_exactly_the_jobs_that_read_it() {
     let tmp = tempfile::tempdir().unwrap();
-    let rec1 = recorded_domain(tmp.path(), "rec1", 8, 10.0, 10.0);
-    recorded_domain(tmp.path(), "rec2", 8, 8.0, 11.0);
+    let [(rec1, rel1), (_, rel2)] = recorded_domains(tmp.path());
     let closed = format!("{MIXED}[benchmark.closed_loop]\nmethods = [\"erm\"]\nduration_s = 60\n");
-    let suite = mixed_suite(tmp.path(), &[("rec1", "recorded/rec1-Z01"), ("rec2", "recorded/rec2-Z01")], &closed);
+    let suite = mixed_suite(tmp.path(), &[("rec1", &rel1), ("rec2", &rel2)], &closed);
     let before = keys_of(&suite);
     // Closed loop only where the target is simulated (A,rec1 / B): 2 seeds.
     let cl: Vec<&ctsdg_sim::bench::JobSpec> = before.iter().map(|(_, s)| s).filter(|s| s.kind == ctsdg_sim::bench::JobKind::ClosedLoop).collect();

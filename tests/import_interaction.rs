@@ -23,24 +23,6 @@ fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_ctsdg-sim"))
 }
 
-/// Inverse of the importer's projection by Newton's method (numeric Jacobian), so test
-/// maps can be written from metric coordinates.
-fn inverse(proj: &UtmProjector, x: f64, y: f64) -> (f64, f64) {
-    let (mut lat, mut lon) = (y / 110_574.0, x / 111_320.0);
-    for _ in 0..20 {
-        let (fx, fy) = proj.forward(lat, lon);
-        let h = 1e-7;
-        let (ax, ay) = proj.forward(lat + h, lon);
-        let (bx, by) = proj.forward(lat, lon + h);
-        let (j11, j12, j21, j22) = ((ax - fx) / h, (bx - fx) / h, (ay - fy) / h, (by - fy) / h);
-        let det = j11 * j22 - j12 * j21;
-        let (rx, ry) = (x - fx, y - fy);
-        lat += (j22 * rx - j12 * ry) / det;
-        lon += (-j21 * rx + j11 * ry) / det;
-    }
-    (lat, lon)
-}
-
 #[test]
 fn krueger_and_snyder_agree_within_a_millimetre_near_the_central_meridian() {
     // Zone 31 (central meridian 3 E) from lon 0 (INTERACTION's origin, 3 deg west of it)
@@ -208,7 +190,7 @@ fn osm_of(lanes: &[(i64, [(f64, f64); 2], [(f64, f64); 2])], regs: &[(i64, i64)]
         for (k, pts) in [(1, l), (2, r)] {
             ways.push_str(&format!("<way id=\"{}\">", id * 10 + k));
             for &(x, y) in pts.iter() {
-                let (lat, lon) = inverse(&proj, x, y);
+                let (lat, lon) = proj.inverse(x, y);
                 nodes.push_str(&format!("<node id=\"{nid}\" lat=\"{lat:.12}\" lon=\"{lon:.12}\"/>\n"));
                 ways.push_str(&format!("<nd ref=\"{nid}\"/>"));
                 nid += 1;
@@ -344,6 +326,22 @@ fn cli_lists_zones_and_rejects_tracks_off_the_map() {
     assert!(stderr.contains("vehicle_tracks_002.csv") && stderr.contains("crossing.osm") && stderr.contains("do not overlap"), "{stderr}");
 }
 
+/// Pairs 20 s apart on the crossing map, both at 10 m/s: track 2i+1 northbound on 200
+/// (path A) from 1 + 20 i s, track 2i+2 eastbound on 100 -> 101 (path B) starting
+/// `offsets[i]` later.
+fn crossing_pairs(offsets: &[f64]) -> Vec<(u64, Vec<Frame>)> {
+    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
+    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
+    let shift = |fr: &[Frame], t0: f64| fr.iter().map(|f| Frame { t_s: f.t_s + t0, ..*f }).collect::<Vec<_>>();
+    let mut tracks = Vec::new();
+    for (i, dt) in offsets.iter().enumerate() {
+        let base = 1.0 + 20.0 * i as f64;
+        tracks.push((2 * i as u64 + 1, shift(&ns, base)));
+        tracks.push((2 * i as u64 + 2, shift(&ew, base + dt)));
+    }
+    tracks
+}
+
 fn tracks_csv(tracks: &[(u64, Vec<Frame>)]) -> String {
     let mut s = String::from("track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n");
     for (id, frames) in tracks {
@@ -365,16 +363,8 @@ fn a_recorded_zone_becomes_a_dataset_domain_with_the_simulated_labels_and_proven
     // crosses first (pass) when the eastbound car starts later. In the fifth the
     // eastbound car is 2.5 s ahead: at its trigger (TTA 2 s) the northbound car has been
     // recorded for 0.1 s only, so the pair is rejected as not observed over the window.
-    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
-    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
-    let shift = |fr: &[Frame], t0: f64| fr.iter().map(|f| Frame { t_s: f.t_s + t0, ..*f }).collect::<Vec<_>>();
     let offsets = [1.0, -1.0, 1.5, -1.5, -2.5];
-    let mut tracks = Vec::new();
-    for (i, dt) in offsets.iter().enumerate() {
-        let base = 1.0 + 20.0 * i as f64;
-        tracks.push((2 * i as u64 + 1, shift(&ns, base)));
-        tracks.push((2 * i as u64 + 2, shift(&ew, base + dt)));
-    }
+    let tracks = crossing_pairs(&offsets);
     let tf = dir.path().join("vehicle_tracks_003.csv");
     std::fs::write(&tf, tracks_csv(&tracks)).unwrap();
     let out = dir.path().join("data");
@@ -467,10 +457,7 @@ fn cli_zone_auto_writes_the_busiest_and_prints_the_busy_rule() {
     let dir = tempfile::tempdir().unwrap();
     let map = dir.path().join("crossing.osm");
     std::fs::write(&map, crossing_map()).unwrap();
-    let ns = frames_along(&[(0.0, -48.0), (0.0, 48.0)], 10.0);
-    let ew = frames_along(&[(-48.0, 0.0), (98.0, 0.0)], 10.0);
-    let shift = |fr: &[Frame], t0: f64| fr.iter().map(|f| Frame { t_s: f.t_s + t0, ..*f }).collect::<Vec<_>>();
-    let tracks: Vec<(u64, Vec<Frame>)> = (0..3).flat_map(|i| [(2 * i + 1, shift(&ns, 1.0 + 20.0 * i as f64)), (2 * i + 2, shift(&ew, 2.0 + 20.0 * i as f64))]).collect();
+    let tracks = crossing_pairs(&[1.0; 3]);
     let tf = dir.path().join("vehicle_tracks_005.csv");
     std::fs::write(&tf, tracks_csv(&tracks)).unwrap();
     let out = dir.path().join("data");

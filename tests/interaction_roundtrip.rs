@@ -181,11 +181,14 @@ fn round_trip(tmp: &Path, ds: &Path, domain: &str, expect_kind: &str, labels: &[
 }
 
 #[test]
-#[ignore = "unfinished: at 300 veh/h over 600 s the import misses 1 of the 10 simulated pairs (f_leg0_exit2.11 / f_leg2_exit3.13); not yet diagnosed (the importer's ring centerline is not SUMO's lane shape)"]
+#[ignore = "unfinished: the pair f_leg0_exit2.11 / f_leg2_exit3.13 is now found, but its B (70 m of ring from the conflict point) has s 0.4 m off: the importer's ring centerline is not SUMO's lane shape"]
 fn roundabout_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "roundabout");
-    // At this demand the ring gives 9 yields and 1 pass in 600 s: only yields to count.
+    // At this demand the ring gives 9 yields and 1 pass in 600 s: only yields to count
+    // (the pass, f_leg0_exit2.11 / f_leg2_exit3.13, is compared like the others: its B
+    // entered path B's first lane 1.1 s before the trigger, which the import missed
+    // while it matched vehicles by their centre instead of their front bumper).
     round_trip(tmp.path(), &ds, "roundabout", "merge", &["yield"]);
 }
 
@@ -197,13 +200,19 @@ fn merge_round_trip() {
 }
 
 #[test]
-#[ignore = "unfinished: with the merge lanes cut at the conflict point, the importer's geometric choice of A for an equal-priority merge (the lanelet that turns more into the common one) picks path B, and the export refuses (see the report)"]
 fn zipper_merge_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "zipper");
     let ex = round_trip(tmp.path(), &ds, "zipper", "merge", &["yield", "pass"]);
-    // Equal priority: no right-of-way element; the importer's geometric choice is path A.
-    assert_eq!(ctsdg_sim::recorded::export::load_record(&ex).unwrap().right_of_way_elements, 0);
+    // Equal priority: no right-of-way element; the zone's lanelets carry their simulated
+    // roles as path_role tags (geometry alone would take path B's lanelet, which turns
+    // more into the common one after the merge cut, as A).
+    let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
+    assert_eq!(rec.right_of_way_elements, 0);
+    let map = ctsdg_sim::recorded::lanelet::read_map(&ex.join(&rec.map_file)).unwrap();
+    assert_eq!(map.lanelets[&rec.zone_lanelet_a].path_role.as_deref(), Some("a"));
+    assert_eq!(map.lanelets[&rec.zone_lanelet_b].path_role.as_deref(), Some("b"));
+    assert_eq!(map.lanelets.values().filter(|l| l.path_role.is_some()).count(), 2);
 }
 
 #[test]

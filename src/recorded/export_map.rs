@@ -13,17 +13,19 @@
 //!   lies there too, the two internal lanes holding the point are cut there: A's and B's
 //!   lanes each end at one point (within about 0.25 m of A's point and of its foot on
 //!   B, placed so both paths keep SUMO's arc length to it), B's lane continues as one more lanelet from it (within half a
-//!   metre of A's lane, whose own remainder is left out), which both lead into; B's
-//!   remainder, not A's, so that with no right-of-way element the importer's geometric
-//!   choice (A turns more into the common lanelet) is path A.
+//!   metre of A's lane, whose own remainder is left out), which both lead into.
 //! - **Right of way.** For every junction with minor links (SUMO link states `m`, `s`),
 //!   one `right_of_way` regulatory element: `yield` the approach lanelets with minor
 //!   links and no major one, `right_of_way` those with a major link (`M`), `refers` a
 //!   traffic sign (`de206` stop where a minor link is `s`, else `de205` yield) and
 //!   `ref_line` the stop lines at the yielding lanelets' ends. Junctions of equal
-//!   priority (zipper `Z`, all-way stop `w`, right before left `=`) get none: the
-//!   importer then picks A by geometry, which the lanelet ids and the merge cut above
-//!   make path A.
+//!   priority (zipper `Z`, all-way stop `w`, right before left `=`) get none.
+//! - **Roles without priority.** Where no right-of-way element names both of the
+//!   zone's lanelets, they carry the tag `path_role` (`a` on path A's, `b` on path
+//!   B's; [`super::lanelet::PATH_ROLE_TAG`]), which the importer reads before its
+//!   geometric choice: geometry alone cannot say which of two equal approaches the
+//!   simulated extraction called A (after the merge cut, the lanelet that turns more
+//!   into the common one is path B's on the zipper merge).
 use super::projection::UtmProjector;
 use crate::math::frenet::FrenetPath;
 use crate::math::{cumulative_lengths, Vec2};
@@ -251,6 +253,9 @@ pub fn build(net: &Net, widths: &HashMap<String, f64>, geo: &Geometry, proj: &Ut
             elements.push((yl, rl, stop));
         }
     }
+    // Whether a right-of-way element names the zone's two approaches: else (equal
+    // priority) the lanelets carry their roles as `path_role` tags.
+    let zone_covered = elements.iter().any(|(yl, rl, _)| (yl.contains(&zone_lanelets.0) || rl.contains(&zone_lanelets.0)) && (yl.contains(&zone_lanelets.1) || rl.contains(&zone_lanelets.1)));
     // Primitives: ways and nodes numbered after the relations.
     let n_rel = (pieces.len() + elements.len()) as i64;
     let mut next_id = n_rel + 1;
@@ -329,6 +334,12 @@ pub fn build(net: &Net, widths: &HashMap<String, f64>, geo: &Geometry, proj: &Ut
         }
         for (k, v) in [("type", "lanelet"), ("subtype", "road"), ("location", "urban"), ("one_way", "yes"), ("speed_limit", &format!("{speed:.0} km/h")), ("sumo_lane", &p.lane)] {
             let _ = writeln!(osm, "    <tag k=\"{k}\" v=\"{v}\"/>");
+        }
+        // The simulated roles of the zone's approaches, for a zone without priority.
+        if !zone_covered {
+            if let Some(role) = [(zone_lanelets.0, "a"), (zone_lanelets.1, "b")].iter().find(|z| z.0 == id).map(|z| z.1) {
+                let _ = writeln!(osm, "    <tag k=\"{}\" v=\"{role}\"/>", super::lanelet::PATH_ROLE_TAG);
+            }
         }
         osm.push_str("  </relation>\n");
         table.push(LaneletOfLane { lanelet: id, lane: p.lane.clone(), part: p.part.to_string() });

@@ -37,7 +37,17 @@ pub struct Lanelet {
     pub width_m: f64,
     /// Regulatory elements the lanelet refers to.
     pub regulatory: Vec<i64>,
+    /// `path_role` tag (`a` or `b`): which reference path the lanelet's approach is at
+    /// a zone where neither approach has priority (see [`PATH_ROLE_TAG`]).
+    pub path_role: Option<String>,
 }
+
+/// A lanelet tag (a custom attribute, as lanelet2 allows) naming the role of an
+/// approach lanelet at a zone that no `right_of_way` element covers (equal priority:
+/// a zipper merge, an all-way stop): `a` for path A, `b` for path B. `export
+/// interaction` writes it on the zone's two lanelets with the simulated roles; the
+/// importer's zones use it before their geometric choice ([`super::zones::Zone::rule`]).
+pub const PATH_ROLE_TAG: &str = "path_role";
 
 impl Lanelet {
     pub fn length_m(&self) -> f64 {
@@ -153,7 +163,14 @@ pub fn parse_map(path: &Path, text: &str, proj: &UtmProjector) -> Result<Lanelet
                 let (left, right) = (bound("left")?, bound("right")?);
                 let regulatory = members.iter().filter(|m| m.1 == "regulatory_element").map(|m| m.2).collect();
                 let one_way = t.get("one_way").is_none_or(|v| *v != "no");
-                lanelets.insert(id, make_lanelet(id, t.get("subtype").unwrap_or(&"road").to_string(), one_way, left, right, regulatory));
+                let role = match t.get(PATH_ROLE_TAG).copied() {
+                    None => None,
+                    Some(v @ ("a" | "b")) => Some(v.to_string()),
+                    Some(v) => return Err(ImportError::map(path, format!("lanelet {id}: tag {PATH_ROLE_TAG}={v:?} is neither \"a\" nor \"b\""))),
+                };
+                let mut l = make_lanelet(id, t.get("subtype").unwrap_or(&"road").to_string(), one_way, left, right, regulatory);
+                l.path_role = role;
+                lanelets.insert(id, l);
             }
             Some("regulatory_element") if t.get("subtype") == Some(&"right_of_way") => {
                 let role = |name: &str| members.iter().filter(|m| m.1 == name && m.0 == "relation").map(|m| m.2).collect::<Vec<_>>();
@@ -218,7 +235,7 @@ fn make_lanelet(id: i64, subtype: String, one_way: bool, mut left: Vec<Vec2>, mu
         (fl.point_at(u * fl.length_m()) - fr.point_at(u * fr.length_m())).norm()
     }).sum::<f64>() / n as f64;
     let centerline = resample(&center, RESAMPLE_M);
-    Lanelet { id, subtype, one_way, left, right, centerline, width_m, regulatory }
+    Lanelet { id, subtype, one_way, left, right, centerline, width_m, regulatory, path_role: None }
 }
 
 fn end_dir(p: &[Vec2], start: bool) -> Vec2 {

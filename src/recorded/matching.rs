@@ -2,8 +2,14 @@
 //! likely state sequence of a hidden Markov model (Viterbi), which rides out position
 //! noise and brief departures from the lanelets instead of flickering frame by frame.
 //!
+//! - **Position** of a frame: the vehicle's front bumper (centre + half its length
+//!   along `psi_rad`), the point SUMO places on a lane and the replay measures `s` of
+//!   ([`super::replay`]), so a vehicle changes lanelet where its `s` enters the next
+//!   lanelet's range, as it changes lane in SUMO (matching the centre moved that
+//!   moment half a length later: a vehicle that entered path B's first lane 1.1 s
+//!   before its pair's trigger missed a full window on import).
 //! - **Candidates** of a frame: lanelets whose centerline is within half their width
-//!   plus [`MatchConfig::margin_m`] of the vehicle's centre and, for one-way lanelets,
+//!   plus [`MatchConfig::margin_m`] of that position and, for one-way lanelets,
 //!   whose direction is within [`MatchConfig::max_heading_deg`] of the vehicle's yaw
 //!   (`psi_rad`); plus
 //!   the state *off* (no lanelet).
@@ -147,7 +153,10 @@ impl<'m> Matcher<'m> {
             // The recorded yaw, not the velocity columns: the fixture's westbound car
             // has vx = +10 (a speed, not a velocity), and yaw is defined when stopped.
             let heading = Vec2::new(f.psi_rad.cos(), f.psi_rad.sin());
-            let mut st: Vec<(Option<i64>, f64)> = self.candidates(f.pos, heading).into_iter().map(|(id, c)| (Some(id), c)).collect();
+            // The front bumper, as SUMO places a vehicle on a lane and as the replay
+            // reports positions: the matched lanelet is the one `s` is measured on.
+            let front = f.pos + heading * (tr.length_m / 2.0);
+            let mut st: Vec<(Option<i64>, f64)> = self.candidates(front, heading).into_iter().map(|(id, c)| (Some(id), c)).collect();
             st.push((None, self.cfg.off_cost));
             states.push(st);
         }

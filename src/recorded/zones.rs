@@ -3,7 +3,8 @@
 //! **merge** (two lanelets lead into the same lanelet). Path A is the lower-priority
 //! approach, from the map's `right_of_way` regulatory elements (on the zone's lanelets
 //! or up to [`RULE_UPSTREAM`] lanelets upstream, where stop lines usually sit); a zone
-//! no element covers has rule `none` and A chosen by geometry (see [`Zone::rule`]).
+//! no element covers has rule `none` and A from the lanelets' `path_role` tags, else
+//! chosen by geometry (see [`Zone::rule`]).
 use super::lanelet::LaneletMap;
 use super::matching::Matched;
 use super::tracks::Track;
@@ -48,8 +49,10 @@ pub struct Zone {
     /// Angle between the two directions of travel at the point, degrees in [0, 180].
     pub angle_deg: f64,
     /// `yield` or `stop` (from a right-of-way element; `stop` where its sign is a stop
-    /// sign), or `none` (no element: for a merge A is the lanelet that turns more into
-    /// the common successor, for a crossing the one with the lower id).
+    /// sign), or `none` (no element: A is the lanelet tagged `path_role=a`, or the
+    /// other one of a lanelet tagged `path_role=b` ([`super::lanelet::PATH_ROLE_TAG`]);
+    /// without tags, for a merge the lanelet that turns more into the common
+    /// successor, for a crossing the one with the lower id).
     pub rule: String,
     /// Matched tracks that drive lanelet A / lanelet B.
     pub tracks_a: usize,
@@ -138,9 +141,12 @@ pub fn find_zones(map: &LaneletMap, tracks: &[Track], matched: &[Matched]) -> Ve
     kept.iter()
         .enumerate()
         .map(|(i, &(kind, x, y, pt, dx, dy, tx, ty))| {
-            let (rule, x_yields) = match rule_between(map, x, y) {
-                Some(r) => r,
-                None => ("none".to_string(), kind == ZoneKind::Crossing || tx >= ty),
+            let role = |l: i64| map.lanelets[&l].path_role.as_deref();
+            let (rule, x_yields) = match (rule_between(map, x, y), role(x), role(y)) {
+                (Some(r), _, _) => r,
+                (None, Some("a"), _) | (None, None, Some("b")) => ("none".to_string(), true),
+                (None, Some("b"), _) | (None, None, Some("a")) => ("none".to_string(), false),
+                (None, _, _) => ("none".to_string(), kind == ZoneKind::Crossing || tx >= ty),
             };
             let (a, b) = if x_yields { (x, y) } else { (y, x) };
             let (tracks_a, tracks_b, pairs_5s) = counts(tracks, matched, a, b, pt);
