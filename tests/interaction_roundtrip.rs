@@ -181,7 +181,6 @@ fn round_trip(tmp: &Path, ds: &Path, domain: &str, expect_kind: &str, labels: &[
 }
 
 #[test]
-#[ignore = "unfinished: the pair f_leg0_exit2.11 / f_leg2_exit3.13 is now found, but its B (70 m of ring from the conflict point) has s 0.4 m off: the importer's ring centerline is not SUMO's lane shape"]
 fn roundabout_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "roundabout");

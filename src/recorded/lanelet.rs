@@ -9,11 +9,11 @@
 //! always on the driver's left.
 use super::projection::UtmProjector;
 use super::ImportError;
-use crate::math::{cumulative_lengths, Vec2};
+use crate::math::Vec2;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
-/// Centerlines are resampled at this spacing, metres.
+/// Centerline points are at most this far apart, metres.
 pub const RESAMPLE_M: f64 = 1.0;
 /// A lanelet follows another when the first's centerline ends within this distance of
 /// the second's start, metres (shared bound endpoints are the same node, or nearly).
@@ -31,7 +31,9 @@ pub struct Lanelet {
     /// Bounds, oriented in the direction of travel.
     pub left: Vec<Vec2>,
     pub right: Vec<Vec2>,
-    /// Mean of the bounds, resampled every [`RESAMPLE_M`], in the direction of travel.
+    /// Mean of the bounds (vertex by vertex where the bounds have as many vertices, else
+    /// at equal fractions of their lengths), with points at most [`RESAMPLE_M`] apart
+    /// (its own vertices kept), in the direction of travel.
     pub centerline: Vec<Vec2>,
     /// Mean distance between the bounds, metres.
     pub width_m: f64,
@@ -199,13 +201,15 @@ pub fn parse_map(path: &Path, text: &str, proj: &UtmProjector) -> Result<Lanelet
     Ok(LaneletMap { lanelets, right_of_way, successors, bbox: (lo, hi) })
 }
 
-/// Points every `step` along a polyline, both ends included.
-pub fn resample(p: &[Vec2], step: f64) -> Vec<Vec2> {
-    let cum = cumulative_lengths(p);
-    let total = *cum.last().unwrap();
-    let n = (total / step).ceil().max(1.0) as usize;
-    let fp = crate::math::frenet::FrenetPath::new(p.to_vec(), 0.0);
-    (0..=n).map(|i| fp.point_at(total * i as f64 / n as f64)).collect()
+/// The polyline with points inserted so that no segment is longer than `step`; its
+/// own vertices are kept, so the result is the same line (no corner is cut).
+pub fn densify(p: &[Vec2], step: f64) -> Vec<Vec2> {
+    let mut out = vec![p[0]];
+    for w in p.windows(2) {
+        let k = ((w[1] - w[0]).norm() / step).ceil().max(1.0) as usize;
+        out.extend((1..=k).map(|i| w[0] + (w[1] - w[0]) * (i as f64 / k as f64)));
+    }
+    out
 }
 
 fn make_lanelet(id: i64, subtype: String, one_way: bool, mut left: Vec<Vec2>, mut right: Vec<Vec2>, regulatory: Vec<i64>) -> Lanelet {
@@ -214,16 +218,29 @@ fn make_lanelet(id: i64, subtype: String, one_way: bool, mut left: Vec<Vec2>, mu
     if (right[0] - l0).norm() + (*right.last().unwrap() - l1).norm() > (*right.last().unwrap() - l0).norm() + (right[0] - l1).norm() {
         right.reverse();
     }
-    // Mean of the bounds, sampled at the same fractions of their lengths.
+    // Mean of the bounds: vertex by vertex where they have as many vertices (bounds
+    // offset from one line, as `export interaction` writes them: the mean is that line
+    // exactly, where equal fractions of two bounds of different lengths drift along a
+    // curve), else sampled at the same fractions of their lengths.
     let n = 2 + ((crate::math::polyline_length(&left).max(crate::math::polyline_length(&right))) / RESAMPLE_M).ceil() as usize;
     let (fl, fr) = (crate::math::frenet::FrenetPath::new(left.clone(), 0.0), crate::math::frenet::FrenetPath::new(right.clone(), 0.0));
-    let mut center: Vec<Vec2> = (0..n).map(|i| {
-        let u = i as f64 / (n - 1) as f64;
-        (fl.point_at(u * fl.length_m()) + fr.point_at(u * fr.length_m())) / 2.0
-    }).collect();
+    let mut center: Vec<Vec2> = if left.len() == right.len() {
+        let mut c: Vec<Vec2> = Vec::with_capacity(left.len());
+        for p in left.iter().zip(&right).map(|(l, r)| (l + r) / 2.0) {
+            if c.last().is_none_or(|q| (q - p).norm() > 1e-9) {
+                c.push(p);
+            }
+        }
+        if c.len() < 2 { vec![(left[0] + right[0]) / 2.0, (*left.last().unwrap() + *right.last().unwrap()) / 2.0] } else { c }
+    } else {
+        (0..n).map(|i| {
+            let u = i as f64 / (n - 1) as f64;
+            (fl.point_at(u * fl.length_m()) + fr.point_at(u * fr.length_m())) / 2.0
+        }).collect()
+    };
     // The left bound must lie to the left of travel.
-    let mid = n / 2;
-    let dir = center[(mid + 1).min(n - 1)] - center[mid.saturating_sub(1)];
+    let (nc, mid) = (center.len(), center.len() / 2);
+    let dir = center[(mid + 1).min(nc - 1)] - center[mid.saturating_sub(1)];
     let off = fl.point_at(0.5 * fl.length_m()) - fr.point_at(0.5 * fr.length_m());
     if dir.x * off.y - dir.y * off.x < 0.0 {
         center.reverse();
@@ -234,7 +251,7 @@ fn make_lanelet(id: i64, subtype: String, one_way: bool, mut left: Vec<Vec2>, mu
         let u = i as f64 / (n - 1) as f64;
         (fl.point_at(u * fl.length_m()) - fr.point_at(u * fr.length_m())).norm()
     }).sum::<f64>() / n as f64;
-    let centerline = resample(&center, RESAMPLE_M);
+    let centerline = densify(&center, RESAMPLE_M);
     Lanelet { id, subtype, one_way, left, right, centerline, width_m, regulatory, path_role: None }
 }
 
