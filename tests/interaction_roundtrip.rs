@@ -11,20 +11,20 @@
 //!   side that triggered first had its window-end TTA within [`TOL_TRIGGER_S`] of the
 //!   2 s trigger (an `s` difference within the tolerance below moved the trigger across
 //!   a step boundary; such windows are compared on the steps they share);
-//! - `s`: [`TOL_S_M`] = 0.25 m, `d`: [`TOL_D_M`] = 0.1 m. On straight lanes the round
-//!   trip is exact to the CSV's millimetres; on curves (roundabout ring, merge ramps)
-//!   the importer's centerline (mean of the two bounds sampled at equal fractions of
-//!   their lengths, resampled every metre) is not SUMO's lane shape, and the arc length
-//!   from a vehicle to the conflict point differs by up to about 0.15 m;
+//! - `s`: [`TOL_S_M`], `d`: [`TOL_D_M`] = 0.01 m. The round trip is exact to the
+//!   CSV's millimetres on every topology, curves included (measured worst |ds| 0.001
+//!   m, |dd| 0.002 m): the export's bounds are mitred offsets of SUMO's lane shapes
+//!   and the importer's centerline is their mean vertex by vertex, so it is SUMO's
+//!   shape; vehicles are matched by their front bumper, as SUMO places them on lanes;
 //! - speed: [`TOL_V_MPS`] = 0.01 m/s (CSV rounding of vx, vy to mm/s);
-//! - crossing times: [`TOL_T_S`] = 0.05 s (interpolated between steps from `s`, so
-//!   the `s` tolerance at urban speeds).
+//! - crossing times: [`TOL_T_S`] = 0.05 s (interpolated between steps from `s`;
+//!   measured worst 0.018 s on the roundabout, 0.006 s elsewhere).
 mod common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const TOL_S_M: f64 = 0.25;
-const TOL_D_M: f64 = 0.1;
+const TOL_S_M: f64 = 0.01;
+const TOL_D_M: f64 = 0.01;
 const TOL_V_MPS: f64 = 0.01;
 const TOL_T_S: f64 = 0.05;
 const TOL_TRIGGER_S: f64 = 0.03;
