@@ -290,6 +290,8 @@ fn bad_input_names_the_file_and_the_item() {
     assert!(e.contains("lanelet 9: no left bound"), "{e}");
     let e = parse_map(m, "<osm><node id=\"1\" lat=\"x\" lon=\"0\"/></osm>", &proj).unwrap_err().to_string();
     assert!(e.contains("node 1: lat \"x\" is not a number"), "{e}");
+    let e = parse_map(m, "<osm><node id=\"1\" lat=\"0\" lon=\"0\"/><node id=\"2\" lat=\"0\" lon=\"0.0001\"/><way id=\"5\"><nd ref=\"1\"/><nd ref=\"2\"/></way><relation id=\"9\"><member type=\"way\" ref=\"5\" role=\"left\"/><member type=\"way\" ref=\"5\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/><tag k=\"path_role\" v=\"c\"/></relation></osm>", &proj).unwrap_err().to_string();
+    assert!(e.contains("empty.osm") && e.contains("lanelet 9: tag path_role=\"c\" is neither \"a\" nor \"b\""), "{e}");
     assert!(parse_map(m, "<osm", &proj).unwrap_err().to_string().contains("not XML"));
 }
 

@@ -1,5 +1,6 @@
 //! Issue 14.3: the export/import round trip on every topology the project generates
-//! (roundabout, merge with a yield sign, zipper merge, crossing with a stop sign).
+//! (roundabout, merge with a yield sign, two-lane merge, zipper merge, crossing with a
+//! stop sign).
 //!
 //! Each test simulates one small domain (600 simulated s, every accepted pair kept: the
 //! quota is never reached, so no reservoir sampling decides what is kept), exports it
@@ -52,6 +53,16 @@ duration_s = 240
 paths = { intersect_angle_deg = 20, length_m = 150 }
 topology = { kind = "merge", lanes_before = 1, lanes_after = 1, downstream_length_m = 100 }
 demand = { veh_per_hour = 700 }
+drivers = { types = 4, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] } }
+
+[[domain]]
+name = "merge2"
+speed_limit = "50 km/h"
+rule = "yield"
+duration_s = 240
+paths = { intersect_angle_deg = 20, length_m = 150 }
+topology = { kind = "merge", lanes_before = 2, lanes_after = 2, downstream_length_m = 100 }
+demand = { veh_per_hour = 900 }
 drivers = { types = 4, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] } }
 
 [[domain]]
@@ -196,6 +207,18 @@ fn merge_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "merge");
     round_trip(tmp.path(), &ds, "merge", "merge", &["yield", "pass"]);
+}
+
+#[test]
+fn two_lane_merge_round_trip() {
+    // Two lanes on each approach and after the merge: the reference paths keep to the
+    // right lanes (SUMO's paths list lane 0 only), so the import must match vehicles
+    // among side-by-side lanelets and follow the ones that change onto a path lane.
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = simulate(tmp.path(), "merge2");
+    let ex = round_trip(tmp.path(), &ds, "merge2", "merge", &["yield", "pass"]);
+    let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
+    assert!(rec.lanelets.iter().any(|l| l.lane.ends_with("_1")), "{:?}", rec.lanelets);
 }
 
 #[test]
