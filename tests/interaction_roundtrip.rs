@@ -1,5 +1,6 @@
 //! Issue 14.3: the export/import round trip on every topology the project generates
-//! (roundabout, merge with a yield sign, zipper merge, crossing with a stop sign).
+//! (roundabout, merge with a yield sign, two-lane merge, zipper merge, crossing with a
+//! stop sign).
 //!
 //! Each test simulates one small domain (600 simulated s, every accepted pair kept: the
 //! quota is never reached, so no reservoir sampling decides what is kept), exports it
@@ -11,20 +12,20 @@
 //!   side that triggered first had its window-end TTA within [`TOL_TRIGGER_S`] of the
 //!   2 s trigger (an `s` difference within the tolerance below moved the trigger across
 //!   a step boundary; such windows are compared on the steps they share);
-//! - `s`: [`TOL_S_M`] = 0.25 m, `d`: [`TOL_D_M`] = 0.1 m. On straight lanes the round
-//!   trip is exact to the CSV's millimetres; on curves (roundabout ring, merge ramps)
-//!   the importer's centerline (mean of the two bounds sampled at equal fractions of
-//!   their lengths, resampled every metre) is not SUMO's lane shape, and the arc length
-//!   from a vehicle to the conflict point differs by up to about 0.15 m;
+//! - `s`: [`TOL_S_M`], `d`: [`TOL_D_M`] = 0.01 m. The round trip is exact to the
+//!   CSV's millimetres on every topology, curves included (measured worst |ds| 0.001
+//!   m, |dd| 0.002 m): the export's bounds are mitred offsets of SUMO's lane shapes
+//!   and the importer's centerline is their mean vertex by vertex, so it is SUMO's
+//!   shape; vehicles are matched by their front bumper, as SUMO places them on lanes;
 //! - speed: [`TOL_V_MPS`] = 0.01 m/s (CSV rounding of vx, vy to mm/s);
-//! - crossing times: [`TOL_T_S`] = 0.05 s (interpolated between steps from `s`, so
-//!   the `s` tolerance at urban speeds).
+//! - crossing times: [`TOL_T_S`] = 0.05 s (interpolated between steps from `s`;
+//!   measured worst 0.018 s on the roundabout, 0.006 s elsewhere).
 mod common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const TOL_S_M: f64 = 0.25;
-const TOL_D_M: f64 = 0.1;
+const TOL_S_M: f64 = 0.01;
+const TOL_D_M: f64 = 0.01;
 const TOL_V_MPS: f64 = 0.01;
 const TOL_T_S: f64 = 0.05;
 const TOL_TRIGGER_S: f64 = 0.03;
@@ -52,6 +53,16 @@ duration_s = 240
 paths = { intersect_angle_deg = 20, length_m = 150 }
 topology = { kind = "merge", lanes_before = 1, lanes_after = 1, downstream_length_m = 100 }
 demand = { veh_per_hour = 700 }
+drivers = { types = 4, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] } }
+
+[[domain]]
+name = "merge2"
+speed_limit = "50 km/h"
+rule = "yield"
+duration_s = 240
+paths = { intersect_angle_deg = 20, length_m = 150 }
+topology = { kind = "merge", lanes_before = 2, lanes_after = 2, downstream_length_m = 100 }
+demand = { veh_per_hour = 900 }
 drivers = { types = 4, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] } }
 
 [[domain]]
@@ -181,11 +192,13 @@ fn round_trip(tmp: &Path, ds: &Path, domain: &str, expect_kind: &str, labels: &[
 }
 
 #[test]
-#[ignore = "unfinished: at 300 veh/h over 600 s the import misses 1 of the 10 simulated pairs (f_leg0_exit2.11 / f_leg2_exit3.13); not yet diagnosed (the importer's ring centerline is not SUMO's lane shape)"]
 fn roundabout_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "roundabout");
-    // At this demand the ring gives 9 yields and 1 pass in 600 s: only yields to count.
+    // At this demand the ring gives 9 yields and 1 pass in 600 s: only yields to count
+    // (the pass, f_leg0_exit2.11 / f_leg2_exit3.13, is compared like the others: its B
+    // entered path B's first lane 1.1 s before the trigger, which the import missed
+    // while it matched vehicles by their centre instead of their front bumper).
     round_trip(tmp.path(), &ds, "roundabout", "merge", &["yield"]);
 }
 
@@ -197,13 +210,31 @@ fn merge_round_trip() {
 }
 
 #[test]
-#[ignore = "unfinished: with the merge lanes cut at the conflict point, the importer's geometric choice of A for an equal-priority merge (the lanelet that turns more into the common one) picks path B, and the export refuses (see the report)"]
+fn two_lane_merge_round_trip() {
+    // Two lanes on each approach and after the merge: the reference paths keep to the
+    // right lanes (SUMO's paths list lane 0 only), so the import must match vehicles
+    // among side-by-side lanelets and follow the ones that change onto a path lane.
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = simulate(tmp.path(), "merge2");
+    let ex = round_trip(tmp.path(), &ds, "merge2", "merge", &["yield", "pass"]);
+    let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
+    assert!(rec.lanelets.iter().any(|l| l.lane.ends_with("_1")), "{:?}", rec.lanelets);
+}
+
+#[test]
 fn zipper_merge_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "zipper");
     let ex = round_trip(tmp.path(), &ds, "zipper", "merge", &["yield", "pass"]);
-    // Equal priority: no right-of-way element; the importer's geometric choice is path A.
-    assert_eq!(ctsdg_sim::recorded::export::load_record(&ex).unwrap().right_of_way_elements, 0);
+    // Equal priority: no right-of-way element; the zone's lanelets carry their simulated
+    // roles as path_role tags (geometry alone would take path B's lanelet, which turns
+    // more into the common one after the merge cut, as A).
+    let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
+    assert_eq!(rec.right_of_way_elements, 0);
+    let map = ctsdg_sim::recorded::lanelet::read_map(&ex.join(&rec.map_file)).unwrap();
+    assert_eq!(map.lanelets[&rec.zone_lanelet_a].path_role.as_deref(), Some("a"));
+    assert_eq!(map.lanelets[&rec.zone_lanelet_b].path_role.as_deref(), Some("b"));
+    assert_eq!(map.lanelets.values().filter(|l| l.path_role.is_some()).count(), 2);
 }
 
 #[test]
