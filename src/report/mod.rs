@@ -623,7 +623,8 @@ pub const RUN_FILE: &str = "run.json";
 /// that stopped short of its preset's samples (its rows rest on fewer windows). Empty
 /// when the dataset directory is gone.
 fn datasets_line(out: &Path, plan: &Plan, sims: &[String]) -> String {
-    let dir = out.join(&plan.data_dir);
+    // `read_plan` has resolved the plan's data directory against `out` already.
+    let dir = plan.data_dir.clone();
     let mut sims = sims.to_vec();
     sims.sort();
     let recs: Vec<(&String, crate::simulate::DatasetRecord)> = sims.iter().filter_map(|d| crate::simulate::load_record(&dir.join(d)).ok().map(|r| (d, r))).collect();
