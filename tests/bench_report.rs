@@ -157,4 +157,9 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let after = check(&std::fs::read_to_string(out.join("README.md")).unwrap());
     assert_eq!(after, if was_short { before - 1 } else { before + 1 });
+    // The same with the directory given relative to the working directory (as
+    // `make run` gives `results/paper-quick`).
+    let o = std::process::Command::new(bin()).current_dir(tmp.path()).args(["bench", "collect", "out"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(check(&std::fs::read_to_string(out.join("README.md")).unwrap()), after);
 }
