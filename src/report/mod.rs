@@ -1,7 +1,8 @@
 //! `collect`: turns a benchmark directory's plan (`bench.json`) and results
 //! (`results.jsonl`) into tables (Markdown in `README.md`, and `tables/*.{md,csv,tex}`)
 //! and plots (`plots/*.{svg,png}`). Reads nothing else but the trained models needed
-//! for the t-SNE figure; never trains or simulates.
+//! for the t-SNE figure and the simulated datasets' `domain.json` (the datasets line);
+//! never trains or simulates.
 pub mod compare;
 pub mod plots;
 pub mod stats;
@@ -624,7 +625,7 @@ pub const RUN_FILE: &str = "run.json";
 /// when the dataset directory is gone.
 fn datasets_line(out: &Path, plan: &Plan, sims: &[String]) -> String {
     // `read_plan` has resolved the plan's data directory against `out` already.
-    let dir = plan.data_dir.clone();
+    let dir = &plan.data_dir;
     let mut sims = sims.to_vec();
     sims.sort();
     let recs: Vec<(&String, crate::simulate::DatasetRecord)> = sims.iter().filter_map(|d| crate::simulate::load_record(&dir.join(d)).ok().map(|r| (d, r))).collect();
@@ -635,7 +636,7 @@ fn datasets_line(out: &Path, plan: &Plan, sims: &[String]) -> String {
         .iter()
         .map(|(d, r)| format!("{d} {} yield + {} pass ({}, {:.0} s simulated)", r.counts.kept[0], r.counts.kept[1], r.stopped.replace('_', " "), r.simulated_s))
         .collect();
-    let shown = crate::util::relative_path(&dir, out).unwrap_or(plan.data_dir.clone());
+    let shown = crate::util::relative_path(dir, out).unwrap_or(dir.clone());
     let mut line = format!("Datasets (`{}`, preset {}): {}.", shown.display(), plan.preset, cells.join("; "));
     for (d, r) in &recs {
         if r.counts.kept.iter().any(|&k| (k as usize) < r.samples_per_class) {
