@@ -27,7 +27,7 @@
 //!   with equal priority (all-way stop, zipper, priority to the right) A keeps the same
 //!   geometric role. Crossing times use `s` only (the projection onto the vehicle's
 //!   path), so they hold for vehicles off the centre line (sublane model: `d` != 0);
-//!   `tests/extract_replay.rs` checks them against raw FCD positions;
+//!   `tests/integration/extract_replay.rs` checks them against raw FCD positions;
 //! - **balance**: at most `samples_per_class` samples of each class are kept, each
 //!   class by reservoir sampling (Algorithm R, seeded) over every accepted pair of the
 //!   run, so a kept sample's simulated time does not depend on its class. A run stops

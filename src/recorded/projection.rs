@@ -7,7 +7,7 @@
 //! n, to n^4, via the conformal latitude; the one the importer uses) and [`snyder`]
 //! (the USGS series in powers of the longitude difference, Snyder 1987, eqs. 8-9 and
 //! 8-10). They agree to well under a millimetre within a few degrees of the central
-//! meridian (`tests/import_interaction.rs` measures it).
+//! meridian (`tests/integration/import_interaction.rs` measures it).
 
 /// WGS84 semi-major axis, metres.
 pub const WGS84_A_M: f64 = 6_378_137.0;

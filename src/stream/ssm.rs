@@ -55,7 +55,7 @@
 //! thresholds (3 s, 2 s). Besides its results (one record per logged encounter and per
 //! vehicle, and the ids seen), memory holds only the vehicles in the zone and the open
 //! encounters.
-//! `tests/stream.rs` compares these with SUMO's SSM device and tripinfo on the same run.
+//! `tests/integration/stream.rs` compares these with SUMO's SSM device and tripinfo on the same run.
 use crate::math::frenet::FrenetPath;
 use crate::math::Vec2;
 use crate::sim::{Observation, PathId};

@@ -4,7 +4,7 @@
 //! cut; a byte changed). Every input gives either a suite whose every domain builds its
 //! plain network and routes (pure Rust, no netconvert), or one error naming the file,
 //! never a panic.
-mod fuzz_support;
+use crate::fuzz_support;
 use fuzz_support::*;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! trigger moment with the prediction the saved model gives offline on the same
 //! window (a separate simulate run); and the reactive vehicle really acts on the
 //! predictions.
-mod common;
+use crate::common;
 use ctsdg_sim::stream::metrics::PairRecord;
 use ctsdg_sim::stream::StreamSummary;
 use std::collections::HashMap;

@@ -3,7 +3,7 @@
 //! `nets show` re-measures it), simulates to a dataset with both labels, the same
 //! seed gives the same files, and the closed loop (with the reactive vehicle) runs
 //! on it. Also: what highway-env cannot express is rejected before anything runs.
-mod common;
+use crate::common;
 use std::path::Path;
 
 /// A small roundabout entry (FT-2's geometry) and a crossing, in highway-env.

@@ -642,8 +642,8 @@ fn the_spatial_index_gives_the_same_matches_as_checking_every_lanelet() {
 
 /// Tracks matched per second with and without the spatial index on a 10 x 10 block
 /// grid (440 lanelets) with 60 tracks of 500 frames, printed side by side (no timing is
-/// asserted). `cargo nextest run --release --test import_interaction --run-ignored only
-/// --no-capture bench_matching`
+/// asserted). `cargo nextest run --release --run-ignored only --no-capture
+/// import_interaction::bench_matching`
 #[test]
 #[ignore]
 fn bench_matching_with_and_without_the_spatial_index() {

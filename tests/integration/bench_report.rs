@@ -4,7 +4,7 @@
 //! failed, shown as missing, and does not stop the others. The in-domain ceiling
 //! (issue 10 part 2) trains ERM on a held-out split of each target that never shares a
 //! sample with its scored part, and shows CTSDG as needing several sources.
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 
 const GRID: &str = r#"

@@ -4,7 +4,7 @@
 //! the runner-up excludes 0; cells with non-converged or degenerate runs are marked and
 //! counted; the in-domain rows, the gap rows and the distance-to-reference table hold
 //! the recomputed numbers; collecting twice gives the same bytes.
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 use ctsdg_sim::report::stats;
 

@@ -1,6 +1,6 @@
 //! Same seed, same dataset files; and two domains run in parallel worker processes give
 //! the same files as run one after the other.
-mod common;
+use crate::common;
 
 #[test]
 fn same_seed_same_files_and_parallel_equals_sequential() {

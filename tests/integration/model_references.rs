@@ -2,7 +2,7 @@
 //! (fitted without epochs) and evaluated through the CLI scores exactly the accuracy
 //! recomputed here from `windows.csv` and `interactions.csv` alone; `gap-tta` goes
 //! through the same commands; and a reference model directory streams in SUMO.
-mod common;
+use crate::common;
 use std::collections::HashMap;
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! model and the lateral driver parameters of `paper.toml`, d varies on both paths
 //! (recorded in `domain.json`), and each class is a reservoir sample over the whole
 //! run, so the commoner class is not taken from the run's start (first come).
-mod common;
+use crate::common;
 use ctsdg_sim::dataset::{self, Label, LateralSpread};
 
 fn simulate_ft1(tmp: &std::path::Path) -> std::path::PathBuf {

@@ -1,7 +1,7 @@
 //! Built networks implement their scenario: measured independently from each
 //! `.net.xml` (intersect angle, speed limits, link states), they run cleanly in plain
 //! `sumo`, and the same suite builds to byte-identical files.
-mod common;
+use crate::common;
 use ctsdg_sim::netgen::DomainRecord;
 use std::path::Path;
 

@@ -3,7 +3,7 @@
 //! per-target-domain accuracies of the result lines (and the in-domain ceiling of each
 //! member as extra columns), and the line plot is drawn with the ceiling on the same
 //! axes.
-mod bench_support;
+use crate::bench_support;
 use ctsdg_sim::bench::config;
 use ctsdg_sim::report::{self, Row};
 use std::path::PathBuf;

@@ -4,7 +4,7 @@
 //! that the quick preset itself gives 500 balanced windows per domain is what the main
 //! job, `make run`, shows (its report lists every dataset's counts and warns about a
 //! domain that stopped short).
-mod common;
+use crate::common;
 use ctsdg_sim::dataset::{self, Label, WINDOW_STEPS};
 
 const SMALL: &str = "[extraction.small]\nsamples_per_class = 12\ntime_limit_s = 20000\n";

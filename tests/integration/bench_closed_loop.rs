@@ -3,7 +3,7 @@
 //! one, computed from the jobs' own per-pair records: the trigger-moment score
 //! (comparable with offline), the all-pairs score, and the controllers side by side
 //! (the model, the oracle, SUMO's default behaviour).
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 
 const WITH_CLOSED_LOOP: &str = r#"

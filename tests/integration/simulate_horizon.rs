@@ -1,8 +1,8 @@
 //! The prediction horizon is a per-domain factor: `scenarios/sweep-horizon.toml`
 //! expands to one member per horizon, its benchmark's sweep table has one row per
 //! horizon, and a simulated member's windows are cut at its own horizon.
-mod bench_support;
-mod common;
+use crate::bench_support;
+use crate::common;
 use ctsdg_sim::bench::config;
 use ctsdg_sim::report::{self, Row};
 

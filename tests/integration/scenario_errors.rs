@@ -1,6 +1,6 @@
 //! Every class of bad scenario input is one clear error that names the file, the
 //! domain and the field; `nets build` then writes nothing.
-mod common;
+use crate::common;
 use ctsdg_sim::scenario;
 use std::path::Path;
 

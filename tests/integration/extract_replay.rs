@@ -1,7 +1,7 @@
 //! Labels are what SUMO simulated: a dataset's own `sim.sumocfg`, replayed with plain
 //! `sumo` (no client) and FCD output for the sampled vehicles, gives every sample's
 //! crossing order, measured here from raw positions without the extraction code.
-mod common;
+use crate::common;
 use std::collections::HashMap;
 
 #[derive(serde::Deserialize)]

@@ -17,7 +17,7 @@
 //! - **time loss** of the path-A vehicles: here only over the observed stretch, SUMO over
 //!   the whole trip (the ring's other junctions too): means 1.1-1.2 s apart on FT-3,
 //!   0.001 s on the crossing; correlation 0.92-0.99.
-mod common;
+use crate::common;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::Path;
 

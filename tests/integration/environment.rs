@@ -1,5 +1,5 @@
 //! A missing Python environment, or one without libsumo, is one line naming the fix.
-mod common;
+use crate::common;
 
 fn run(venv: &std::path::Path, args: &[&str]) -> (bool, String, String) {
     let out = std::process::Command::new(common::bin()).env("CTSDG_VENV", venv).args(args).output().unwrap();

@@ -4,7 +4,7 @@
 //! by a wrong type or an edge number, or removed; bytes changed; the file cut; a file
 //! deleted). Every directory either loads into a model whose predictions are
 //! probabilities, or gives one error naming the directory or the file, never a panic.
-mod fuzz_support;
+use crate::fuzz_support;
 use ctsdg_sim::model::store::{TrainedModel, CONFIG_FILE, NORMALIZER_FILE, WEIGHTS_FILE};
 use ctsdg_sim::model::train::{NoProgress, TrainSpec};
 use ctsdg_sim::model::train;

@@ -3,7 +3,7 @@
 //! `[benchmark.in_domain]` section finds the methods that cannot train on one domain
 //! from the registry's typed error (not its message), plans one job per target,
 //! method and seed, and names the field of a bad value.
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 use ctsdg_sim::bench::{plan, BenchConfig};
 use ctsdg_sim::dataset::{Label, Sample};

@@ -6,7 +6,7 @@
 //! merge): those of the pre-seam code (commit 92a3d50); and on the rule sweep
 //! (crossing x 4 rules): those after the seam and issue 16's complete foe sets, which
 //! changed the crossings on purpose (turning traffic now counts as a third vehicle:
-//! `tests/issue_16_complete_foes.rs`). The seam itself left all eight identical. A
+//! `tests/integration/issue_16_complete_foes.rs`). The seam itself left all eight identical. A
 //! change that alters a dataset on purpose must say so and update them.
 //!
 //! Since then, on purpose: extraction reads vehicles only up to 30 m past the conflict
@@ -14,7 +14,7 @@
 //! lane. Every interactions.csv and windows.csv kept its hash; in domain.json only
 //! `counts.peak_live` (vehicles tracked at once) fell (rule-priority: 25 to 21), so the
 //! domain.json hashes of ZS and the four rule-sweep crossings were updated.
-mod common;
+use crate::common;
 
 const GOLDEN: &[(&str, &str)] = &[
     ("FT-1/domain.json", "edc39de033289f95d47fcd1cb5118822a8dd3dadc996e140da38ee5b4e5bf172"),

@@ -4,7 +4,7 @@
 //! non-number, NaN, an infinity or an overflow; a line deleted or repeated; a byte
 //! changed; the file cut). Every input gives either a dataset that is whole (10 steps
 //! per sample, every value finite) or one error naming the file, never a panic.
-mod fuzz_support;
+use crate::fuzz_support;
 use ctsdg_sim::dataset::{read_domain, INTERACTIONS_CSV, WINDOWS_CSV, WINDOW_STEPS};
 use fuzz_support::*;
 use proptest::prelude::*;

@@ -12,7 +12,7 @@
 //! of A and B (with 0.2 s of slack for the 0.1 s steps). On a crossing with turning
 //! traffic, foes must exist (turning vehicles are seen and rejected pairs counted),
 //! and on a two-lane merge, vehicles of path B are followed on both lanes.
-mod common;
+use crate::common;
 use std::collections::HashMap;
 
 #[derive(serde::Deserialize)]

@@ -3,8 +3,8 @@
 //! marker, a model and one result line; tables and plots are written; a rerun runs
 //! nothing and leaves every file byte-identical (issue 17); piped, it prints plain
 //! progress lines; another preset's data directory is refused.
-mod bench_support;
-mod common;
+use crate::bench_support;
+use crate::common;
 use bench_support::*;
 use common::tree;
 

@@ -2,7 +2,7 @@
 //! `windows.csv` trained "fine" (best epoch 0) because it poisoned the normaliser; a
 //! malformed CSV record printed its cause twice; `--preset full` meant both "full
 //! datasets" and "full training". Real binary, small synthetic data.
-mod bench_support;
+use crate::bench_support;
 use ctsdg_sim::bench::BenchConfig;
 use ctsdg_sim::nn::synthetic::synthetic_domains;
 use std::path::Path;

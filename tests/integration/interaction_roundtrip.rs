@@ -20,7 +20,7 @@
 //! - speed: [`TOL_V_MPS`] = 0.01 m/s (CSV rounding of vx, vy to mm/s);
 //! - crossing times: [`TOL_T_S`] = 0.05 s (interpolated between steps from `s`;
 //!   measured worst 0.018 s on the roundabout, 0.006 s elsewhere).
-mod common;
+use crate::common;
 use std::collections::BTreeMap;
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! A benchmark killed with SIGKILL mid-run loses at most its jobs in flight: the rerun
 //! skips every job that had finished, runs the rest, and ends in exactly the table of
 //! an uninterrupted run of the same grid.
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 use std::time::{Duration, Instant};
 

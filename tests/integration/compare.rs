@@ -3,7 +3,7 @@
 //! the library and with values recomputed here from the windows; a domain against
 //! itself (every distance 0); bad input (a missing directory, a directory that is not
 //! a dataset domain).
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 use ctsdg_sim::dataset::{read_domain, Label};
 use std::path::Path;

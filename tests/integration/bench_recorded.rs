@@ -5,7 +5,7 @@
 //! train on simulated and test on recorded, train on recorded and test on recorded,
 //! train on both; real training, the table's recorded rows, closed loop skipped on
 //! recorded targets; job keys that follow the recorded files; bad entries.
-mod bench_support;
+use crate::bench_support;
 use bench_support::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;

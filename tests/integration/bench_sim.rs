@@ -1,5 +1,5 @@
 //! The throughput benchmark runs end to end and reports both sides.
-mod common;
+use crate::common;
 
 #[test]
 fn bench_sim_reports_both_sides_and_a_ratio() {
