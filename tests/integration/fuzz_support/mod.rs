@@ -1,4 +1,4 @@
-//! Shared pieces of the property tests (`tests/fuzz_*.rs`): a fixed-seed proptest
+//! Shared pieces of the property tests (`tests/integration/fuzz_*.rs`): a fixed-seed proptest
 //! configuration (so every run tries the same inputs, and a failure is saved under
 //! `tests/proptest-regressions/`), and mutations of text and JSON files that start from
 //! a valid file, so that most inputs get past the first check.
