@@ -2,7 +2,11 @@
 //! (libsumo via pyo3, streaming extraction, dataset files) against plain `sumo` running
 //! the same sumocfg with no client, alternated in one run, as wall-time and CPU-time
 //! ratios and vehicle-steps per second, with the libsumo calls the pipeline made per
-//! step. CPU time (user + system of the child process, from `getrusage`) is the figure
+//! step. A third side, alternated with the two, is the **floor**: the venv's Python
+//! stepping libsumo on the same sumocfg as many steps as the pipeline ran, reading
+//! nothing ([`FLOOR_SCRIPT`]). No client of libsumo can be faster than it, so
+//! pipeline / floor is what reading and extraction cost, and floor / plain what running
+//! SUMO as libsumo costs before anything is read. CPU time (user + system of the child process, from `getrusage`) is the figure
 //! to trust on a shared machine: wall time also counts the time other processes held
 //! the cores.
 use crate::pyenv::SumoEnv;
@@ -40,6 +44,20 @@ pub struct SimBenchReport {
     /// Median pipeline CPU time / median plain CPU time.
     #[serde(default)]
     pub cpu_ratio: f64,
+    /// Wall and CPU times of the floor (libsumo stepped by Python, nothing read), seconds.
+    #[serde(default)]
+    pub floor_s: Vec<f64>,
+    #[serde(default)]
+    pub floor_cpu_s: Vec<f64>,
+    /// Simulated seconds the floor reached (equal to `simulated_s`, checked).
+    #[serde(default)]
+    pub floor_simulated_s: f64,
+    /// Median floor CPU time / median plain CPU time: what libsumo costs over the binary.
+    #[serde(default)]
+    pub floor_cpu_ratio: f64,
+    /// Median pipeline CPU time / median floor CPU time: what reading and extraction cost.
+    #[serde(default)]
+    pub pipeline_over_floor_cpu_ratio: f64,
     /// libsumo calls the pipeline made per simulation step.
     #[serde(default)]
     pub api_calls_per_step: f64,
@@ -52,6 +70,13 @@ pub struct SimBenchReport {
     pub samples_found: u64,
 }
 
+/// The floor: start libsumo on `sys.argv[1]` (the sumocfg, with the options the
+/// pipeline's worker passes to SUMO's start), then `sys.argv[2]` simulation steps, and
+/// nothing read; prints the simulation time it reached, which must be the pipeline's.
+pub const FLOOR_SCRIPT: &str = "import sys\nimport libsumo\n\
+libsumo.start(['sumo', '-c', sys.argv[1], '--no-step-log', 'true', '--no-warnings', 'true', '--duration-log.disable', 'true'])\n\
+for _ in range(int(sys.argv[2])):\n    libsumo.simulationStep()\n\
+print(libsumo.simulation.getTime())\nlibsumo.close()\n";
 
 /// Runs the benchmark on `domain` of `suite` with preset `preset` (its time limit is
 /// the simulated duration; its samples per class should be large so that the run is
@@ -73,6 +98,8 @@ pub fn run(
     let mut pipe = Vec::new();
     let mut ups_steps = Vec::new();
     let (mut plain_cpu, mut pipe_cpu) = (Vec::new(), Vec::new());
+    let (mut floor, mut floor_cpu) = (Vec::new(), Vec::new());
+    let mut floor_simulated = 0.0;
     let mut calls_per_step = 0.0;
     let mut found = 0;
     let mut simulated = 0.0;
@@ -104,6 +131,25 @@ pub fn run(
         if let (Some(ups), Some(dur)) = (num("UPS:"), num("Duration:")) {
             ups_steps.push(ups * dur);
         }
+        let steps = (simulated / crate::netgen::STEP_S).round() as u64;
+        let python = env.venv.join("bin").join("python");
+        let (t0, c0) = (Instant::now(), children_cpu_s());
+        let out = std::process::Command::new(&python)
+            .env("SUMO_HOME", &env.sumo_home)
+            .current_dir(&dir)
+            .args(["-c", FLOOR_SCRIPT, crate::netgen::CFG_FILE, &steps.to_string()])
+            .output()
+            .map_err(|e| RunError::Io { path: python.clone(), msg: e.to_string() })?;
+        floor.push(t0.elapsed().as_secs_f64());
+        floor_cpu.push(children_cpu_s() - c0);
+        if !out.status.success() {
+            return Err(RunError::Io { path: python, msg: format!("the floor run (libsumo stepping alone) failed: {}", String::from_utf8_lossy(&out.stderr).trim()) });
+        }
+        let reached = String::from_utf8_lossy(&out.stdout).lines().filter_map(|l| l.trim().parse::<f64>().ok()).last();
+        match reached {
+            Some(t) if (t - simulated).abs() < 0.5 * crate::netgen::STEP_S => floor_simulated = t,
+            _ => return Err(RunError::Io { path: python, msg: format!("the floor run reached {reached:?} simulated s, the pipeline {simulated} s") }),
+        }
     }
     let vehicle_steps = ups_steps.first().copied().unwrap_or(0.0);
     let (mp, mq) = (crate::util::median(&plain), crate::util::median(&pipe));
@@ -113,6 +159,11 @@ pub fn run(
         repeats: repeats.max(1),
         ratio: mq / mp,
         cpu_ratio: crate::util::median(&pipe_cpu) / crate::util::median(&plain_cpu),
+        floor_cpu_ratio: crate::util::median(&floor_cpu) / crate::util::median(&plain_cpu),
+        pipeline_over_floor_cpu_ratio: crate::util::median(&pipe_cpu) / crate::util::median(&floor_cpu),
+        floor_s: floor,
+        floor_simulated_s: floor_simulated,
+        floor_cpu_s: floor_cpu,
         api_calls_per_step: calls_per_step,
         plain_cpu_s: plain_cpu,
         pipeline_cpu_s: pipe_cpu,

@@ -39,7 +39,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
     let work = tempfile::tempdir()?;
     let exe = std::env::current_exe()?;
-    eprintln!("bench-sim: {domain}, {} repetition(s) of plain sumo and the pipeline ...", a.repeats);
+    eprintln!("bench-sim: {domain}, {} repetition(s) of the pipeline, plain sumo and the floor (libsumo stepping alone) ...", a.repeats);
     let r = simbench::run(&exe, &suite, &domain, &a.preset, &a.nets, work.path(), a.repeats)?;
     println!("domain {}: {:.0} s simulated, {:.0} vehicles on the road on average, {:.2e} vehicle-steps", r.domain, r.simulated_s, r.mean_vehicles, r.vehicle_steps);
     let med = ctsdg_sim::util::median;
@@ -47,7 +47,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     println!("{:<24} {:>14} {:>12} {:>16}   (wall s each; cpu s each)", "", "median wall s", "median cpu s", "vehicle-steps/s");
     println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "plain sumo (no client)", med(&r.plain_s), med(&r.plain_cpu_s), r.plain_vehicle_steps_per_s, fmt(&r.plain_s), fmt(&r.plain_cpu_s));
     println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "simulate + extract", med(&r.pipeline_s), med(&r.pipeline_cpu_s), r.pipeline_vehicle_steps_per_s, fmt(&r.pipeline_s), fmt(&r.pipeline_cpu_s));
+    println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "floor (libsumo, no read)", med(&r.floor_s), med(&r.floor_cpu_s), r.vehicle_steps / med(&r.floor_s), fmt(&r.floor_s), fmt(&r.floor_cpu_s));
     println!("ratio pipeline / plain: wall {:.3}x, cpu {:.3}x   libsumo calls per step: {:.1}   samples found: {}", r.ratio, r.cpu_ratio, r.api_calls_per_step, r.samples_found);
+    println!("cpu ratios: floor / plain {:.3}x (libsumo over the sumo binary, nothing read), pipeline / floor {:.3}x (reading and extraction)", r.floor_cpu_ratio, r.pipeline_over_floor_cpu_ratio);
     if let Some(p) = a.json {
         ctsdg_sim::util::write_atomic(&p, (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
     }

@@ -14,4 +14,8 @@ fn bench_sim_reports_both_sides_and_a_ratio() {
     assert_eq!(r.simulated_s, 300.0);
     assert!(r.vehicle_steps > 1000.0 && r.mean_vehicles > 1.0, "{r:?}");
     assert!(r.ratio > 0.0 && r.ratio.is_finite());
+    // The floor ran as many steps as the pipeline (libsumo stepping alone) and is timed.
+    assert_eq!((r.floor_cpu_s.len(), r.floor_simulated_s), (1, 300.0));
+    assert!(r.floor_cpu_s[0] > 0.0 && r.floor_cpu_ratio.is_finite() && r.pipeline_over_floor_cpu_ratio > 0.0, "{r:?}");
+    assert!(text.contains("floor / plain"), "{text}");
 }
