@@ -6,9 +6,9 @@
 //! stepping libsumo on the same sumocfg as many steps as the pipeline ran, reading
 //! nothing ([`FLOOR_SCRIPT`]). No client of libsumo can be faster than it, so
 //! pipeline / floor is what reading and extraction cost, and floor / plain what running
-//! SUMO as libsumo costs before anything is read. CPU time (user + system of the child process, from `getrusage`) is the figure
-//! to trust on a shared machine: wall time also counts the time other processes held
-//! the cores.
+//! SUMO as libsumo costs before anything is read. CPU time (user + system of the
+//! child process, from `getrusage`) is the figure to trust on a shared machine: wall
+//! time also counts the time other processes held the cores.
 use crate::pyenv::SumoEnv;
 use crate::scenario::Suite;
 use crate::simulate::{self, RunError};
@@ -74,7 +74,7 @@ pub struct SimBenchReport {
 /// pipeline's worker passes to SUMO's start), then `sys.argv[2]` simulation steps, and
 /// nothing read; prints the simulation time it reached, which must be the pipeline's.
 pub const FLOOR_SCRIPT: &str = "import sys\nimport libsumo\n\
-libsumo.start(['sumo', '-c', sys.argv[1], '--no-step-log', 'true', '--no-warnings', 'true', '--duration-log.disable', 'true'])\n\
+libsumo.start(['sumo', '-c', sys.argv[1], '--no-step-log', 'true', '--no-warnings', 'true', '--duration-log.disable', 'true', '--duration-log.statistics', 'false'])\n\
 for _ in range(int(sys.argv[2])):\n    libsumo.simulationStep()\n\
 print(libsumo.simulation.getTime())\nlibsumo.close()\n";
 
