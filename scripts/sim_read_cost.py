@@ -8,11 +8,11 @@ Readers: `floor` (step only, nothing read), `getters` (what the SUMO adapter doe
 lane its vehicle ids, per vehicle in range lane position, position and speed),
 `ctx` (one junction context subscription of radius 150 m with lane, lane position,
 position and speed, filtered here), `lanesub` (lane subscriptions of the vehicle-id
-lists, then the per-vehicle getters). The zone is the 19 lanes of the bench-sim
+lists, then the per-vehicle getters). The zone is the 19 lanes of the bench-sim.toml
 crossing (`scenarios/bench-sim.toml`, conflict node `c`), listed by hand with
 approximate ranges: 131 m upstream of the conflict point, about 30 m past it.
 
-Usage (the run directory of a `bench-sim` or `simulate --preset bench` run, with
+Usage (the run directory of a `perf sim` or `simulate --preset bench` run, with
 `.venv/bin/python`):
     sim_read_cost.py RUN/sim.sumocfg STEPS BLOCK floor,getters,ctx,lanesub
 With BLOCK = STEPS and one reader, e.g. `floor`, it is libsumo stepping alone, to set

@@ -15,6 +15,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Swaps the finished temporary directory `tmp` into place at `dir` (removing what was
+/// there), so readers see either the old directory or the complete new one.
+pub fn replace_dir(tmp: tempfile::TempDir, dir: &Path) -> std::io::Result<()> {
+    let tmp_path = tmp.keep();
+    if dir.exists() {
+        std::fs::remove_dir_all(dir)?;
+    }
+    std::fs::rename(&tmp_path, dir)
+}
+
 /// A 64-bit seed derived from a parent seed and a name (SHA-256), so adding a domain
 /// or a job never changes the seeds of the others.
 pub fn derive_seed(parent: u64, name: &str) -> u64 {
@@ -75,4 +85,24 @@ mod relative_path_tests {
         assert_eq!(r("results", "results"), Path::new("."));
         assert!(relative_path(&t.path().join("missing"), t.path()).is_none());
     }
+}
+
+/// CPU time of this process so far, seconds (user + system, all threads).
+pub fn process_cpu_s() -> f64 {
+    cpu_clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+/// CPU time of the calling thread so far, seconds (user + system).
+pub fn thread_cpu_s() -> f64 {
+    cpu_clock_s(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+fn cpu_clock_s(clock: libc::clockid_t) -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant libc defines.
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }

@@ -25,8 +25,8 @@
 //! `phi(q(x))`, the 2-d class logits (`space = "output"`, registry variant
 //! `ctsdg-paper`). A cosine on 2-d vectors reaches its optimum when every output
 //! points the same way, which leaves softmax at p = 0.5 and the run at the class
-//! prior (issue 11 saw 2 of 7 runs collapse at the paper's budget; the README has 5
-//! of 20 on a synthetic set). `space = "rep"`
+//! prior (2 of 7 runs collapsed at the paper's budget, 5 of 20 on a synthetic set:
+//! docs/measurements.md). `space = "rep"`
 //! computes them on `q(x)`, the VRNN's 16-d last hidden state, and `space =
 //! "hidden"` on phi's 16-d hidden layer (after ReLU); the classifier still reads
 //! `q(x)`. The default `ctsdg` uses `rep` with a fresh phase-2 optimiser and the
@@ -54,7 +54,7 @@
 //! | `contrastive` | true | `false`: ablation "w/o l_con" (no `l_con`, `Omega` stays random) | bool |
 //! | `metric` | `cosine` | `L_beta` and the contrastive similarity: `cosine`, `l1`, `l2` | enum |
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::dataset::WINDOW_STEPS;
+use crate::sample::WINDOW_STEPS;
 use crate::nn::data::{windows_vec, Split};
 use crate::nn::frontend::{Classifier, FEAT_DIM};
 use crate::nn::losses::{contrastive, contrastive_grad, cross_entropy, cross_entropy_grad, match_distance, match_distance_grad, Metric};
@@ -592,9 +592,6 @@ impl Algorithm for Ctsdg {
     }
     fn latent(&self, x: &Tensor, n: usize) -> Result<Option<Tensor>, AlgorithmError> {
         Ok(Some(self.vrnn.detached().forward(x, n, None, false)?.rep))
-    }
-    fn fast_network(&self) -> Result<Option<&crate::nn::fast::FastCtsdg>, AlgorithmError> {
-        Ok(Some(self.fast_path()?))
     }
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError> {
         Ok(self.params.snapshot().map_err(AlgorithmError::from)?)

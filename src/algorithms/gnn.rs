@@ -20,7 +20,7 @@
 //! | `msg_width` | 16 | width of the edge and node message networks | [1, 1024] |
 use super::common::{common_methods, start, Trainer};
 use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
-use crate::dataset::WINDOW_STEPS;
+use crate::sample::WINDOW_STEPS;
 use crate::nn::frontend::{Classifier, RecurrentEncoder};
 use crate::nn::losses::cross_entropy;
 use crate::nn::params::{Mlp2, Params};

@@ -52,7 +52,7 @@ pub mod mixup;
 pub mod physics;
 pub mod vrada;
 
-use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use crate::nn::data::{Split, TrainData};
 use crate::nn::{NnError, Normalizer};
 use candle_core::Tensor;
@@ -206,13 +206,6 @@ pub trait Algorithm {
     fn latent(&self, _x: &Tensor, _n: usize) -> Result<Option<Tensor>, AlgorithmError> {
         Ok(None)
     }
-    /// The plain-Rust copy of the prediction network ([`crate::nn::fast`]) when the
-    /// method's `predict` runs one (CTSDG and its ablations), for callers that drive it
-    /// step by step (the streaming loop keeps each live pair's step projections);
-    /// `None` (the default): only `predict`.
-    fn fast_network(&self) -> Result<Option<&crate::nn::fast::FastCtsdg>, AlgorithmError> {
-        Ok(None)
-    }
     /// Deep copies of all weights, by name.
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError>;
     /// Overwrites all weights; the message names the missing or mismatched tensor.
@@ -239,56 +232,29 @@ pub struct AlgorithmEntry {
     pub build: fn(&InputSpec, usize, &serde_json::Value, u64) -> Result<Box<dyn Algorithm>, AlgorithmError>,
 }
 
+/// A registry entry of one of CTSDG's variants (`ctsdg.rs` reads the variant's
+/// defaults from its name). Version "3" enters every variant's job keys.
+macro_rules! ctsdg_variant {
+    ($name:literal, $description:literal) => {
+        AlgorithmEntry {
+            name: $name,
+            description: $description,
+            version: "3",
+            reference: false,
+            default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant($name)),
+            build: |s, n, h, seed| ctsdg::build($name, s, n, h, seed),
+        }
+    };
+}
+
 /// Every algorithm, by name.
 pub const ALGORITHMS: &[AlgorithmEntry] = &[
-    AlgorithmEntry {
-        name: "ctsdg",
-        description: "CTSDG: VRNN, contrastive match learning on q(x) until l_con converges, then L_y + gamma L_v + lambda L_r with a fresh Adam",
-        version: "3",
-        reference: false,
-        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg")),
-        build: |s, n, h, seed| ctsdg::build("ctsdg", s, n, h, seed),
-    },
-    AlgorithmEntry {
-        name: "ctsdg-paper",
-        description: "CTSDG read literally: l_con, Omega and L_r on phi's 2-d output, fixed-length phase 1, Adam carried into phase 2",
-        version: "3",
-        reference: false,
-        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-paper")),
-        build: |s, n, h, seed| ctsdg::build("ctsdg-paper", s, n, h, seed),
-    },
-    AlgorithmEntry {
-        name: "ctsdg-no-lv",
-        description: "CTSDG without L_v (ablation)",
-        version: "3",
-        reference: false,
-        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-lv")),
-        build: |s, n, h, seed| ctsdg::build("ctsdg-no-lv", s, n, h, seed),
-    },
-    AlgorithmEntry {
-        name: "ctsdg-no-con",
-        description: "CTSDG without l_con: L_r on random matches (ablation)",
-        version: "3",
-        reference: false,
-        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-no-con")),
-        build: |s, n, h, seed| ctsdg::build("ctsdg-no-con", s, n, h, seed),
-    },
-    AlgorithmEntry {
-        name: "ctsdg-l1",
-        description: "CTSDG with L_beta = l1 (ablation)",
-        version: "3",
-        reference: false,
-        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l1")),
-        build: |s, n, h, seed| ctsdg::build("ctsdg-l1", s, n, h, seed),
-    },
-    AlgorithmEntry {
-        name: "ctsdg-l2",
-        description: "CTSDG with L_beta = l2 (ablation)",
-        version: "3",
-        reference: false,
-        default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant("ctsdg-l2")),
-        build: |s, n, h, seed| ctsdg::build("ctsdg-l2", s, n, h, seed),
-    },
+    ctsdg_variant!("ctsdg", "CTSDG: VRNN, contrastive match learning on q(x) until l_con converges, then L_y + gamma L_v + lambda L_r with a fresh Adam"),
+    ctsdg_variant!("ctsdg-paper", "CTSDG read literally: l_con, Omega and L_r on phi's 2-d output, fixed-length phase 1, Adam carried into phase 2"),
+    ctsdg_variant!("ctsdg-no-lv", "CTSDG without L_v (ablation)"),
+    ctsdg_variant!("ctsdg-no-con", "CTSDG without l_con: L_r on random matches (ablation)"),
+    ctsdg_variant!("ctsdg-l1", "CTSDG with L_beta = l1 (ablation)"),
+    ctsdg_variant!("ctsdg-l2", "CTSDG with L_beta = l2 (ablation)"),
     AlgorithmEntry {
         name: "erm",
         description: "ERM: phi_x + GRU front end and classifier, cross-entropy only",

@@ -36,7 +36,7 @@
 //! | `tta_scale_s` | 0.5 | width of the logistic that turns the TTA difference into a probability, seconds | (0, 100] |
 use super::{check, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::algorithms::common::require_default_spec;
-use crate::dataset::WINDOW_STEPS;
+use crate::sample::WINDOW_STEPS;
 use crate::nn::data::{Split, TrainData};
 use crate::nn::normalizer::Window;
 use crate::nn::{Normalizer, DEVICE};
@@ -220,7 +220,7 @@ impl Algorithm for Physics {
         let rows = x.to_vec2::<f32>()?;
         let mut out = Vec::with_capacity(2 * n);
         for b in 0..n {
-            let mut w: Window = [[0.0; crate::dataset::N_FEATURES]; WINDOW_STEPS];
+            let mut w: Window = [[0.0; crate::sample::N_FEATURES]; WINDOW_STEPS];
             for (t, step) in w.iter_mut().enumerate() {
                 step.copy_from_slice(&rows[t * n + b]);
             }

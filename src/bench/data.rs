@@ -4,9 +4,10 @@
 //! fingerprints go into the job keys. Recorded domains (`[[recorded]]`) are never
 //! simulated: [`check_recorded`] reads and fingerprints them where they are.
 use super::BenchError;
-use crate::dataset::{DatasetError, Sample};
+use crate::dataset::DatasetError;
+use crate::sample::Sample;
 use crate::scenario::{recorded_item, Domain, Preset, RecordedDomain, ScenarioError, Suite};
-use crate::simulate::{self, WorkerMsg};
+use crate::dataset::generate::{self as simulate, WorkerMsg};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -19,45 +20,6 @@ pub struct DataStatus {
     pub simulated: Vec<String>,
     /// Domains whose simulation failed twice, with the error.
     pub failed: BTreeMap<String, String>,
-}
-
-/// Whether `data_dir/<domain>` holds a dataset of exactly this domain and preset.
-pub fn is_current(data_dir: &Path, suite: &Suite, d: &Domain, preset_name: &str, preset: &Preset) -> bool {
-    let dir = data_dir.join(&d.name);
-    if !dir.join(crate::dataset::INTERACTIONS_CSV).is_file() || !dir.join(crate::dataset::WINDOWS_CSV).is_file() {
-        return false;
-    }
-    match simulate::load_record(&dir) {
-        Ok(r) => r.suite == suite.name && r.domain == *d && r.preset_name == preset_name && r.preset == *preset,
-        Err(_) => false,
-    }
-}
-
-/// Domains of `domains` whose directory in `data_dir` already holds a dataset made
-/// with another extraction preset or by another suite, with what it holds
-/// (`preset 'full' of suite 'paper'`). Simulating them would overwrite that data.
-pub fn foreign_datasets(data_dir: &Path, suite: &str, domains: &[&str], preset_name: &str) -> Vec<(String, String)> {
-    domains
-        .iter()
-        .filter_map(|d| {
-            let r = simulate::load_record(&data_dir.join(d)).ok()?;
-            (r.preset_name != preset_name || r.suite != suite).then(|| (d.to_string(), format!("preset '{}' of suite '{}'", r.preset_name, r.suite)))
-        })
-        .collect()
-}
-
-/// Refuses (unless `force`) to simulate into a dataset directory that holds another
-/// preset's or suite's data for any of `domains`.
-pub fn check_not_foreign(data_dir: &Path, suite: &str, domains: &[&str], preset_name: &str, force: bool) -> Result<(), BenchError> {
-    let foreign = foreign_datasets(data_dir, suite, domains, preset_name);
-    if force || foreign.is_empty() {
-        return Ok(());
-    }
-    Err(BenchError::ForeignData {
-        dir: data_dir.to_path_buf(),
-        wanted: format!("preset '{preset_name}' of suite '{suite}'"),
-        found: foreign.iter().map(|(d, what)| format!("{d}: {what}")).collect::<Vec<_>>().join(", "),
-    })
 }
 
 /// Simulated seconds per wall-clock second of one simulation worker, measured on the
@@ -108,10 +70,10 @@ pub fn ensure(
     mut on_msg: impl FnMut(&str, &WorkerMsg),
 ) -> Result<DataStatus, BenchError> {
     let mut status = DataStatus::default();
-    let stale: Vec<&Domain> = domains.iter().copied().filter(|d| !is_current(data_dir, suite, d, preset_name, preset)).collect();
+    let stale: Vec<&Domain> = domains.iter().copied().filter(|d| !crate::dataset::fresh::is_current(data_dir, suite, d, preset_name, preset)).collect();
     if !stale.is_empty() {
         let env = crate::pyenv::SumoEnv::discover().map_err(|e| BenchError::Simulation(e.to_string()))?;
-        let jobs = simulate::ensure_nets(&env, nets_root, suite, &stale).map_err(|e| BenchError::Simulation(e.to_string()))?;
+        let jobs = crate::netgen::ensure_nets(&env, nets_root, suite, &stale).map_err(|e| BenchError::Simulation(e.to_string()))?;
         let workers = workers.min(jobs.len()).max(1);
         let results = simulate::run_pool(exe, &jobs, data_dir, preset_name, preset, workers, 2, &super::stop_requested, |i, m| on_msg(&jobs[i].domain, m));
         for (j, r) in jobs.iter().zip(results) {

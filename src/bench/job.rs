@@ -220,7 +220,7 @@ fn train_model(job: &JobFile) -> Result<crate::model::TrainedModel, BenchError> 
 }
 
 /// Trains the job's method on `source` (samples of the spec's source domains).
-fn train_on(job: &JobFile, source: &[crate::dataset::Sample]) -> Result<crate::model::TrainedModel, BenchError> {
+fn train_on(job: &JobFile, source: &[crate::sample::Sample]) -> Result<crate::model::TrainedModel, BenchError> {
     let spec = &job.spec;
     let train = TrainSpec {
         method: spec.method.clone(),
@@ -259,7 +259,7 @@ fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let params = spec.in_domain.clone().ok_or_else(|| BenchError::Job("in-domain job without in_domain parameters".into()))?;
     let all = job.read_domains(&spec.target)?;
     let h = crate::nn::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split")).map_err(crate::model::ModelError::from)?;
-    let pick = |idx: &[usize]| -> Vec<crate::dataset::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
+    let pick = |idx: &[usize]| -> Vec<crate::sample::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
     let (train, test) = (pick(&h.train), pick(&h.test));
     let record = HoldoutFile {
         domain: spec.target.join(","),
@@ -274,7 +274,7 @@ fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
 
 /// Saves `model` to `model/` and scores it on `target` (its training report carries the
 /// `converged` and `degenerate` diagnoses).
-fn score(dir: &Path, model: crate::model::TrainedModel, target: &[crate::dataset::Sample]) -> Result<OfflineMetrics, BenchError> {
+fn score(dir: &Path, model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
     model.save(&dir.join(MODEL_DIR))?;
     let report = model.evaluate(target)?;
     if !report.accuracy.is_finite() {

@@ -48,8 +48,6 @@ pub enum BenchError {
     Model(#[from] crate::model::ModelError),
     #[error("job: {0}")]
     Job(String),
-    #[error("{dir} holds data of another preset or suite ({found}), not {wanted}: give another --data directory, choose that preset with --data-preset, or pass --force to overwrite it")]
-    ForeignData { dir: PathBuf, wanted: String, found: String },
     #[error("slurm: {0}")]
     Slurm(String),
     #[error("interrupted: {done} of {total} jobs are done; run the same command again to resume")]
@@ -94,7 +92,7 @@ pub struct RunOptions {
 pub enum BenchEvent<'a> {
     /// Domains to simulate (the others are current), with what and where.
     Simulating { domains: &'a [String], preset: &'a str, spec: &'a crate::scenario::Preset, data_dir: &'a Path },
-    Sim { domain: &'a str, msg: &'a crate::simulate::WorkerMsg },
+    Sim { domain: &'a str, msg: &'a crate::dataset::generate::WorkerMsg },
     /// The grid: jobs in total and already done before this run.
     Planned { total: usize, done: usize },
     Pool(runner::PoolEvent<'a>),
@@ -226,10 +224,10 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     // cores; training waits for them).
     let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
     let domains = cfg.domains_used(&suite);
-    let stale: Vec<String> = domains.iter().filter(|d| !data::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
+    let stale: Vec<String> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
     if !stale.is_empty() {
         let names: Vec<&str> = stale.iter().map(String::as_str).collect();
-        data::check_not_foreign(&data_dir, &suite.name, &names, &cfg.preset, opts.force)?;
+        crate::dataset::fresh::check_not_foreign(&data_dir, &suite.name, &names, &cfg.preset, opts.force)?;
         on_event(BenchEvent::Simulating { domains: &stale, preset: &cfg.preset, spec: &preset, data_dir: &data_dir });
     }
     let status = data::ensure(&opts.exe, &suite, &domains, &cfg.preset, &preset, &data_dir, &opts.nets_root, opts.workers, |d, m| {

@@ -130,7 +130,7 @@ pub struct JobFile {
 impl JobFile {
     /// Samples of `domains`, in the order given (recorded ones relabelled with their
     /// suite name).
-    pub fn read_domains(&self, domains: &[String]) -> Result<Vec<crate::dataset::Sample>, crate::dataset::DatasetError> {
+    pub fn read_domains(&self, domains: &[String]) -> Result<Vec<crate::sample::Sample>, crate::dataset::DatasetError> {
         super::data::read_domains(&self.data_dir, &self.recorded, domains)
     }
 }
@@ -169,7 +169,7 @@ impl Plan {
         &self.config.tsne
     }
     /// Samples of `domains` (recorded ones from their own directories).
-    pub fn read_domains(&self, domains: &[String]) -> Result<Vec<crate::dataset::Sample>, crate::dataset::DatasetError> {
+    pub fn read_domains(&self, domains: &[String]) -> Result<Vec<crate::sample::Sample>, crate::dataset::DatasetError> {
         super::data::read_domains(&self.data_dir, &self.recorded, domains)
     }
     /// Whether `domain` is a recorded domain.

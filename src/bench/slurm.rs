@@ -488,9 +488,9 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
     let preset = suite.preset(&cfg.preset)?.clone();
     let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
     let domains = cfg.domains_used(&suite);
-    let stale: Vec<&str> = domains.iter().filter(|d| !super::data::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.as_str()).collect();
+    let stale: Vec<&str> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.as_str()).collect();
     if !stale.is_empty() {
-        super::data::check_not_foreign(&data_dir, &suite.name, &stale, &cfg.preset, opts.force)?;
+        crate::dataset::fresh::check_not_foreign(&data_dir, &suite.name, &stale, &cfg.preset, opts.force)?;
     }
     let all = plan::jobs(&suite.name, suite.seed, &cfg, &Default::default());
     let n_train_all = all.iter().filter(|j| is_train(j.spec.kind)).count();

@@ -4,7 +4,7 @@
 use anyhow::Context;
 use ctsdg_sim::bench::{self, runner::PoolEvent, BenchEvent};
 use ctsdg_sim::report;
-use ctsdg_sim::simulate::WorkerMsg;
+use ctsdg_sim::dataset::generate::WorkerMsg;
 use super::progress::{println_above, sim_plan_line, Progress, SimProgress};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -89,7 +89,7 @@ pub struct WorkerArgs {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     match a.cmd {
-        Some(BenchCmd::Collect { dir }) => return collect(&dir),
+        Some(BenchCmd::Collect { dir }) => return super::bench_collect::collect(&dir),
         Some(BenchCmd::Status { dir }) => return super::bench_slurm::status(&dir),
         Some(BenchCmd::Cancel { dir }) => return super::bench_slurm::cancel(&dir),
         None => {}
@@ -204,33 +204,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         ctsdg_sim::util::write_atomic(&rp, &serde_json::to_vec_pretty(&record)?).with_context(|| format!("writing {}", rp.display()))?;
     }
     if !a.no_collect {
-        collect(&out)?;
+        super::bench_collect::collect(&out)?;
     }
     if summary.failed > 0 {
         anyhow::bail!("{} job(s) failed (listed in {}/README.md); run the same command again to retry them", summary.failed, out.display());
     }
-    Ok(())
-}
-
-pub fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
-    // A Slurm run's jobs left their results in their own files: fold them in first.
-    if dir.join(bench::slurm::SLURM_DIR).is_dir() {
-        bench::slurm::merge_job_results(dir).with_context(|| format!("merging the job results of {}", dir.display()))?;
-    }
-    let c = report::collect(dir).with_context(|| format!("collecting {}", dir.display()))?;
-    for w in &c.warnings {
-        eprintln!("note: {w}");
-    }
-    println!(
-        "{}: {}/{} jobs ok, {} failed, {} not run; {} tables, {} plots",
-        c.readme.display(),
-        c.ok,
-        c.total,
-        c.failed,
-        c.missing,
-        c.tables.len(),
-        c.plots.len()
-    );
     Ok(())
 }
 

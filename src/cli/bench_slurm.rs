@@ -4,7 +4,7 @@
 //! task's chunk of jobs). The work is `ctsdg_sim::bench::slurm`.
 use anyhow::Context;
 use ctsdg_sim::bench::{self, runner::PoolEvent, slurm, BenchEvent};
-use ctsdg_sim::simulate::WorkerMsg;
+use ctsdg_sim::dataset::generate::WorkerMsg;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -197,7 +197,7 @@ pub fn submit_and_watch(opts: &bench::RunOptions, s: &slurm::SlurmOptions, no_wa
     let c = counts(&states);
     println!("{} jobs: {}; {added} new result(s) merged into {}", states.len(), counts_line(c), out.join(bench::plan::RESULTS_FILE).display());
     if !no_collect {
-        super::bench::collect(out)?;
+        super::bench_collect::collect(out)?;
     }
     if c[1] > 0 || c[4] > 0 {
         anyhow::bail!("{} job(s) failed and {} did not run (logs in {}); run the same command again to retry them", c[1], c[4], sd.join("logs").display());

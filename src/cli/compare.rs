@@ -1,5 +1,5 @@
 //! `compare A B`: two dataset domains side by side with a distance for each measure
-//! (`report::compare` computes; this only wires).
+//! (`dataset::compare` computes; this only wires).
 use anyhow::Context;
 use std::path::PathBuf;
 
@@ -15,7 +15,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let c = ctsdg_sim::report::compare::compare(&a.a, &a.b)?;
+    let c = ctsdg_sim::dataset::compare::compare(&a.a, &a.b)?;
     print!("{}", c.render());
     if let Some(p) = &a.json {
         let text = serde_json::to_vec_pretty(&c).expect("comparison serialises");

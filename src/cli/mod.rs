@@ -4,18 +4,17 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod bench;
+mod bench_collect;
 mod bench_slurm;
-mod bench_train;
 mod compare;
 mod evaluate;
 mod export;
 mod import;
 mod nets;
+mod perf;
 mod progress;
 mod simulate;
 mod stream;
-mod bench_stream;
-mod bench_sim;
 mod train;
 
 #[derive(Parser)]
@@ -34,10 +33,6 @@ enum Cmd {
     Simulate(simulate::Args),
     /// Run a domain with trained predictors in the loop (closed-loop evaluation).
     Stream(stream::Args),
-    /// Cost of a trained predictor in the streaming loop, and its raw throughput.
-    BenchStream(bench_stream::Args),
-    /// Throughput of simulate-and-extract against plain SUMO on a large network.
-    BenchSim(bench_sim::Args),
     /// One simulation worker process (used by `simulate`).
     #[command(hide = true)]
     SimWorker(simulate::WorkerArgs),
@@ -61,8 +56,9 @@ enum Cmd {
     /// What the scripts of `bench --executor slurm` run.
     #[command(hide = true, subcommand)]
     BenchSlurm(bench_slurm::SlurmWorkerCmd),
-    /// Time training steps and inference of CTSDG and ERM (and optionally full runs).
-    BenchTrain(bench_train::Args),
+    /// Speed of the tool itself: `perf sim`, `perf stream`, `perf train`.
+    #[command(subcommand)]
+    Perf(perf::PerfCmd),
 }
 
 pub fn main() -> ExitCode {
@@ -81,15 +77,13 @@ pub fn main() -> ExitCode {
         Cmd::Nets(c) => nets::run(c),
         Cmd::Simulate(a) => simulate::run(a),
         Cmd::SimWorker(a) => simulate::worker(a),
-        Cmd::BenchSim(a) => bench_sim::run(a),
         Cmd::Stream(a) => stream::run(a),
-        Cmd::BenchStream(a) => bench_stream::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Import(c) => import::run(c),
         Cmd::Compare(a) => compare::run(a),
         Cmd::Export(c) => export::run(c),
         Cmd::Evaluate(a) => evaluate::run(a),
-        Cmd::BenchTrain(a) => bench_train::run(a),
+        Cmd::Perf(c) => perf::run(c),
         Cmd::Bench(a) => bench::run(a),
         Cmd::BenchWorker(a) => bench::worker(a),
         Cmd::BenchSlurm(c) => bench_slurm::worker(c),

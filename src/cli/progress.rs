@@ -2,7 +2,7 @@
 //! every subcommand: an indicatif bar on a terminal, and when stderr is not a terminal
 //! (a log file, a pipe, CI) a plain line every `CTSDG_PROGRESS_S` seconds (default 20)
 //! and at the end: `bench: 12/40 jobs (30%), 1.5 jobs/min, ETA 18m40s, running 2`.
-use ctsdg_sim::simulate::WorkerMsg;
+use ctsdg_sim::dataset::generate::WorkerMsg;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
@@ -207,7 +207,7 @@ pub fn sim_plan_line(domains: &[&str], dir: &std::path::Path, preset_name: &str,
 
 /// How far along a domain's simulation is, in [0, 1]: simulated time against its limit,
 /// or samples kept against those wanted, whichever is further.
-pub fn sim_fraction(p: &ctsdg_sim::simulate::Progress) -> f64 {
+pub fn sim_fraction(p: &ctsdg_sim::dataset::generate::Progress) -> f64 {
     let frac_t = p.t_s / p.limit_s;
     let frac_n = p.kept[0].min(p.kept[1]) as f64 / p.wanted.max(1) as f64;
     frac_t.max(frac_n).clamp(0.0, 1.0)

@@ -3,11 +3,10 @@
 //! `sim-worker` (hidden) is one such process.
 use ctsdg_sim::pyenv::SumoEnv;
 use ctsdg_sim::scenario;
-use ctsdg_sim::simulate::{self, WorkerMsg};
+use ctsdg_sim::dataset::generate::{self as simulate, WorkerMsg};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use super::progress::{sim_fraction, sim_plan_line, SimProgress};
-use ctsdg_sim::bench;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -55,11 +54,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, a.preset)));
     let names: Vec<&str> = domains.iter().map(|d| d.name.as_str()).collect();
-    bench::data::check_not_foreign(&out, &suite.name, &names, &a.preset, a.force)?;
+    ctsdg_sim::dataset::fresh::check_not_foreign(&out, &suite.name, &names, &a.preset, a.force)?;
     let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
     eprintln!("{}", sim_plan_line(&names, &out, &a.preset, &preset, workers));
     let env = SumoEnv::discover()?;
-    let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &domains)?;
+    let jobs = ctsdg_sim::netgen::ensure_nets(&env, &a.nets, &suite, &domains)?;
     let mp = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:25}] {msg}").unwrap().progress_chars("=> ");
     let bars: Vec<ProgressBar> = jobs

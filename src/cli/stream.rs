@@ -2,7 +2,7 @@
 use anyhow::Context;
 use ctsdg_sim::pyenv::SumoEnv;
 use ctsdg_sim::stream::{self, ConstantPredictor, ModelPredictor, Predictor, StreamOptions};
-use ctsdg_sim::{model::TrainedModel, scenario, simulate};
+use ctsdg_sim::{model::TrainedModel, scenario};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -65,7 +65,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!("no predictor: give --model <dir> (repeatable) and/or --constant pass|yield");
     }
     let env = SumoEnv::discover()?;
-    let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &[domain])?;
+    let jobs = ctsdg_sim::netgen::ensure_nets(&env, &a.nets, &suite, &[domain])?;
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/stream/{}/{}", suite.name, domain.name)));
     eprintln!("stream {}: {} s with {} predictor(s){} ...", domain.name, a.duration, predictors.len(), if a.react { ", then reactive" } else { "" });
     let opts = StreamOptions { duration_s: a.duration, react: a.react, record_windows: a.record_windows, sumo_ssm: a.sumo_ssm, policy: if a.react_policy == "blind" { stream::react::Policy::Blind } else { stream::react::Policy::Fair } };

@@ -38,7 +38,7 @@
 //!   slowed down: its lowest speed from the window's first step until it reached the
 //!   conflict point is at most [`SLOWED_FRACTION`] of its speed at the window's first
 //!   step; the same for the first vehicle, as the baseline of slowing without a foe.
-use crate::dataset::{Label, Sample, WindowStep, WINDOW_STEPS};
+use crate::sample::{Label, Sample, WindowStep, WINDOW_STEPS};
 use crate::math::Vec2;
 use crate::sim::{Observation, PathId, CONFLICT_RADIUS_M};
 use rand::{Rng, SeedableRng};

@@ -3,7 +3,6 @@
 //! and [`train()`], which runs the loop and assembles a [`TrainedModel`]. The network building blocks live in
 //! [`crate::nn`] and the methods in [`crate::algorithms`]; this module sits above both.
 
-pub mod speed;
 pub mod store;
 pub mod train;
 
@@ -12,7 +11,7 @@ pub use store::{EvalReport, TrainedModel, TrainingConfig};
 pub use train::{Progress, TrainOptions, TrainReport, TrainSpec};
 
 use crate::algorithms::{self, InputSpec};
-use crate::dataset::Sample;
+use crate::sample::Sample;
 use std::path::PathBuf;
 use train::fit;
 
@@ -35,8 +34,6 @@ pub enum ModelError {
     Nn(#[from] crate::nn::NnError),
     #[error(transparent)]
     Algorithm(#[from] crate::algorithms::AlgorithmError),
-    #[error(transparent)]
-    Dataset(#[from] crate::dataset::DatasetError),
 }
 
 // By hand rather than `#[from]`: the message already shows the cause, and a `#[from]`

@@ -15,7 +15,7 @@ use crate::nn::normalizer::{Normalizer, Window};
 use super::train::{EpochReport, TrainOptions, TrainReport};
 use super::{init_threads, ModelError};
 use crate::algorithms::{self, Algorithm, InputSpec};
-use crate::dataset::Sample;
+use crate::sample::Sample;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;

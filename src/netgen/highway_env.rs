@@ -175,11 +175,7 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
         geometry,
     };
     write(DOMAIN_JSON, &(serde_json::to_string_pretty(&rec).unwrap() + "\n"))?;
-    let tmp_path = tmp.keep();
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(|e| io(&final_dir, e))?;
-    }
-    std::fs::rename(&tmp_path, &final_dir).map_err(|e| io(&final_dir, e))?;
+    crate::util::replace_dir(tmp, &final_dir).map_err(|e| io(&final_dir, e))?;
     Ok(final_dir)
 }
 

@@ -258,13 +258,30 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
         geometry,
     };
     write(DOMAIN_JSON, &(serde_json::to_string_pretty(&rec).unwrap() + "\n"))?;
-    // Swap the finished directory into place.
-    let tmp_path = tmp.keep();
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(|e| io(&final_dir, e))?;
-    }
-    std::fs::rename(&tmp_path, &final_dir).map_err(|e| io(&final_dir, e))?;
+    crate::util::replace_dir(tmp, &final_dir).map_err(|e| io(&final_dir, e))?;
     Ok(final_dir)
+}
+
+/// A domain whose network is built and current: its name and its directory.
+#[derive(Debug, Clone)]
+pub struct DomainNet {
+    pub domain: String,
+    pub net_dir: PathBuf,
+}
+
+/// Makes sure every domain's net is built under `root` and current (rebuilt when its
+/// `domain.json` records other parameters or another suite); returns them in order.
+pub fn ensure_nets(env: &SumoEnv, root: &Path, suite: &crate::scenario::Suite, domains: &[&Domain]) -> Result<Vec<DomainNet>, NetgenError> {
+    let mut nets = Vec::new();
+    for d in domains {
+        let dir = domain_dir(root, &suite.name, &d.name);
+        let current = DomainRecord::load(&dir).map(|r| r.domain == **d && r.suite == suite.name).unwrap_or(false);
+        if !current {
+            build_domain(env, root, &suite.name, d)?;
+        }
+        nets.push(DomainNet { domain: d.name.clone(), net_dir: dir });
+    }
+    Ok(nets)
 }
 
 /// Removes netconvert's leading `<!-- generated on <date> ... -->` comment, which

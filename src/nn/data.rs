@@ -3,7 +3,7 @@
 //! gathered into time-major batch tensors.
 use super::normalizer::{Normalizer, Window};
 use super::{NnError, DEVICE};
-use crate::dataset::{Sample, N_FEATURES, WINDOW_STEPS};
+use crate::sample::{Sample, N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;

@@ -15,7 +15,7 @@ use super::approx::{sigmoid_approx, tanh_approx};
 use super::frontend::{Classifier, FEAT_DIM};
 use super::params::{Linear, Mlp2};
 use super::vrnn::{Vrnn, H_DIM, Z_DIM};
-use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 
 const F: usize = FEAT_DIM;
@@ -29,12 +29,8 @@ const BLOCK: usize = 4;
 
 /// What one window step contributes to the recurrence before it meets `h_{t-1}`:
 /// `on_x(phi_x(x_t))` (the encoder's first layer | the GRU input projection, with
-/// their biases). A function of the step's normalised input alone, so a caller that
-/// sees the same step again (a sliding window) can keep it ([`FastCtsdg::project_steps`],
-/// [`FastCtsdg::predict_projected`]).
-pub type StepProjection = [f32; FG];
-/// The length of a [`StepProjection`].
-pub const STEP_PROJECTION_DIM: usize = FG;
+/// their biases), a function of the step's normalised input alone.
+type StepProjection = [f32; FG];
 
 /// A dense layer `y = x W + b` with `W` row-major `[IN, OUT]`.
 #[derive(Clone)]
@@ -191,10 +187,11 @@ impl FastCtsdg {
         self.dispatch::<BLOCK, true>(x, n)
     }
 
-    /// As [`FastCtsdg::predict`], one window at a time through every layer (the path
-    /// before blocking; `bench-train` times both side by side).
-    pub fn predict_one_at_a_time(&self, x: &[f32], n: usize) -> Vec<f32> {
-        self.dispatch::<1, false>(x, n)
+    /// As [`FastCtsdg::predict`], with `BL` windows side by side through each layer
+    /// instead of the default block (`BL = 1`: one window at a time; `perf train`
+    /// times it against the default).
+    pub fn predict_in_blocks_of<const BL: usize>(&self, x: &[f32], n: usize) -> Vec<f32> {
+        self.dispatch::<BL, false>(x, n)
     }
 
     /// Runs `n` windows through the network in blocks of `BL`; returns the last hidden
@@ -329,106 +326,6 @@ impl FastCtsdg {
         }
         h
     }
-
-    /// The [`StepProjection`] of each (normalised) window step in `xs`, into `out`.
-    ///
-    /// # Panics
-    /// If `out` is shorter than `xs`.
-    pub fn project_steps(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
-        assert!(out.len() >= xs.len(), "fast path: {} projections for {} steps", out.len(), xs.len());
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU has AVX-512F and FMA (checked on the line above).
-                unsafe { self.project_avx512(xs, out) };
-                return;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-                // SAFETY: as above, for AVX2 and FMA.
-                unsafe { self.project_avx2(xs, out) };
-                return;
-            }
-        }
-        self.project_into::<false>(xs, out);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    fn project_avx512(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
-        self.project_into::<true>(xs, out)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn project_avx2(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
-        self.project_into::<true>(xs, out)
-    }
-
-    #[inline(always)]
-    fn project_into<const FMA: bool>(&self, xs: &[[f32; N_FEATURES]], out: &mut [StepProjection]) {
-        for (x, o) in xs.iter().zip(out) {
-            *o = self.project::<FMA, 1>(&[*x])[0];
-        }
-    }
-
-    /// `[p_yield, p_pass]` of `n` windows given by the [`StepProjection`]s of their steps,
-    /// `proj(i)[t]` for step `t` of window `i`, into `out[..n]`: what
-    /// [`Self::predict`] gives for the windows themselves, bit for bit (the same
-    /// operations in the same order), without projecting every step again.
-    ///
-    /// # Panics
-    /// If `out` is shorter than `n`.
-    pub fn predict_projected<'a>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
-        assert!(out.len() >= n, "fast path: {} outputs for {n} windows", out.len());
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU has AVX-512F and FMA (checked on the line above).
-                unsafe { self.projected_avx512(proj, n, out) };
-                return;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-                // SAFETY: as above, for AVX2 and FMA.
-                unsafe { self.projected_avx2(proj, n, out) };
-                return;
-            }
-        }
-        self.projected_into::<false>(proj, n, out);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    fn projected_avx512<'a>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
-        self.projected_into::<true>(proj, n, out)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn projected_avx2<'a>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
-        self.projected_into::<true>(proj, n, out)
-    }
-
-    #[inline(always)]
-    fn projected_into<'a, const FMA: bool>(&self, proj: impl Fn(usize) -> &'a [StepProjection; WINDOW_STEPS], n: usize, out: &mut [[f32; 2]]) {
-        let full = n / BLOCK * BLOCK;
-        for i0 in (0..full).step_by(BLOCK) {
-            let mut gx = [[[0f32; FG]; BLOCK]; WINDOW_STEPS];
-            for b in 0..BLOCK {
-                let p = proj(i0 + b);
-                for t in 0..WINDOW_STEPS {
-                    gx[t][b] = p[t];
-                }
-            }
-            let h = self.recur::<FMA, BLOCK>(&gx);
-            for (b, hb) in h.iter().enumerate() {
-                out[i0 + b] = self.classify::<FMA>(hb);
-            }
-        }
-        for i in full..n {
-            let p = proj(i);
-            out[i] = self.classify::<FMA>(&self.recur::<FMA, 1>(&std::array::from_fn(|t| [p[t]]))[0]);
-        }
-    }
 }
 
 #[cfg(test)]
@@ -470,7 +367,7 @@ mod tests {
             // The dispatched path (SIMD where the CPU has it) and the portable one.
             let mut portable = vec![0f32; 2 * n];
             fast.predict_into::<false, BLOCK, false>(&xs, n, &mut portable);
-            for (path, got) in [("dispatched", fast.predict(&xs, n)), ("portable", portable), ("one at a time", fast.predict_one_at_a_time(&xs, n))] {
+            for (path, got) in [("dispatched", fast.predict(&xs, n)), ("portable", portable), ("one at a time", fast.predict_in_blocks_of::<1>(&xs, n))] {
                 let mut worst = 0f32;
                 for i in 0..n {
                     for c in 0..2 {

@@ -6,7 +6,7 @@ use super::params::{Linear, Mlp2, Params};
 use super::recurrence::{gru_bound, gru_loop};
 pub use super::recurrence::gru_update;
 use super::NnError;
-use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 use rand::rngs::StdRng;
 

@@ -1,7 +1,7 @@
 //! Per-feature input standardisation, fitted on the training split only and saved as
 //! `normalizer.json` beside the weights, so a loaded model sees inputs exactly as the
 //! trained one did.
-use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use serde::{Deserialize, Serialize};
 
 /// A raw window: `WINDOW_STEPS` steps of (s_A, d_A, s_B, d_B), metres.

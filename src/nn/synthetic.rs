@@ -5,7 +5,7 @@
 //! time-to-arrival at the window's end is shorter than B's (plus noise). Domains
 //! differ by a speed scale, a lateral offset, and a spurious lateral cue whose sign
 //! flips from one domain to the next.
-use crate::dataset::{Label, Sample, WindowStep, WINDOW_STEPS};
+use crate::sample::{Label, Sample, WindowStep, WINDOW_STEPS};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};

@@ -27,7 +27,7 @@ use super::recurrence::{gru_bound, gru_update};
 use super::losses::{gauss_nll, kl_diag_gauss, softplus};
 use super::params::{Linear, Mlp2, Params};
 use super::NnError;
-use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use candle_core::{DType, Tensor};
 use rand::rngs::StdRng;
 

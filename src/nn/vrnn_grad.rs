@@ -5,7 +5,7 @@
 //!
 //! A CTSDG step written as candle operations is about 500 small tensor operations
 //! forward and backward, each with its allocations; on one thread that overhead is
-//! most of a step (`ctsdg-sim bench-train`). Here every layer works on fixed-size rows
+//! most of a step (`ctsdg-sim perf train`). Here every layer works on fixed-size rows
 //! (`[f32; 16]` and the like, which the compiler keeps in vector registers), the
 //! forward pass records what the backward pass needs (a tape), and the gradients
 //! come out as flat vectors for [`Adam::step_flat`](super::optim::Adam::step_flat).
@@ -22,7 +22,7 @@ use super::frontend::FEAT_DIM;
 use super::losses::HALF_LN_2PI;
 use super::params::Linear;
 use super::vrnn::{Vrnn, H_DIM, MIN_STD, Z_DIM};
-use crate::dataset::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 
 const X: usize = N_FEATURES;

@@ -184,7 +184,7 @@ fn hashed(p: &Path) -> Result<Hashed, ExportError> {
 /// docs); returns what `export.json` records.
 pub fn export_domain(env: &crate::pyenv::SumoEnv, domain_dir: &Path, out: &Path) -> Result<ExportRecord, ExportError> {
     let json = domain_dir.join(crate::netgen::DOMAIN_JSON);
-    let rec = crate::simulate::load_record(domain_dir).map_err(|e| err(&json, format!("not a simulated dataset domain: {e}")))?;
+    let rec = crate::dataset::load_record(domain_dir).map_err(|e| err(&json, format!("not a simulated dataset domain: {e}")))?;
     let d = &rec.domain;
     if !d.backend.is_sumo() {
         return Err(err(&json, format!("domain {} runs on backend {}: export interaction needs a SUMO run (its net and FCD output)", d.name, d.backend.name())));

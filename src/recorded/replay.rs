@@ -293,7 +293,7 @@ pub struct RecordedRecord {
     pub samples_per_class: usize,
     pub vehicles: usize,
     pub counts: Counts,
-    pub lateral: crate::dataset::LateralSpread,
+    pub lateral: crate::sample::LateralSpread,
 }
 
 fn source(p: &Path) -> Result<SourceFile, ImportError> {
@@ -343,15 +343,12 @@ pub fn write_domain_with(imp: &Import, zone: &Zone, domain: &str, out_root: &Pat
         extraction: cfg.clone(),
         samples_per_class: per_class,
         vehicles: seen.len(),
-        lateral: crate::dataset::LateralSpread::of(&samples),
+        lateral: crate::sample::LateralSpread::of(&samples),
         counts,
     };
     let json = tmp.path().join(crate::netgen::DOMAIN_JSON);
     crate::util::write_atomic(&json, (serde_json::to_string_pretty(&rec).unwrap() + "\n").as_bytes()).map_err(|e| ImportError::io(&json, e))?;
     let final_dir = out_root.join(domain);
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(|e| ImportError::io(&final_dir, e))?;
-    }
-    std::fs::rename(tmp.keep(), &final_dir).map_err(|e| ImportError::io(&final_dir, e))?;
+    crate::util::replace_dir(tmp, &final_dir).map_err(|e| ImportError::io(&final_dir, e))?;
     Ok(rec)
 }

@@ -3,7 +3,6 @@
 //! and plots (`plots/*.{svg,png}`). Reads nothing else but the trained models needed
 //! for the t-SNE figure and the simulated datasets' `domain.json` (the datasets line);
 //! never trains or simulates.
-pub mod compare;
 pub mod plots;
 pub mod stats;
 pub mod table;
@@ -628,7 +627,7 @@ fn datasets_line(out: &Path, plan: &Plan, sims: &[String]) -> String {
     let dir = &plan.data_dir;
     let mut sims = sims.to_vec();
     sims.sort();
-    let recs: Vec<(&String, crate::simulate::DatasetRecord)> = sims.iter().filter_map(|d| crate::simulate::load_record(&dir.join(d)).ok().map(|r| (d, r))).collect();
+    let recs: Vec<(&String, crate::dataset::DatasetRecord)> = sims.iter().filter_map(|d| crate::dataset::load_record(&dir.join(d)).ok().map(|r| (d, r))).collect();
     if recs.is_empty() {
         return String::new();
     }

@@ -7,7 +7,7 @@ use super::plots::{both, colour};
 use super::Summary;
 use crate::bench::plan::{job_dir, MODEL_DIR};
 use crate::bench::{job, Plan};
-use crate::dataset::Sample;
+use crate::sample::Sample;
 use crate::model::TrainedModel;
 use plotters::coord::Shift;
 use plotters::prelude::*;

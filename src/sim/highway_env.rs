@@ -178,7 +178,7 @@ impl Backend for HighwayEnv {
             };
             // Foe routes (turning traffic crossing the conflict area on neither path) are
             // not yet reported by this backend: its third-vehicle filter sees path
-            // vehicles only (the SUMO adapter's complete foe sets, issue 16).
+            // vehicles only (the SUMO adapter's complete foe sets).
             out.push(Observation { id: id.clone(), route_path, pos, speed_mps: *v, heading_deg: heading.to_degrees(), length_m: *length, on_path, foe: None });
         }
         Ok(())

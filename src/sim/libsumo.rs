@@ -64,7 +64,7 @@ fn quiet_stdout<T>(f: impl FnOnce() -> T) -> Result<T, SimError> {
 #[derive(Default)]
 pub struct Libsumo {
     f: Option<Funcs>,
-    /// libsumo functions called so far (a cost measure for `bench-sim`).
+    /// libsumo functions called so far (a cost measure for `perf sim`).
     calls: u64,
 }
 

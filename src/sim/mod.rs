@@ -126,7 +126,7 @@ pub trait Backend {
     fn collisions(&mut self) -> Result<Vec<String>, SimError>;
     /// Ends the simulation.
     fn close(&mut self) -> Result<(), SimError>;
-    /// Calls into the simulator's API so far (a cost measure for `bench-sim`; 0 where
+    /// Calls into the simulator's API so far (a cost measure for `perf sim`; 0 where
     /// the backend does not count them).
     fn api_calls(&self) -> u64 {
         0

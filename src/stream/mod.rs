@@ -22,15 +22,13 @@
 pub mod metrics;
 pub mod plot;
 pub mod react;
-pub mod bench;
-pub mod live;
 pub mod ssm;
 
-use crate::dataset::{WindowStep, N_FEATURES, WINDOW_STEPS};
+use crate::sample::{WindowStep, N_FEATURES, WINDOW_STEPS};
 use crate::extract::{ExtractConfig, Extractor, LivePair};
 use crate::scenario::Preset;
 use crate::sim::{Observation, SimError};
-use crate::simulate::{prepare_run_dir, RunError};
+use crate::dataset::generate::{prepare_run_dir, RunError};
 use metrics::{ModelMetrics, PairRecord};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -66,18 +64,6 @@ pub trait Predictor {
         let _ = pairs;
         self.predict(windows)
     }
-    /// What the streaming loop calls each step: the predictions for the live pairs into
-    /// `out`, with `cache` this predictor's state over the run ([`live`]; fresh at the
-    /// start of each run). The default ignores the cache ([`Self::predict_pairs`]); a
-    /// predictor may reuse what did not change since the last step (`bench-stream`
-    /// times a model that does against one that does not).
-    fn predict_live(&mut self, pairs: &[LivePair], windows: &[Window], cache: &mut live::LiveCache, out: &mut Vec<f32>) -> Result<(), StreamError> {
-        let _ = cache;
-        let p = self.predict_pairs(pairs, windows)?;
-        out.clear();
-        out.extend(p);
-        Ok(())
-    }
 }
 
 /// The oracle controller: knows the crossing order SUMO's default behaviour produced
@@ -112,9 +98,7 @@ impl Predictor for OraclePredictor {
 
 /// A trained model (its saved normaliser is applied to raw windows), predicting every
 /// live window of a step afresh in one batch (CTSDG through the blocked plain-Rust
-/// path). The per-pair cache of [`live`] gives the same predictions but measured slower
-/// (`bench-stream`: no window repeats while drivers drift laterally), so it is not the
-/// default.
+/// path).
 pub struct ModelPredictor {
     pub name: String,
     pub model: crate::model::TrainedModel,
@@ -177,14 +161,6 @@ pub struct Timing {
     /// Wall time of the whole loop, and the part spent predicting, seconds.
     pub loop_s: f64,
     pub predict_s: f64,
-    /// Of `windows`, for predictors that use the per-pair cache of [`live`] (0
-    /// otherwise): those equal to the pair's window at the last step, whose prediction
-    /// was reused, and the window steps projected afresh by CTSDG's network (the
-    /// others were kept).
-    #[serde(default)]
-    pub windows_reused: u64,
-    #[serde(default)]
-    pub steps_projected: u64,
     /// CPU seconds of the process over the loop (SUMO runs in it too), and of the
     /// loop's thread predicting; the prediction CPU time per step with live pairs,
     /// microseconds. On a shared machine these do not count the other jobs' time.
@@ -241,7 +217,7 @@ struct ModeRun {
 /// `safety-<mode>.json`, ...); `reactive`: the first predictor drives path A's front vehicle.
 #[allow(clippy::too_many_arguments)]
 fn run_mode(
-    rd: &crate::simulate::RunDir,
+    rd: &crate::dataset::generate::RunDir,
     dir: &Path,
     predictors: &mut [Box<dyn Predictor>],
     opts: &StreamOptions,
@@ -278,12 +254,11 @@ fn run_mode(
     let mut n_pairs_total = 0usize;
     let mut non_finite: HashSet<(String, String)> = HashSet::new();
     let mut crossings: HashMap<String, f64> = HashMap::new();
-    // Kept across steps: each predictor's per-pair state and output, the windows.
-    let mut caches: Vec<live::LiveCache> = predictors.iter().map(|_| live::LiveCache::default()).collect();
+    // Kept across steps: each predictor's output, the windows.
     let mut outs: Vec<Vec<f32>> = vec![Vec::new(); predictors.len()];
     let mut xs: Vec<Window> = Vec::new();
     let mut lat_cpu = Vec::new();
-    let cpu_loop = crate::model::speed::process_cpu_s();
+    let cpu_loop = crate::util::process_cpu_s();
     let t_loop = Instant::now();
     loop {
         let t = sim.step()?;
@@ -309,12 +284,12 @@ fn run_mode(
         if !pairs.is_empty() {
             xs.clear();
             xs.extend(pairs.iter().map(|p| window_features(&p.window)));
-            let (t0, c0) = (Instant::now(), crate::model::speed::thread_cpu_s());
-            for ((pr, cache), out) in predictors.iter_mut().zip(&mut caches).zip(&mut outs) {
-                pr.predict_live(&pairs, &xs, cache, out)?;
+            let (t0, c0) = (Instant::now(), crate::util::thread_cpu_s());
+            for (pr, out) in predictors.iter_mut().zip(&mut outs) {
+                *out = pr.predict_pairs(&pairs, &xs)?;
             }
             let dt = t0.elapsed().as_secs_f64();
-            let dc = crate::model::speed::thread_cpu_s() - c0;
+            let dc = crate::util::thread_cpu_s() - c0;
             lat_cpu.push(dc * 1e6);
             timing.predict_cpu_s += dc;
             lat.push(dt * 1e6);
@@ -374,9 +349,7 @@ fn run_mode(
         }
     }
     timing.loop_s = t_loop.elapsed().as_secs_f64();
-    timing.loop_cpu_s = crate::model::speed::process_cpu_s() - cpu_loop;
-    timing.windows_reused = caches.iter().map(|c| c.stats.reused).sum();
-    timing.steps_projected = caches.iter().map(|c| c.stats.steps_projected).sum();
+    timing.loop_cpu_s = crate::util::process_cpu_s() - cpu_loop;
     sim.close()?;
     // Mark the pairs that pass the offline filters with their trigger moment (the
     // extractor kept every accepted pair: no class quota in the loop).

@@ -1,7 +1,7 @@
 //! A tiny suite end to end through the real binary (real SUMO for three small
 //! datasets, real training of two methods with two seeds): every job leaves a done
 //! marker, a model and one result line; tables and plots are written; a rerun runs
-//! nothing and leaves every file byte-identical (issue 17); piped, it prints plain
+//! nothing and leaves every file byte-identical; piped, it prints plain
 //! progress lines; another preset's data directory is refused.
 use crate::bench_support;
 use crate::common;

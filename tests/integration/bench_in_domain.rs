@@ -1,4 +1,4 @@
-//! The in-domain ceiling (issue 10 part 2): the held-out split never shares a sample
+//! The in-domain ceiling: the held-out split never shares a sample
 //! with its test part, keeps each class's share and follows its seed; the
 //! `[benchmark.in_domain]` section finds the methods that cannot train on one domain
 //! from the registry's typed error (not its message), plans one job per target,
@@ -6,7 +6,7 @@
 use crate::bench_support;
 use bench_support::*;
 use ctsdg_sim::bench::{plan, BenchConfig};
-use ctsdg_sim::dataset::{Label, Sample};
+use ctsdg_sim::sample::{Label, Sample};
 use ctsdg_sim::nn::data::holdout_split;
 use rand::SeedableRng;
 

@@ -1,4 +1,4 @@
-//! Job keys that cannot go stale (issue 11 part 5): a job's key includes the method's
+//! Job keys that cannot go stale: a job's key includes the method's
 //! resolved hyperparameters (registry defaults with the benchmark's overrides) and its
 //! registry `version`, so a changed default or a bumped version never reuses an old
 //! result, while an override equal to the default is the same job.

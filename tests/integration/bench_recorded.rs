@@ -1,4 +1,4 @@
-//! Recorded domains in benchmark suites (issue 14.2): a tiny suite whose splits mix two
+//! Recorded domains in benchmark suites: a tiny suite whose splits mix two
 //! recorded domains (from the round trip: two simulated merge domains written as
 //! INTERACTION tracks and lanelet2 maps by `export interaction` and read back by
 //! `import interaction`) with simulated ones (real SUMO):
@@ -65,7 +65,7 @@ fn recorded_domains(work: &Path) -> [(PathBuf, String); 2] {
         let rel = format!("recorded/{name}-{}", rec.zone);
         let dir = work.join(&rel);
         let s = ctsdg_sim::dataset::read_domain(&dir).unwrap();
-        let pass = s.iter().filter(|x| x.label == ctsdg_sim::dataset::Label::Pass).count();
+        let pass = s.iter().filter(|x| x.label == ctsdg_sim::sample::Label::Pass).count();
         assert!(pass > 0 && pass < s.len(), "{name}: both classes wanted, {pass} pass of {}", s.len());
         (dir, rel)
     })

@@ -2,7 +2,7 @@
 //! lines (mean and sample std over seeds per cell, mean of cell means per average), and
 //! a job that fails (CTSDG on a single source domain) is tried twice, recorded as
 //! failed, shown as missing, and does not stop the others. The in-domain ceiling
-//! (issue 10 part 2) trains ERM on a held-out split of each target that never shares a
+//! trains ERM on a held-out split of each target that never shares a
 //! sample with its scored part, and shows CTSDG as needing several sources.
 use crate::bench_support;
 use bench_support::*;
@@ -136,7 +136,7 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
         let line = readme.lines().find(|l| l.starts_with("Datasets (`../data`, preset tiny): ")).unwrap_or_else(|| panic!("no datasets line: {readme}"));
         let mut shorts = 0;
         for d in ["A", "B", "C"] {
-            let rec = ctsdg_sim::simulate::load_record(&tmp.path().join("data").join(d)).unwrap();
+            let rec = ctsdg_sim::dataset::load_record(&tmp.path().join("data").join(d)).unwrap();
             let [y, p] = rec.counts.kept;
             assert!(line.contains(&format!("{d} {y} yield + {p} pass ({}, {:.0} s simulated)", rec.stopped.replace('_', " "), rec.simulated_s)), "{d}: {line}");
             let short = y < 12 || p < 12;

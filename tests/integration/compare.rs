@@ -1,11 +1,12 @@
-//! `ctsdg-sim compare A B` (issue 14.4) on two real small simulated domains (real
+//! `ctsdg-sim compare A B` on two real small simulated domains (real
 //! SUMO): every measure side by side with its distance, the JSON output agreeing with
 //! the library and with values recomputed here from the windows; a domain against
 //! itself (every distance 0); bad input (a missing directory, a directory that is not
 //! a dataset domain).
 use crate::bench_support;
 use bench_support::*;
-use ctsdg_sim::dataset::{read_domain, Label};
+use ctsdg_sim::dataset::read_domain;
+use ctsdg_sim::sample::Label;
 use std::path::Path;
 use std::process::Command;
 
@@ -45,7 +46,7 @@ fn compare_two_simulated_domains_and_a_domain_with_itself() {
     assert_eq!(v["b"]["windows"], sc.len());
     assert_eq!(v["a"]["domain"], "A");
     // Recomputed here: the mean window-end speed of A on each side, and the pass shares.
-    let speed = |s: &[ctsdg_sim::dataset::Sample]| mean(&s.iter().map(|x| x.window.last().unwrap().v_a_mps).collect::<Vec<_>>());
+    let speed = |s: &[ctsdg_sim::sample::Sample]| mean(&s.iter().map(|x| x.window.last().unwrap().v_a_mps).collect::<Vec<_>>());
     let d0 = &v["distributions"][0];
     assert_eq!(d0["name"], "speed of A at the window's end");
     assert!((d0["a"]["mean"].as_f64().unwrap() - speed(&sa)).abs() < 1e-9);
@@ -53,15 +54,15 @@ fn compare_two_simulated_domains_and_a_domain_with_itself() {
     // W1 is at least the difference of the means (and the domains differ: > 0).
     let w1 = d0["wasserstein1"].as_f64().unwrap();
     assert!(w1 + 1e-9 >= (speed(&sa) - speed(&sc)).abs() && w1 > 0.0, "{w1}");
-    let pass = |s: &[ctsdg_sim::dataset::Sample]| s.iter().filter(|x| x.label == Label::Pass).count() as f64 / s.len() as f64;
+    let pass = |s: &[ctsdg_sim::sample::Sample]| s.iter().filter(|x| x.label == Label::Pass).count() as f64 / s.len() as f64;
     let bal = v["values"].as_array().unwrap().iter().find(|m| m["name"] == "class balance: share of pass").unwrap();
     assert!((bal["abs_diff"].as_f64().unwrap() - (pass(&sa) - pass(&sc)).abs()).abs() < 1e-12);
     // The cv-tta accuracy is the registered rule's, as its own evaluation gives.
     let acc = v["values"].as_array().unwrap().iter().find(|m| m["name"] == "cv-tta reference rule's accuracy").unwrap();
-    assert!((acc["a"].as_f64().unwrap() - ctsdg_sim::report::compare::cv_tta_accuracy(&sa).unwrap()).abs() < 1e-12);
+    assert!((acc["a"].as_f64().unwrap() - ctsdg_sim::dataset::compare::cv_tta_accuracy(&sa).unwrap()).abs() < 1e-12);
     assert!((0.0..=1.0).contains(&acc["b"].as_f64().unwrap()));
     // The library gives the same result as the JSON, byte for byte (deterministic).
-    let lib = ctsdg_sim::report::compare::compare(&a, &c).unwrap();
+    let lib = ctsdg_sim::dataset::compare::compare(&a, &c).unwrap();
     assert_eq!(serde_json::to_vec_pretty(&lib).unwrap(), std::fs::read(&json).unwrap());
 
     // A domain against itself: every distance 0.

@@ -7,7 +7,7 @@
 //! Every track below moves in whole metres per step (v = 10 m/s at 0.1 s steps), so
 //! the crossing times are exact: a vehicle entering at step 1 at `s0` is at
 //! `s0 + (n - 1) * v * 0.1` at step `n`, time `n * 0.1` s.
-use ctsdg_sim::dataset::{Label, Sample, WINDOW_STEPS};
+use ctsdg_sim::sample::{Label, Sample, WINDOW_STEPS};
 use ctsdg_sim::extract::{Counts, ExtractConfig, Extractor};
 use ctsdg_sim::math::Vec2;
 use ctsdg_sim::sim::scripted::{ScriptTrack, Scripted};

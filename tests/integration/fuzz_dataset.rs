@@ -1,11 +1,12 @@
-//! Property tests of the dataset readers (issue 17): `interactions.csv` + `windows.csv`
-//! (`dataset::read_domain`) and a dataset's `domain.json` (`simulate::load_record`).
+//! Property tests of the dataset readers: `interactions.csv` + `windows.csv`
+//! (`dataset::read_domain`) and a dataset's `domain.json` (`dataset::load_record`).
 //! Each input starts from valid files and gets a few edits (a cell replaced by a
 //! non-number, NaN, an infinity or an overflow; a line deleted or repeated; a byte
 //! changed; the file cut). Every input gives either a dataset that is whole (10 steps
 //! per sample, every value finite) or one error naming the file, never a panic.
 use crate::fuzz_support;
-use ctsdg_sim::dataset::{read_domain, INTERACTIONS_CSV, WINDOWS_CSV, WINDOW_STEPS};
+use ctsdg_sim::dataset::{read_domain, INTERACTIONS_CSV, WINDOWS_CSV};
+use ctsdg_sim::sample::WINDOW_STEPS;
 use fuzz_support::*;
 use proptest::prelude::*;
 use std::path::Path;
@@ -96,7 +97,7 @@ fn valid_record() -> serde_json::Value {
     let suite = ctsdg_sim::scenario::load(&root.join("scenarios/paper.toml")).unwrap();
     let net = ctsdg_sim::netgen::DomainRecord::load(&root.join("sumo_nets/paper/FT-1")).unwrap();
     let preset = suite.preset("quick").unwrap().clone();
-    let rec = ctsdg_sim::simulate::DatasetRecord {
+    let rec = ctsdg_sim::dataset::DatasetRecord {
         suite: suite.name.clone(),
         domain: suite.domain("FT-1").unwrap().clone(),
         preset_name: "quick".into(),
@@ -108,7 +109,7 @@ fn valid_record() -> serde_json::Value {
         simulated_s: 4100.0,
         stopped: "complete".into(),
         counts: Default::default(),
-        lateral: ctsdg_sim::dataset::LateralSpread { std_d_a_m: 0.31, std_d_b_m: 0.33 },
+        lateral: ctsdg_sim::sample::LateralSpread { std_d_a_m: 0.31, std_d_b_m: 0.33 },
         geometry: net.geometry,
     };
     serde_json::to_value(&rec).unwrap()
@@ -129,9 +130,9 @@ proptest! {
         }
         let t = tempfile::tempdir().unwrap();
         std::fs::write(t.path().join("domain.json"), &bytes).unwrap();
-        match ctsdg_sim::simulate::load_record(t.path()) {
+        match ctsdg_sim::dataset::load_record(t.path()) {
             // What loads is a whole record: it writes and reads back as itself.
-            Ok(r) => prop_assert_eq!(serde_json::from_value::<ctsdg_sim::simulate::DatasetRecord>(serde_json::to_value(&r).unwrap()).unwrap(), r),
+            Ok(r) => prop_assert_eq!(serde_json::from_value::<ctsdg_sim::dataset::DatasetRecord>(serde_json::to_value(&r).unwrap()).unwrap(), r),
             Err(e) => {
                 let msg = e.to_string();
                 prop_assert!(msg.contains("domain.json"), "{}", msg);
@@ -148,5 +149,5 @@ fn the_unedited_files_read_back() {
     assert_eq!(read_domain(&t.path().join("D")).unwrap().len(), 6);
     let v = valid_record();
     std::fs::write(t.path().join("domain.json"), serde_json::to_vec(&v).unwrap()).unwrap();
-    assert_eq!(ctsdg_sim::simulate::load_record(t.path()).unwrap().domain.name, "FT-1");
+    assert_eq!(ctsdg_sim::dataset::load_record(t.path()).unwrap().domain.name, "FT-1");
 }

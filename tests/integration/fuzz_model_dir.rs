@@ -1,4 +1,4 @@
-//! Property tests of the model-directory loader (issue 17): a small model (CTSDG or
+//! Property tests of the model-directory loader: a small model (CTSDG or
 //! ERM, trained for two epochs on synthetic windows) is saved, then its `config.json`,
 //! `normalizer.json` or `weights.safetensors` gets a few edits (a JSON value replaced
 //! by a wrong type or an edge number, or removed; bytes changed; the file cut; a file

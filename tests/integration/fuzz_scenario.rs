@@ -1,4 +1,4 @@
-//! Property tests of the scenario parser and validator (issue 17): each input is one of
+//! Property tests of the scenario parser and validator: each input is one of
 //! the committed scenario files with a few edits (a value replaced by a wrong type, an
 //! out-of-range, NaN, infinite or huge number, or removed; a line deleted, repeated or
 //! cut; a byte changed). Every input gives either a suite whose every domain builds its

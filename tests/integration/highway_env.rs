@@ -83,7 +83,7 @@ fn simulates_both_labels_deterministically_and_streams() {
         out
     };
     let a = run("a");
-    let rec = ctsdg_sim::simulate::load_record(&a.join("R")).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&a.join("R")).unwrap();
     assert_eq!(rec.counts.kept, [6, 6], "both labels kept: {:?}", rec.counts);
     assert!(rec.sumo_version.starts_with("highway-env "), "{}", rec.sumo_version);
     let samples = ctsdg_sim::dataset::read_domain(&a.join("R")).unwrap();

@@ -1,4 +1,4 @@
-//! Issue 13.5: the library's modules used to import each other (algorithms <-> model
+//! The library's modules used to import each other (algorithms <-> model
 //! through their error types, scenario <-> extract <-> topology, model::store <->
 //! model::train, extract <-> netgen). `scripts/import_cycles.py` lists every cycle
 //! among top-level modules and among sibling submodules; this keeps the count at zero.

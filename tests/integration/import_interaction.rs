@@ -1,4 +1,4 @@
-//! Import of recorded traffic (issue 14): INTERACTION tracks and lanelet2 maps on the
+//! Import of recorded traffic: INTERACTION tracks and lanelet2 maps on the
 //! official small test scenario (`../shared/fixtures/interaction`), the projection
 //! against a second formulation and the fixture's own metric coordinates, map matching
 //! under noise and brief departures, conflict zones and rules on a hand-made
@@ -356,7 +356,8 @@ fn tracks_csv(tracks: &[(u64, Vec<Frame>)]) -> String {
 
 #[test]
 fn a_recorded_zone_becomes_a_dataset_domain_with_the_simulated_labels_and_provenance() {
-    use ctsdg_sim::dataset::{read_domain, Label};
+    use ctsdg_sim::dataset::read_domain;
+    use ctsdg_sim::sample::Label;
     let dir = tempfile::tempdir().unwrap();
     let map = dir.path().join("crossing.osm");
     std::fs::write(&map, crossing_map()).unwrap();

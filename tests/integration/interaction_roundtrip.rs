@@ -1,4 +1,4 @@
-//! Issue 14.3: the export/import round trip on every topology the project generates
+//! The export/import round trip on every topology the project generates
 //! (roundabout, merge with a yield sign, two-lane merge, zipper merge, crossing with a
 //! stop sign).
 //!

@@ -1,4 +1,4 @@
-//! Issue 11, diagnosis per run and CTSDG's schedule: a collapsed run is flagged
+//! Diagnosis per run and CTSDG's schedule: a collapsed run is flagged
 //! `degenerate` and a healthy one is not; every trained model directory holds its
 //! per-epoch `history.csv`; `converged` is "stopped before the cap"; a `phase1_epochs`
 //! that leaves no room for phase 2 is refused naming the field; phase 1 ends when

@@ -1,4 +1,4 @@
-//! Issue 10, reference predictors: on a small real (SUMO) dataset, `cv-tta` trained
+//! Reference predictors: on a small real (SUMO) dataset, `cv-tta` trained
 //! (fitted without epochs) and evaluated through the CLI scores exactly the accuracy
 //! recomputed here from `windows.csv` and `interactions.csv` alone; `gap-tta` goes
 //! through the same commands; and a reference model directory streams in SUMO.

@@ -4,7 +4,7 @@
 //! fitted on the training split only; the `train` and `evaluate` commands work on a
 //! dataset directory.
 use ctsdg_sim::algorithms;
-use ctsdg_sim::dataset::Sample;
+use ctsdg_sim::sample::Sample;
 use ctsdg_sim::nn::data::TrainData;
 use ctsdg_sim::nn::normalizer::Normalizer;
 use ctsdg_sim::model::store::{CONFIG_FILE, NORMALIZER_FILE, WEIGHTS_FILE};

@@ -1,4 +1,4 @@
-//! The statistics of the tables, recomputed from `results.jsonl` (issue 11 part 4):
+//! The statistics of the tables, recomputed from `results.jsonl`:
 //! the paired table against ERM holds the mean of the per-(split, seed) differences and
 //! their seeded bootstrap interval; the best mark goes only where the interval against
 //! the runner-up excludes 0; cells with non-converged or degenerate runs are marked and

@@ -45,7 +45,7 @@ fn a_member_is_cut_at_its_own_horizon() {
     let (ds, nets) = (tmp.path().join("ds"), tmp.path().join("nets"));
     common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT3-h4s", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     let dir = ds.join("FT3-h4s");
-    let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&dir).unwrap();
     assert_eq!(rec.extraction.trigger_tta_s, 4.0);
     let samples = ctsdg_sim::dataset::read_domain(&dir).unwrap();
     assert!(!samples.is_empty());

@@ -3,7 +3,8 @@
 //! (recorded in `domain.json`), and each class is a reservoir sample over the whole
 //! run, so the commoner class is not taken from the run's start (first come).
 use crate::common;
-use ctsdg_sim::dataset::{self, Label, LateralSpread};
+use ctsdg_sim::dataset;
+use ctsdg_sim::sample::{Label, LateralSpread};
 
 fn simulate_ft1(tmp: &std::path::Path) -> std::path::PathBuf {
     let scen = common::scenario_with(tmp, "paper.toml", "[extraction.small]\nsamples_per_class = 30\ntime_limit_s = 20000\n");
@@ -17,7 +18,7 @@ fn simulate_ft1(tmp: &std::path::Path) -> std::path::PathBuf {
 fn simulated_paper_domain_has_lateral_spread_on_both_paths() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = simulate_ft1(tmp.path());
-    let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&dir).unwrap();
     let samples = dataset::read_domain(&dir).unwrap();
     let spread = LateralSpread::of(&samples);
     assert!(spread.std_d_a_m > 0.1 && spread.std_d_b_m > 0.1, "{spread:?}");
@@ -34,7 +35,7 @@ fn simulated_paper_domain_has_lateral_spread_on_both_paths() {
 fn each_class_is_sampled_over_the_whole_run() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = simulate_ft1(tmp.path());
-    let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&dir).unwrap();
     let samples = dataset::read_domain(&dir).unwrap();
     assert_eq!(rec.counts.kept, [30, 30]);
     // FT-1 finds about twice as many "yield" as "pass" pairs: first come would take

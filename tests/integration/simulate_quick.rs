@@ -5,7 +5,8 @@
 //! job, `make run`, shows (its report lists every dataset's counts and warns about a
 //! domain that stopped short).
 use crate::common;
-use ctsdg_sim::dataset::{self, Label, WINDOW_STEPS};
+use ctsdg_sim::dataset;
+use ctsdg_sim::sample::{Label, WINDOW_STEPS};
 
 const SMALL: &str = "[extraction.small]\nsamples_per_class = 12\ntime_limit_s = 20000\n";
 
@@ -23,7 +24,7 @@ fn a_small_preset_gives_balanced_consistent_samples_on_every_paper_domain() {
         let pass = samples.iter().filter(|s| s.label == Label::Pass).count();
         assert_eq!(samples.len(), 24, "{domain}: {} samples", samples.len());
         assert_eq!(pass * 2, samples.len(), "{domain}: unbalanced ({pass} pass of {})", samples.len());
-        let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
+        let rec = ctsdg_sim::dataset::load_record(&dir).unwrap();
         assert_eq!(rec.counts.kept, [12, 12]);
         assert_eq!(rec.stopped, "complete");
         for s in &samples {
@@ -54,7 +55,7 @@ fn extraction_memory_is_bounded_by_traffic_not_time() {
     for p in ["short", "long"] {
         let out = tmp.path().join(p);
         common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", p, "--domain", "FT-2", "--out", out.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
-        let rec = ctsdg_sim::simulate::load_record(&out.join("FT-2")).unwrap();
+        let rec = ctsdg_sim::dataset::load_record(&out.join("FT-2")).unwrap();
         peaks.push((rec.counts.peak_live, rec.counts.vehicles_seen));
     }
     let ((short_peak, short_seen), (long_peak, long_seen)) = (peaks[0], peaks[1]);

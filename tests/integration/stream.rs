@@ -23,7 +23,7 @@ fn online_windows_equal_offline_windows_for_the_same_vehicles() {
     let scen = common::scenario_with(tmp.path(), "paper.toml", common::TINY_PRESET);
     let (ds, nets, st) = (tmp.path().join("ds"), tmp.path().join("nets"), tmp.path().join("stream"));
     common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
-    let rec = ctsdg_sim::simulate::load_record(&ds.join("FT-3")).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&ds.join("FT-3")).unwrap();
     let dur = rec.simulated_s.to_string();
     common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-3", "--preset", "tiny", "--constant", "pass", "--duration", &dur, "--record-windows", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     // Live windows by (pair, window end time).
@@ -58,7 +58,7 @@ fn a_trained_model_streams_and_its_scores_at_the_trigger_equal_offline_predictio
     common::run_bin(&["simulate", scen.to_str().unwrap(), "--preset", "tiny", "--domain", "FT-1,FT-3", "--out", ds.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     common::run_bin(&["train", "--data", ds.to_str().unwrap(), "--source", "FT-1", "--method", "erm", "--epochs", "5", "--seed", "1", "--out", model.to_str().unwrap(), "--quiet"]);
     // Stream the target for as long as its dataset was simulated: the same vehicles.
-    let dur = ctsdg_sim::simulate::load_record(&ds.join("FT-3")).unwrap().simulated_s.to_string();
+    let dur = ctsdg_sim::dataset::load_record(&ds.join("FT-3")).unwrap().simulated_s.to_string();
     common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "FT-3", "--preset", "tiny", "--model", model.to_str().unwrap(), "--constant", "yield", "--duration", &dur, "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
     let s = summary(&st);
     let recs = pairs(&st.join("pairs.jsonl"));
@@ -80,7 +80,7 @@ fn a_trained_model_streams_and_its_scores_at_the_trigger_equal_offline_predictio
     for (smp, p) in samples.iter().zip(&offline) {
         let r = by_pair.get(&(smp.veh_a.clone(), smp.veh_b.clone())).unwrap_or_else(|| panic!("{}: not streamed", smp.sample_id));
         assert_eq!(r.offline_trigger_s, Some(smp.window_end_s), "{}", smp.sample_id);
-        assert_eq!(r.a_passes(), smp.label == ctsdg_sim::dataset::Label::Pass, "{}: label", smp.sample_id);
+        assert_eq!(r.a_passes(), smp.label == ctsdg_sim::sample::Label::Pass, "{}: label", smp.sample_id);
         let (_, q) = r.predictions[&erm].iter().find(|(t, _)| (t - smp.window_end_s).abs() < 1e-6).unwrap_or_else(|| panic!("{}: no prediction at the trigger", smp.sample_id));
         assert!((q - p[1]).abs() < 1e-5, "{}: online {q} offline {}", smp.sample_id, p[1]);
         offline_ok += ((p[1] > p[0]) == r.a_passes()) as usize;
@@ -91,7 +91,7 @@ fn a_trained_model_streams_and_its_scores_at_the_trigger_equal_offline_predictio
     assert!(m.trigger_pairs >= samples.len() && m.trigger_pairs == trig.len(), "{} trigger pairs, {} samples", m.trigger_pairs, samples.len());
     let ok = trig.iter().filter(|r| r.predictions[&erm].iter().any(|(t, q)| Some(*t) == r.offline_trigger_s && (*q >= 0.5) == r.a_passes())).count();
     assert!((m.trigger_accuracy.unwrap() - ok as f64 / trig.len() as f64).abs() < 1e-12);
-    let sampled_ok: usize = samples.iter().filter(|smp| by_pair[&(smp.veh_a.clone(), smp.veh_b.clone())].predictions[&erm].iter().any(|(t, q)| (t - smp.window_end_s).abs() < 1e-6 && (*q >= 0.5) == (smp.label == ctsdg_sim::dataset::Label::Pass))).count();
+    let sampled_ok: usize = samples.iter().filter(|smp| by_pair[&(smp.veh_a.clone(), smp.veh_b.clone())].predictions[&erm].iter().any(|(t, q)| (t - smp.window_end_s).abs() < 1e-6 && (*q >= 0.5) == (smp.label == ctsdg_sim::sample::Label::Pass))).count();
     assert_eq!(sampled_ok, offline_ok, "online and offline decisions on the dataset's samples");
     // Per-pair horizon bins: each pair counted at most once per bin.
     for b in &m.by_horizon {

@@ -11,7 +11,7 @@
 //! time also counts the time other processes held the cores.
 use crate::pyenv::SumoEnv;
 use crate::scenario::Suite;
-use crate::simulate::{self, RunError};
+use crate::dataset::generate::{self as simulate, RunError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -93,7 +93,7 @@ pub fn run(
     let env = SumoEnv::discover().map_err(crate::sim::SimError::from)?;
     let d = suite.domain(domain).ok_or_else(|| RunError::Io { path: suite.file.clone(), msg: format!("no domain '{domain}'") })?;
     let p = suite.preset(preset).map_err(|e| RunError::Io { path: suite.file.clone(), msg: e.to_string() })?.clone();
-    let jobs = simulate::ensure_nets(&env, nets_root, suite, &[d])?;
+    let jobs = crate::netgen::ensure_nets(&env, nets_root, suite, &[d])?;
     let mut plain = Vec::new();
     let mut pipe = Vec::new();
     let mut ups_steps = Vec::new();
@@ -207,11 +207,11 @@ pub fn run_highway_env(suite: &Suite, domain: &str, nets_root: &Path, work: &Pat
     if d.backend != crate::sim::BackendKind::HighwayEnv {
         return Err(RunError::Io { path: suite.file.clone(), msg: format!("domain '{domain}' does not run in highway-env (backend = \"highway-env\")") });
     }
-    let jobs = simulate::ensure_nets(&env, nets_root, suite, &[d])?;
+    let jobs = crate::netgen::ensure_nets(&env, nets_root, suite, &[d])?;
     let mut preset = crate::scenario::Preset::builtin("quick").unwrap();
     preset.time_limit_s = steps as f64 * crate::netgen::STEP_S + 10.0;
     let rd = simulate::prepare_run_dir(&jobs[0].net_dir, work, &preset, preset.time_limit_s)?;
-    let crate::simulate::Prepared::HighwayEnv { run, zone } = &rd.backend else { unreachable!("a highway-env domain") };
+    let crate::dataset::generate::Prepared::HighwayEnv { run, zone } = &rd.backend else { unreachable!("a highway-env domain") };
     let (mut plain, mut backend) = (Vec::new(), Vec::new());
     let (mut at_end, mut observed) = (0, 0u64);
     for _ in 0..repeats.max(1) {

@@ -1,7 +1,7 @@
-//! `bench-train`: training-step and inference speed of CTSDG (both phases) and ERM on
+//! `perf train`: training-step and inference speed of CTSDG (both phases) and ERM on
 //! synthetic data, and optionally the wall time of a full training run on a dataset.
 use anyhow::Context;
-use ctsdg_sim::model::speed::{measure, SpeedReport};
+use ctsdg_sim::perf::train::{measure, SpeedReport};
 use ctsdg_sim::model::train::{NoProgress, TrainSpec};
 use ctsdg_sim::model::{self, TrainOptions};
 use std::path::PathBuf;
@@ -64,7 +64,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         );
     }
     println!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
-    let paths = ctsdg_sim::model::speed::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
+    let paths = ctsdg_sim::perf::train::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
     println!();
     println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, windows per CPU second of the thread; input tensor built beforehand, except for Algorithm::predict)");
     println!("| batch | nn::fast windows/s | Algorithm::predict (tensor per call) | predict / fast | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
@@ -103,7 +103,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     for (label, sources, samples) in jobs.iter().filter(|_| a.share_epochs > 0) {
         for m in &a.methods {
-            let s = ctsdg_sim::model::speed::epoch_shares(samples, sources, m, &Default::default(), a.batch_size, a.share_epochs, 0)?;
+            let s = ctsdg_sim::perf::train::epoch_shares(samples, sources, m, &Default::default(), a.batch_size, a.share_epochs, 0)?;
             println!(
                 "| {label} | {m} | {}/{} | {:.3} | {:.3} | {:.4} | {:.3} | {:.4} | {:.1}% |",
                 s.n_train,

@@ -4,10 +4,9 @@
 //! run writes `<out>/<domain>/` with `interactions.csv`, `windows.csv`, `domain.json`
 //! and a self-contained replay (`sim.sumocfg`, `net.net.xml`, `routes.rou.xml`):
 //! `sumo -c sim.sumocfg` replays the same vehicles.
-use crate::dataset;
-use crate::extract::{Counts, ExtractConfig, Extractor};
-use crate::netgen::{self, DomainRecord};
-use crate::netxml::Geometry;
+use crate::dataset::{self, DatasetRecord};
+use crate::extract::{ExtractConfig, Extractor};
+use crate::netgen::{self, DomainNet, DomainRecord};
 use crate::scenario::{Domain, Preset};
 use crate::sim::highway_env::{HighwayEnv, HwyRun, HwyZone};
 use crate::sim::sumo::{Sumo, SumoRun, SumoZone};
@@ -34,30 +33,6 @@ fn io(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Io { path: path.to_path_buf(), msg: e.to_string() }
 }
 
-/// `domain.json` of a dataset directory: what produced it and what was found.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct DatasetRecord {
-    pub suite: String,
-    pub domain: Domain,
-    pub preset_name: String,
-    pub preset: Preset,
-    pub extraction: ExtractConfig,
-    /// SUMO's `--seed` (also in `sim.sumocfg`).
-    pub sumo_seed: u32,
-    pub sumo_version: String,
-    pub samples_per_class: usize,
-    /// Simulated time at which the run stopped, seconds.
-    pub simulated_s: f64,
-    /// Why it stopped: "complete" (both classes full), "time_limit" or "demand_exhausted".
-    pub stopped: String,
-    pub counts: Counts,
-    /// Spread of the kept samples' lateral offsets d_A, d_B (all window steps), metres.
-    #[serde(default)]
-    pub lateral: dataset::LateralSpread,
-    /// Conflict point and reference paths (as in the net's domain.json).
-    pub geometry: Geometry,
-}
-
 /// Progress of a running domain.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Progress {
@@ -66,7 +41,7 @@ pub struct Progress {
     pub limit_s: f64,
     pub kept: [u64; 2],
     pub wanted: usize,
-    /// Steps simulated and calls into the simulator's API so far (see `bench-sim`).
+    /// Steps simulated and calls into the simulator's API so far (see `perf sim`).
     #[serde(default)]
     pub steps: u64,
     #[serde(default)]
@@ -232,7 +207,7 @@ pub fn run_domain(
         std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
     }
     dataset::write_domain(dir, &samples)?;
-    let lateral = dataset::LateralSpread::of(&samples);
+    let lateral = crate::sample::LateralSpread::of(&samples);
     let out = DatasetRecord {
         suite: rec.suite.clone(),
         domain: d.clone(),
@@ -251,18 +226,8 @@ pub fn run_domain(
     let json = dir.join(netgen::DOMAIN_JSON);
     std::fs::write(&json, serde_json::to_string_pretty(&out).unwrap() + "\n").map_err(|e| io(&json, e))?;
     let final_dir = out_root.join(&d.name);
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(|e| io(&final_dir, e))?;
-    }
-    std::fs::rename(tmp.keep(), &final_dir).map_err(|e| io(&final_dir, e))?;
+    crate::util::replace_dir(tmp, &final_dir).map_err(|e| io(&final_dir, e))?;
     Ok(out)
-}
-
-/// Loads a dataset directory's `domain.json`.
-pub fn load_record(dir: &Path) -> Result<DatasetRecord, RunError> {
-    let p = dir.join(netgen::DOMAIN_JSON);
-    let text = std::fs::read_to_string(&p).map_err(|e| io(&p, e))?;
-    serde_json::from_str(&text).map_err(|e| io(&p, e))
 }
 
 /// A line a worker prints on stdout.
@@ -272,13 +237,6 @@ pub enum WorkerMsg {
     Progress(Progress),
     Done(Box<DatasetRecord>),
     Failed(String),
-}
-
-/// One domain for the pool.
-#[derive(Debug, Clone)]
-pub struct Job {
-    pub domain: String,
-    pub net_dir: PathBuf,
 }
 
 /// A `sim-worker` process's task: simulate the domain whose net is in `net_dir` into
@@ -312,7 +270,7 @@ impl crate::worker::Task for SimTask {
 #[allow(clippy::too_many_arguments)]
 pub fn run_pool(
     exe: &Path,
-    jobs: &[Job],
+    jobs: &[DomainNet],
     out: &Path,
     preset_name: &str,
     preset: &Preset,
@@ -345,19 +303,4 @@ pub fn run_pool(
             Outcome::Unfinished => Err(RunError::Worker { domain: j.domain.clone(), msg: "interrupted".into() }),
         })
         .collect()
-}
-
-/// Makes sure every domain's net is built and current (rebuilt when its `domain.json`
-/// records different parameters); returns the jobs.
-pub fn ensure_nets(env: &crate::pyenv::SumoEnv, nets_root: &Path, suite: &crate::scenario::Suite, domains: &[&Domain]) -> Result<Vec<Job>, RunError> {
-    let mut jobs = Vec::new();
-    for d in domains {
-        let dir = netgen::domain_dir(nets_root, &suite.name, &d.name);
-        let current = DomainRecord::load(&dir).map(|r| r.domain == **d && r.suite == suite.name).unwrap_or(false);
-        if !current {
-            netgen::build_domain(env, nets_root, &suite.name, d)?;
-        }
-        jobs.push(Job { domain: d.name.clone(), net_dir: dir });
-    }
-    Ok(jobs)
 }

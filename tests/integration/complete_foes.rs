@@ -1,9 +1,8 @@
-//! Issue 16: the third-vehicle filter used to see only the lowest-index lane of each
-//! reference path, so on a crossing the turning traffic and the other approaches, and
-//! on a multi-lane road every vehicle on another lane, were invisible: a pair could be
-//! kept although a third vehicle drove through the conflict area between its two
-//! crossings. The SUMO adapter now reads every lane of both paths and every foe route
-//! (a route crossing the conflict area on neither path).
+//! The third-vehicle filter sees every vehicle that could cross the conflict area: every
+//! lane of both reference paths and every foe route (a route crossing the conflict area
+//! on neither path), not only the lowest-index lane of each path. Otherwise a pair is
+//! kept although a third vehicle (turning traffic, another approach, a vehicle on
+//! another lane) drove through the conflict area between its two crossings.
 //!
 //! Checked here against SUMO alone: each dataset's own `sim.sumocfg` is replayed with
 //! plain `sumo` and FCD output for every vehicle; from the raw positions, no vehicle
@@ -85,9 +84,9 @@ fn check_no_third_vehicle(dir: &std::path::Path) -> usize {
 
 /// The SUMO adapter's zone of a dataset directory (its net, routes and geometry).
 fn zone(dir: &std::path::Path) -> ctsdg_sim::sim::sumo::SumoZone {
-    let rec = ctsdg_sim::simulate::load_record(dir).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(dir).unwrap();
     let net = ctsdg_sim::netxml::Net::load(&dir.join("net.net.xml")).unwrap();
-    let routes = ctsdg_sim::simulate::read_routes(&dir.join("routes.rou.xml")).unwrap();
+    let routes = ctsdg_sim::dataset::generate::read_routes(&dir.join("routes.rou.xml")).unwrap();
     ctsdg_sim::sim::sumo::SumoZone::new(&net, &rec.geometry, &routes, 200.0)
 }
 
@@ -121,7 +120,7 @@ fn two_lane_merge_follows_both_lanes() {
     assert!(check_no_third_vehicle(&dir) > 0);
     // Path B's vehicles are followed on its second lane too: the zone reads lane 1 of
     // every edge of B upstream of the merge.
-    let rec = ctsdg_sim::simulate::load_record(&dir).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&dir).unwrap();
     let z = zone(&dir);
     let lanes = z.lane_ids();
     let b_edges: Vec<&String> = rec.geometry.path_b.edges.iter().filter(|e| !e.starts_with(':')).collect();

@@ -1,3 +1,7 @@
+//! Datasets: their files and loading (here), their `domain.json` record ([`record`]),
+//! their generation by simulation ([`generate`]), their freshness ([`fresh`]) and the
+//! comparison of two of them ([`compare`]).
+//!
 //! Dataset files: one directory per domain holding `interactions.csv` (one row per
 //! sample) and `windows.csv` (one row per sample and step), plus the `domain.json`
 //! written by extraction. A *dataset directory* (what `train --data` takes) is a folder
@@ -8,10 +12,14 @@
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Steps per window (1 s at 10 Hz).
-pub const WINDOW_STEPS: usize = 10;
-/// Features per step fed to predictors: s_A, d_A, s_B, d_B.
-pub const N_FEATURES: usize = 4;
+pub mod compare;
+pub mod fresh;
+pub mod generate;
+pub mod record;
+
+pub use record::{load_record, DatasetRecord};
+
+use crate::sample::{Label, Sample, WindowStep, WINDOW_STEPS};
 
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
@@ -21,83 +29,12 @@ pub enum DatasetError {
     Csv { path: PathBuf, cause: csv::Error },
     #[error("{path}: sample {sample}: {msg}")]
     Bad { path: PathBuf, sample: String, msg: String },
+    #[error("{path}: {msg}")]
+    Json { path: PathBuf, msg: String },
+    #[error("{dir} holds data of another preset or suite ({found}), not {wanted}: give another --data directory, choose that preset with --data-preset, or pass --force to overwrite it")]
+    Foreign { dir: PathBuf, wanted: String, found: String },
     #[error("dataset {dir}: no domain '{domain}' (available: {available})")]
     MissingDomain { dir: PathBuf, domain: String, available: String },
-}
-
-/// Interaction outcome for vehicle A.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Label {
-    /// B crosses the conflict point first (class 0).
-    Yield,
-    /// A crosses the conflict point first (class 1).
-    Pass,
-}
-
-impl Label {
-    pub fn class(self) -> usize {
-        match self {
-            Label::Yield => 0,
-            Label::Pass => 1,
-        }
-    }
-    pub fn from_class(c: usize) -> Label {
-        if c == 1 { Label::Pass } else { Label::Yield }
-    }
-}
-
-/// One step of a window: both vehicles in their own path's Frenét frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct WindowStep {
-    /// Simulation time, seconds.
-    pub t_s: f64,
-    pub s_a_m: f64,
-    pub d_a_m: f64,
-    pub s_b_m: f64,
-    pub d_b_m: f64,
-    pub v_a_mps: f64,
-    pub v_b_mps: f64,
-}
-
-/// One labelled interaction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Sample {
-    pub sample_id: String,
-    pub domain: String,
-    pub veh_a: String,
-    pub veh_b: String,
-    pub conflict_x_m: f64,
-    pub conflict_y_m: f64,
-    /// Time of the window's last step, seconds.
-    pub window_end_s: f64,
-    /// Time-to-arrival of the first vehicle at the conflict point at the window's end
-    /// (the moment the window was cut), seconds.
-    pub window_end_tta_s: f64,
-    /// Time at which A (B) reached the conflict point, seconds.
-    pub t_cross_a_s: f64,
-    pub t_cross_b_s: f64,
-    pub label: Label,
-    /// `WINDOW_STEPS` steps, oldest first.
-    pub window: Vec<WindowStep>,
-}
-
-impl WindowStep {
-    /// The first field that is not a finite number (NaN or infinite) and its value, if
-    /// any: one such value would poison the normaliser and every window after it.
-    pub fn non_finite_field(&self) -> Option<(&'static str, f64)> {
-        [
-            ("t_s", self.t_s),
-            ("s_a_m", self.s_a_m),
-            ("d_a_m", self.d_a_m),
-            ("s_b_m", self.s_b_m),
-            ("d_b_m", self.d_b_m),
-            ("v_a_mps", self.v_a_mps),
-            ("v_b_mps", self.v_b_mps),
-        ]
-        .into_iter()
-        .find(|(_, v)| !v.is_finite())
-    }
 }
 
 impl InteractionRow {
@@ -113,40 +50,6 @@ impl InteractionRow {
         ]
         .into_iter()
         .find(|(_, v)| !v.is_finite())
-    }
-}
-
-impl Sample {
-    /// The predictor input: `[WINDOW_STEPS][N_FEATURES]` = (s_A, d_A, s_B, d_B) per step.
-    pub fn features(&self) -> [[f32; N_FEATURES]; WINDOW_STEPS] {
-        let mut x = [[0f32; N_FEATURES]; WINDOW_STEPS];
-        for (row, w) in x.iter_mut().zip(&self.window) {
-            *row = [w.s_a_m as f32, w.d_a_m as f32, w.s_b_m as f32, w.d_b_m as f32];
-        }
-        x
-    }
-}
-
-/// Spread of the lateral offsets of a set of samples, metres: the standard deviation
-/// of `d_a_m` and of `d_b_m` over every step of every window (one value per path).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct LateralSpread {
-    pub std_d_a_m: f64,
-    pub std_d_b_m: f64,
-}
-
-impl LateralSpread {
-    /// Population standard deviations over all window steps (0 for no samples).
-    pub fn of(samples: &[Sample]) -> LateralSpread {
-        let std = |f: fn(&WindowStep) -> f64| {
-            let xs: Vec<f64> = samples.iter().flat_map(|s| s.window.iter().map(f)).collect();
-            if xs.is_empty() {
-                return 0.0;
-            }
-            let m = xs.iter().sum::<f64>() / xs.len() as f64;
-            (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / xs.len() as f64).sqrt()
-        };
-        LateralSpread { std_d_a_m: std(|w| w.d_a_m), std_d_b_m: std(|w| w.d_b_m) }
     }
 }
 

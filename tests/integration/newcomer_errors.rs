@@ -1,7 +1,8 @@
-//! Issue 17, what a newcomer ran into: `train` was silent when piped; a NaN in
-//! `windows.csv` trained "fine" (best epoch 0) because it poisoned the normaliser; a
-//! malformed CSV record printed its cause twice; `--preset full` meant both "full
-//! datasets" and "full training". Real binary, small synthetic data.
+//! What a newcomer runs into first, pinned: `train` reports progress when piped; a NaN
+//! in `windows.csv` is an error naming the file and sample (it used to poison the
+//! normaliser and train "fine" at best epoch 0); a malformed CSV record prints its cause
+//! once; `--preset full` is not ambiguous between full datasets and full training.
+//! Real binary, small synthetic data.
 use crate::bench_support;
 use ctsdg_sim::bench::BenchConfig;
 use ctsdg_sim::nn::synthetic::synthetic_domains;

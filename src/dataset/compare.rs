@@ -12,7 +12,7 @@
 //! The `cv-tta` accuracy is the registered reference predictor's (trained and scored
 //! through `model`, exactly as the benchmark's reference rows), not a second copy of
 //! the rule. A domain compared with itself has every distance 0.
-use crate::dataset::{LateralSpread, Label, Sample};
+use crate::sample::{LateralSpread, Label, Sample};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -1,19 +1,12 @@
-//! The simulator seam (issue 13) moved SUMO's lanes, routes and lane positions out of
-//! extraction into the SUMO adapter (`sim::sumo`), and time now comes from the step
-//! count instead of `getTime`. The issue asks that this lose nothing: the same seeds
-//! give the same datasets, byte for byte. The hashes below are the files written by
-//! `ctsdg-sim simulate` with the tiny preset on the paper domains (roundabout x 3,
-//! merge): those of the pre-seam code (commit 92a3d50); and on the rule sweep
-//! (crossing x 4 rules): those after the seam and issue 16's complete foe sets, which
-//! changed the crossings on purpose (turning traffic now counts as a third vehicle:
-//! `tests/integration/issue_16_complete_foes.rs`). The seam itself left all eight identical. A
-//! change that alters a dataset on purpose must say so and update them.
-//!
-//! Since then, on purpose: extraction reads vehicles only up to 30 m past the conflict
-//! point (issue 12, `SumoZone::extraction_only`), instead of to the end of the exit
-//! lane. Every interactions.csv and windows.csv kept its hash; in domain.json only
-//! `counts.peak_live` (vehicles tracked at once) fell (rule-priority: 25 to 21), so the
-//! domain.json hashes of ZS and the four rule-sweep crossings were updated.
+//! Golden datasets: the same seeds give the same dataset files, byte for byte. The
+//! hashes below are the files `ctsdg-sim simulate` writes with the tiny preset on the
+//! paper domains (roundabout x 3, merge) and on the rule sweep (crossing x 4 rules).
+//! They pin everything between the scenario file and the CSVs: network generation, the
+//! SUMO adapter behind the `sim::Backend` seam (lanes, routes, lane positions; time
+//! from the step count), extraction with complete foe sets
+//! (`tests/integration/complete_foes.rs`) and reading vehicles only up to 30 m past the
+//! conflict point (`SumoZone::extraction_only`). A change that alters a dataset on
+//! purpose must say so in its commit and update them; a refactoring must leave them.
 use crate::common;
 
 const GOLDEN: &[(&str, &str)] = &[

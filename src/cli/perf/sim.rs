@@ -1,6 +1,7 @@
-//! `bench-sim`: throughput of simulate-and-extract against plain SUMO, or
+//! `perf sim`: throughput of simulate-and-extract against plain SUMO, or
 //! (`--highway-env`) of the highway-env backend against plain highway-env.
-use ctsdg_sim::{scenario, simbench};
+use ctsdg_sim::perf::sim as simbench;
+use ctsdg_sim::scenario;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -17,6 +18,7 @@ pub struct Args {
     /// Alternating repetitions of each side.
     #[arg(long, default_value_t = 2)]
     pub repeats: usize,
+    /// Directory of built networks (built there if missing, as `nets build` does).
     #[arg(long, default_value = "sumo_nets")]
     pub nets: PathBuf,
     /// Also write the report as JSON here.
@@ -39,7 +41,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
     let work = tempfile::tempdir()?;
     let exe = std::env::current_exe()?;
-    eprintln!("bench-sim: {domain}, {} repetition(s) of the pipeline, plain sumo and the floor (libsumo stepping alone) ...", a.repeats);
+    eprintln!("perf sim: {domain}, {} repetition(s) of the pipeline, plain sumo and the floor (libsumo stepping alone) ...", a.repeats);
     let r = simbench::run(&exe, &suite, &domain, &a.preset, &a.nets, work.path(), a.repeats)?;
     println!("domain {}: {:.0} s simulated, {:.0} vehicles on the road on average, {:.2e} vehicle-steps", r.domain, r.simulated_s, r.mean_vehicles, r.vehicle_steps);
     let med = ctsdg_sim::util::median;
@@ -64,7 +66,7 @@ fn run_highway_env(mut a: Args) -> anyhow::Result<()> {
     let suite = scenario::load(&a.scenario)?;
     let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
     let work = tempfile::tempdir()?;
-    eprintln!("bench-sim --highway-env: {domain}, {} step(s), {} repetition(s) of plain highway-env and the backend ...", a.steps, a.repeats);
+    eprintln!("perf sim --highway-env: {domain}, {} step(s), {} repetition(s) of plain highway-env and the backend ...", a.steps, a.repeats);
     let r = simbench::run_highway_env(&suite, &domain, &a.nets, work.path(), a.steps, a.repeats)?;
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
     println!("domain {}: {} steps of 0.1 s, {} vehicles on the road at the end, {:.1} observed per step", r.domain, r.steps, r.vehicles_at_end, r.mean_observed);

@@ -1,7 +1,7 @@
 //! Training and inference speed of the registry's algorithms on synthetic data: the
-//! numbers behind `ctsdg-sim bench-train`. Measures only; formatting is the caller's.
+//! numbers behind `ctsdg-sim perf train`. Measures only; formatting is the caller's.
 use crate::nn::data::{windows_tensor, TrainData};
-use super::{init_threads, ModelError};
+use crate::model::{init_threads, ModelError};
 use crate::algorithms::{self, Algorithm, Batch, InputSpec};
 use std::time::Instant;
 
@@ -65,14 +65,14 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
         let x = windows_tensor(windows.iter(), b)?;
         alg.predict(&x, b)?; // warm-up
         let reps = (100_000 / b).max(5);
-        let (t0, c0) = (Instant::now(), thread_cpu_s());
+        let (t0, c0) = (Instant::now(), crate::util::thread_cpu_s());
         for _ in 0..reps {
             // Includes building the input tensor, as a caller would.
             let x = windows_tensor(windows.iter(), b)?;
             alg.predict(&x, b)?;
         }
         infer.push((b, (reps * b) as f64 / t0.elapsed().as_secs_f64()));
-        infer_cpu.push((b, (reps * b) as f64 / (thread_cpu_s() - c0)));
+        infer_cpu.push((b, (reps * b) as f64 / (crate::util::thread_cpu_s() - c0)));
     }
     Ok(SpeedReport {
         method: method.to_string(),
@@ -122,7 +122,7 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
     let alg = (entry.build)(&InputSpec::default(), 2, &entry.resolve_hparams(&Default::default()), 0)?;
     let mut out = Vec::new();
     for &b in batches {
-        let x = normal_noise(crate::dataset::WINDOW_STEPS * b, crate::dataset::N_FEATURES, &mut rng)?;
+        let x = normal_noise(crate::sample::WINDOW_STEPS * b, crate::sample::N_FEATURES, &mut rng)?;
         let xs = x.flatten_all()?.to_vec1::<f32>()?;
         let candle = || -> candle_core::Result<Vec<f32>> {
             let logits = phi.forward(&vrnn.forward(&x, b, None, false)?.rep)?;
@@ -131,30 +131,30 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
         let max_abs_diff = fast.predict(&xs, b).iter().zip(candle()?).map(|(a, c)| (a - c).abs()).fold(0f32, f32::max);
         let reps = (windows_per_round / b).max(3);
         // The same windows window-major, as a caller holds them.
-        let windows: Vec<crate::nn::normalizer::Window> = (0..b).map(|i| std::array::from_fn(|t| std::array::from_fn(|f| xs[(t * b + i) * crate::dataset::N_FEATURES + f]))).collect();
+        let windows: Vec<crate::nn::normalizer::Window> = (0..b).map(|i| std::array::from_fn(|t| std::array::from_fn(|f| xs[(t * b + i) * crate::sample::N_FEATURES + f]))).collect();
         let (mut best_fast, mut best_candle, mut best_one, mut best_predict) = (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for _ in 0..rounds {
-            let t0 = thread_cpu_s();
+            let t0 = crate::util::thread_cpu_s();
             for _ in 0..reps {
                 std::hint::black_box(fast.predict(std::hint::black_box(&xs), b));
             }
-            best_fast = best_fast.min(thread_cpu_s() - t0);
-            let t0 = thread_cpu_s();
+            best_fast = best_fast.min(crate::util::thread_cpu_s() - t0);
+            let t0 = crate::util::thread_cpu_s();
             for _ in 0..reps {
                 let x = windows_tensor(std::hint::black_box(&windows).iter(), b)?;
                 std::hint::black_box(alg.predict(&x, b)?);
             }
-            best_predict = best_predict.min(thread_cpu_s() - t0);
-            let t0 = thread_cpu_s();
+            best_predict = best_predict.min(crate::util::thread_cpu_s() - t0);
+            let t0 = crate::util::thread_cpu_s();
             for _ in 0..reps {
-                std::hint::black_box(fast.predict_one_at_a_time(std::hint::black_box(&xs), b));
+                std::hint::black_box(fast.predict_in_blocks_of::<1>(std::hint::black_box(&xs), b));
             }
-            best_one = best_one.min(thread_cpu_s() - t0);
-            let t0 = thread_cpu_s();
+            best_one = best_one.min(crate::util::thread_cpu_s() - t0);
+            let t0 = crate::util::thread_cpu_s();
             for _ in 0..reps {
                 std::hint::black_box(candle()?);
             }
-            best_candle = best_candle.min(thread_cpu_s() - t0);
+            best_candle = best_candle.min(crate::util::thread_cpu_s() - t0);
         }
         let w = (reps * b) as f64;
         out.push(InferenceComparison { batch: b, fast_windows_per_s: w / best_fast, candle_windows_per_s: w / best_candle, fast_unblocked_windows_per_s: w / best_one, predict_windows_per_s: w / best_predict, max_abs_diff });
@@ -190,29 +190,9 @@ impl EpochShares {
     }
 }
 
-/// CPU time of this process so far, seconds (user + system, all threads).
-pub fn process_cpu_s() -> f64 {
-    cpu_clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
-}
-
-/// CPU time of the calling thread so far, seconds (user + system).
-pub fn thread_cpu_s() -> f64 {
-    cpu_clock_s(libc::CLOCK_THREAD_CPUTIME_ID)
-}
-
-fn cpu_clock_s(clock: libc::clockid_t) -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant libc defines.
-    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
 /// Runs `epochs` epochs of the shared loop (`train::fit`'s steps in its order, without
 /// early stopping) of `method` on `samples` from `sources`, timing each part.
-pub fn epoch_shares(samples: &[crate::dataset::Sample], sources: &[String], method: &str, hparams: &serde_json::Map<String, serde_json::Value>, batch_size: usize, epochs: usize, seed: u64) -> Result<EpochShares, ModelError> {
+pub fn epoch_shares(samples: &[crate::sample::Sample], sources: &[String], method: &str, hparams: &serde_json::Map<String, serde_json::Value>, batch_size: usize, epochs: usize, seed: u64) -> Result<EpochShares, ModelError> {
     use rand::seq::SliceRandom;
     init_threads();
     let data = TrainData::from_samples(samples, sources, 0.2, &mut algorithms::rng_for(seed, "split"))?;
@@ -227,22 +207,22 @@ pub fn epoch_shares(samples: &[crate::dataset::Sample], sources: &[String], meth
     let mut s = EpochShares { method: method.to_string(), epochs, n_train: data.train.len(), n_val: data.val.len(), updates_s: 0.0, begin_epoch_s: 0.0, shuffle_s: 0.0, validate_s: 0.0, select_s: 0.0 };
     let mut best = f64::INFINITY;
     for epoch in 0..epochs {
-        let t0 = process_cpu_s();
+        let t0 = crate::util::process_cpu_s();
         alg.begin_epoch(epoch, &data.train)?;
-        let t1 = process_cpu_s();
+        let t1 = crate::util::process_cpu_s();
         order.shuffle(&mut shuffle);
-        let t2 = process_cpu_s();
+        let t2 = crate::util::process_cpu_s();
         for idx in order.chunks(batch_size) {
             alg.update(&Batch { data: &data.train, idx })?;
         }
-        let t3 = process_cpu_s();
-        let (val_loss, _) = super::train::validate(alg.as_ref(), &data.val)?;
-        let t4 = process_cpu_s();
+        let t3 = crate::util::process_cpu_s();
+        let (val_loss, _) = crate::model::train::validate(alg.as_ref(), &data.val)?;
+        let t4 = crate::util::process_cpu_s();
         if alg.selects_model(epoch) && val_loss < best {
             best = val_loss;
             std::hint::black_box(alg.state()?);
         }
-        let t5 = process_cpu_s();
+        let t5 = crate::util::process_cpu_s();
         s.begin_epoch_s += t1 - t0;
         s.shuffle_s += t2 - t1;
         s.updates_s += t3 - t2;
