@@ -479,10 +479,9 @@ impl BenchConfig {
             options.patience = t.patience.unwrap_or(options.patience);
             options.batch_size = t.batch_size.unwrap_or(options.batch_size);
             options.val_fraction = t.val_fraction.unwrap_or(options.val_fraction);
-            options.validate().map_err(|e| {
-                let msg = e.to_string();
-                let field = ["max_epochs", "patience", "batch_size", "val_fraction"].into_iter().find(|k| msg.contains(k)).unwrap_or("(table)");
-                err(&f(field), msg.trim_start_matches("invalid option: ").to_string())
+            options.validate().map_err(|e| match e {
+                crate::model::ModelError::OptionRange { field, msg } => err(&f(field), format!("{field} {msg}")),
+                e => err(&f("(table)"), e.to_string()),
             })?;
             for (k, v) in toml_to_json(&t.hparams) {
                 if !ALGORITHMS.iter().any(|e| (e.default_hparams)().get(&k).is_some()) {

@@ -30,6 +30,9 @@ pub enum ModelError {
     Data(String),
     #[error("invalid option: {0}")]
     Config(String),
+    /// A training option out of its range; `field` is its name in `TrainOptions`.
+    #[error("invalid option: {field} {msg}")]
+    OptionRange { field: &'static str, msg: String },
     #[error(transparent)]
     Nn(#[from] crate::nn::NnError),
     #[error(transparent)]

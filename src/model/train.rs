@@ -41,19 +41,20 @@ impl Default for TrainOptions {
 }
 
 impl TrainOptions {
+    /// Checks every option's range once; the error names the field.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let bad = |m: String| Err(ModelError::Config(m));
+        let bad = |field, msg: String| Err(ModelError::OptionRange { field, msg });
         if self.max_epochs == 0 {
-            return bad("max_epochs must be at least 1, got 0".into());
+            return bad("max_epochs", "must be at least 1, got 0".into());
         }
         if self.batch_size == 0 {
-            return bad("batch_size must be at least 1, got 0".into());
+            return bad("batch_size", "must be at least 1, got 0".into());
         }
         if self.patience == 0 {
-            return bad("patience must be at least 1, got 0".into());
+            return bad("patience", "must be at least 1, got 0".into());
         }
         if !(self.val_fraction > 0.0 && self.val_fraction < 1.0) {
-            return bad(format!("val_fraction must be in (0, 1), got {}", self.val_fraction));
+            return bad("val_fraction", format!("must be in (0, 1), got {}", self.val_fraction));
         }
         Ok(())
     }

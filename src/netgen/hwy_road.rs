@@ -383,30 +383,23 @@ fn roundabout(d: &Domain, t: &crate::topology::RoundaboutSpec) -> Result<Road, S
         b.arc(&format!(":r{i}_ring"), &format!("d{i}"), &format!("m{i}"), Vec2::zeros(), r, di, di + s1, false);
         b.arc(&format!("ring{i}"), &format!("m{i}"), &format!("d{}", (i + 1) % n), Vec2::zeros(), r, mi, mi + s2, false);
     }
-    // Routes as in topology::roundabout: from leg i to its k-th exit.
-    let sh = d.demand.turn_shares.clone().unwrap_or(vec![1.0 / (n - 1) as f64; n - 1]);
-    let mut routes = Vec::new();
-    for i in 0..n {
-        for (k, &s) in sh.iter().enumerate() {
-            if s <= 0.0 {
-                continue;
-            }
-            let exit = (i + k + 1) % n;
-            let mut e = vec![format!("in{i}"), format!(":r{i}_in")];
-            for j in 0..=k {
-                let leg = (i + j) % n;
-                e.push(format!("ring{leg}"));
-                let next = (leg + 1) % n;
-                if next == exit {
-                    break;
+    // The roundabout's routes (topology::roundabout), with highway-env's connector
+    // lanes between the ring edges.
+    let routes = crate::topology::ring_routes(n, d.demand.turn_shares.as_deref())
+        .into_iter()
+        .map(|t| {
+            let mut e = vec![format!("in{}", t.entry), format!(":r{}_in", t.entry)];
+            for (k, leg) in t.ring.iter().enumerate() {
+                if k > 0 {
+                    e.push(format!(":r{leg}_ring"));
                 }
-                e.push(format!(":r{next}_ring"));
+                e.push(format!("ring{leg}"));
             }
-            e.push(format!(":r{exit}_out"));
-            e.push(format!("out{exit}"));
-            routes.push(Route { id: format!("leg{i}_exit{}", k + 1), edges: e, rate_per_s: d.demand.veh_per_hour * s / 3600.0 });
-        }
-    }
+            e.push(format!(":r{}_out", t.exit));
+            e.push(format!("out{}", t.exit));
+            Route { id: t.id, edges: e, rate_per_s: d.demand.veh_per_hour * t.share / 3600.0 }
+        })
+        .collect::<Vec<_>>();
     let prev = |k: usize| (k + n - 1) % n;
     let lanes = b.lanes;
     let sign = d.rule == Rule::Stop;

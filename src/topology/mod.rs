@@ -12,6 +12,7 @@
 mod crossing;
 mod merge;
 mod roundabout;
+pub use roundabout::{ring_routes, RingRoute};
 mod rule;
 
 pub use crossing::CrossingSpec;

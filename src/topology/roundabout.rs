@@ -6,7 +6,7 @@
 //! Path A enters from the interacting leg; path B circulates on the ring through that
 //! leg's junction. Ring edges run straight along the ring's tangent for a few metres at
 //! both ends, so that the ring's heading at the junction is exactly its tangent.
-use super::{node, round_cm, rule_not_allowed, shares, PlainEdge, PlainNet, RouteDef, Topology};
+use super::{node, round_cm, rule_not_allowed, PlainEdge, PlainNet, RouteDef, Topology};
 use crate::math::{dir_deg, Vec2};
 use super::{Rule, TopologyParams};
 use crate::validate::{check_range, FieldError};
@@ -159,22 +159,15 @@ impl Topology for RoundaboutSpec {
             let shape: Vec<Vec2> = shape.into_iter().map(|p| Vec2::new(round_cm(p.x), round_cm(p.y))).collect();
             edges.push(PlainEdge { id: format!("ring{i}"), from: ring_node(i), to: ring_node((i + 1) % n), lanes: self.lanes, speed_mps: v, priority: 2, shape: Some(shape) });
         }
-        let sh = shares(d, vec![1.0 / (n - 1) as f64; n - 1]);
-        let mut routes = Vec::new();
-        for i in 0..n {
-            for (k, &s) in sh.iter().enumerate() {
-                if s <= 0.0 {
-                    continue;
-                }
-                let exit = (i + k + 1) % n;
-                let mut e = vec![format!("in{i}")];
-                for j in 0..=k {
-                    e.push(format!("ring{}", (i + j) % n));
-                }
-                e.push(format!("out{exit}"));
-                routes.push(RouteDef { id: format!("leg{i}_exit{}", k + 1), origin: format!("leg{i}"), edges: e, share: s });
-            }
-        }
+        let routes = ring_routes(n, d.turn_shares.as_deref())
+            .into_iter()
+            .map(|t| {
+                let mut e = vec![format!("in{}", t.entry)];
+                e.extend(t.ring.iter().map(|j| format!("ring{j}")));
+                e.push(format!("out{}", t.exit));
+                RouteDef { id: t.id, origin: format!("leg{}", t.entry), edges: e, share: t.share }
+            })
+            .collect();
         let prev = |k: usize| (k + n - 1) % n;
         PlainNet {
             nodes,
@@ -186,4 +179,37 @@ impl Topology for RoundaboutSpec {
             path_b: vec![format!("ring{}", prev(prev(c))), format!("ring{}", prev(c)), format!("ring{c}")],
         }
     }
+}
+
+/// One route through a roundabout of `n` legs: from leg `entry` over the ring edges
+/// `ring` (ring edge `j` runs from leg `j` to leg `j + 1`, counter-clockwise) to leg
+/// `exit`, with its share of the entry's demand.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingRoute {
+    /// `leg<entry>_exit<k>`: the k-th exit after the entry.
+    pub id: String,
+    pub entry: usize,
+    pub exit: usize,
+    pub ring: Vec<usize>,
+    pub share: f64,
+}
+
+/// Every route of a roundabout of `n` legs: from each leg to each of the `n - 1` other
+/// legs, the k-th exit taking share `shares[k - 1]` of the leg's demand (default: equal
+/// shares); exits with share 0 get no route. Both backends (SUMO's net here and
+/// highway-env's road in `netgen::hwy_road`) name their edges from these.
+pub fn ring_routes(n: usize, shares: Option<&[f64]>) -> Vec<RingRoute> {
+    let default = vec![1.0 / (n - 1) as f64; n - 1];
+    let sh = shares.unwrap_or(&default);
+    let mut routes = Vec::new();
+    for entry in 0..n {
+        for (k, &share) in sh.iter().enumerate() {
+            if share <= 0.0 {
+                continue;
+            }
+            let ring = (0..=k).map(|j| (entry + j) % n).collect();
+            routes.push(RingRoute { id: format!("leg{entry}_exit{}", k + 1), entry, exit: (entry + k + 1) % n, ring, share });
+        }
+    }
+    routes
 }
