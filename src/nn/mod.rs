@@ -15,6 +15,7 @@
 //!   setting for a model this small and what makes runs bit-for-bit reproducible.
 
 pub mod approx;
+pub(crate) mod kernels;
 pub mod data;
 pub mod fast;
 pub mod frontend;

@@ -128,19 +128,7 @@ impl GruLoop {
                         *y += hk * wj;
                     }
                 }
-                let gi = &gx[r];
-                let mut gt = [0f32; G];
-                for j in 0..2 * H {
-                    gt[j] = sigmoid_approx(gi[j] + gh[j]);
-                }
-                let mut hn = [0f32; H];
-                let mut gn = [0f32; H];
-                for k in 0..H {
-                    let c = tanh_approx(gi[2 * H + k] + gt[k] * gh[2 * H + k]);
-                    gt[2 * H + k] = c;
-                    gn[k] = gh[2 * H + k];
-                    hn[k] = c + gt[H + k] * (hp[k] - c);
-                }
+                let (gt, gn, hn) = super::kernels::gru_step::<H, G>(&gx[r], &gh, &hp);
                 if keep {
                     gates[r] = gt;
                     ghn[r] = gn;
@@ -244,24 +232,7 @@ impl GruLoop {
                 let r = t * n + i;
                 let (hp, gt, gn) = (&hs[r], &gates[r], &ghn[r]);
                 let d = dh[i];
-                let mut dgi = [0f32; G];
-                let mut dgh = [0f32; G];
-                let mut dh_new = [0f32; H];
-                for k in 0..H {
-                    let (rg, u, c) = (gt[k], gt[H + k], gt[2 * H + k]);
-                    let dc = d[k] * (1.0 - u);
-                    let du = d[k] * (hp[k] - c);
-                    let da_n = dc * (1.0 - c * c);
-                    let da_r = da_n * gn[k] * rg * (1.0 - rg);
-                    let da_u = du * u * (1.0 - u);
-                    dgi[2 * H + k] = da_n;
-                    dgh[2 * H + k] = da_n * rg;
-                    dgi[k] = da_r;
-                    dgh[k] = da_r;
-                    dgi[H + k] = da_u;
-                    dgh[H + k] = da_u;
-                    dh_new[k] = d[k] * u;
-                }
+                let (dgi, dgh, mut dh_new) = super::kernels::gru_step_back::<H, G>(gt, gn, hp, &d);
                 for (dj, wj) in dgh.iter().zip(&wt) {
                     for (y, wk) in dh_new.iter_mut().zip(wj) {
                         *y += dj * wk;

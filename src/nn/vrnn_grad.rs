@@ -17,7 +17,6 @@
 //! Gate nonlinearities use `approx::exp_approx` (relative error about 2e-7), softplus
 //! and the logarithms the standard library; ReLU passes the gradient where its input
 //! is `>= 0`, as candle's does.
-use super::approx::{sigmoid_approx, tanh_approx};
 use super::frontend::FEAT_DIM;
 use super::losses::HALF_LN_2PI;
 use super::params::Linear;
@@ -372,16 +371,10 @@ pub fn forward(w: &VrnnWeights, x: &[f32], eps: &[f32], n: usize, with_lv: bool)
             row.pz1 = w.pz1.fwd(&row.z);
             row.pz2 = w.pz2.fwd(&relu(row.pz1));
             let gz = w.rnn_z.fwd(&relu(row.pz2));
-            let mut hn = [0f32; H];
-            for k in 0..2 * H {
-                row.gates[k] = sigmoid_approx(gz[k] + gx[k] + gh[k]);
-            }
-            for k in 0..H {
-                let c = tanh_approx(gz[2 * H + k] + gx[2 * H + k] + row.gates[k] * gh[2 * H + k]);
-                row.gates[2 * H + k] = c;
-                row.ghn[k] = gh[2 * H + k];
-                hn[k] = c + row.gates[H + k] * (row.h[k] - c);
-            }
+            // The GRU's input is both the step's and z's projections (summed first).
+            let gi: [f32; G] = std::array::from_fn(|j| gz[j] + gx[j]);
+            let (gates, ghn, hn) = super::kernels::gru_step::<H, G>(&gi, &gh, &row.h);
+            (row.gates, row.ghn) = (gates, ghn);
             h[i] = hn;
         }
     }
@@ -515,25 +508,7 @@ pub fn backward(w: &VrnnWeights, tape: &VrnnTape, d_rep: &[[f32; H]], lv_weight:
             let r = t * n + i;
             let row = &tape.rows[r];
             let d = dh[i];
-            let mut dgi = [0f32; G];
-            let mut dgh = [0f32; G];
-            let mut dh_new = [0f32; H];
-            for k in 0..H {
-                let (rg, u, c) = (row.gates[k], row.gates[H + k], row.gates[2 * H + k]);
-                // h' = c + u (h - c)
-                let dc = d[k] * (1.0 - u);
-                let du = d[k] * (row.h[k] - c);
-                let da_n = dc * (1.0 - c * c);
-                let da_r = da_n * row.ghn[k] * rg * (1.0 - rg);
-                let da_u = du * u * (1.0 - u);
-                dgi[2 * H + k] = da_n;
-                dgh[2 * H + k] = da_n * rg;
-                dgi[k] = da_r;
-                dgh[k] = da_r;
-                dgi[H + k] = da_u;
-                dgh[H + k] = da_u;
-                dh_new[k] = d[k] * u;
-            }
+            let (dgi, dgh, mut dh_new) = super::kernels::gru_step_back::<H, G>(&row.gates, &row.ghn, &row.h, &d);
             g.rnn_h.acc(&row.h, &dgh);
             let back_h = w.rnn_h.back(&dgh);
             let pz = relu(row.pz2);
