@@ -2,7 +2,11 @@
 #   make run    build, create the pinned Python environment if missing, run the quick paper suite
 #               (nets, datasets, every method x split x seed; tables and plots in results/paper-quick/)
 #   make test   build and run every test (real netconvert, real SUMO, real training), then
-#               the one-node Slurm cluster test (scripts/slurm_cluster_test.sh, as root)
+#               the one-node Slurm cluster test (scripts/slurm_cluster_test.sh), which runs
+#               as root with Slurm installed and otherwise prints one loud line
+#               "Slurm cluster test skipped: <why>; run as root or install slurm" and passes;
+#               CTSDG_REQUIRE_SLURM=1 (set by .ci/run) makes that skip a failure and lets
+#               the script install Slurm with apt-get
 VENV := .venv
 PY := $(VENV)/bin/python
 export PYO3_PYTHON := $(abspath $(PY))
@@ -24,9 +28,10 @@ endif
 
 # Starts a one-node Slurm cluster (installing Debian's packages if missing), runs a tiny
 # grid through --executor slurm, compares its tables with the local executor's, and
-# stops the daemons it started. Fails (never skips) when Slurm cannot be installed.
+# stops the daemons it started. Fails (never skips) when it cannot run: not root, or
+# Slurm cannot be installed.
 test-slurm: build
-	scripts/slurm_cluster_test.sh $(BIN)
+	CTSDG_REQUIRE_SLURM=1 scripts/slurm_cluster_test.sh $(BIN)
 
 build: venv
 	cargo build --release

@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # A real one-node Slurm cluster on this machine, and a small benchmark grid through
 # `ctsdg-sim bench --executor slurm` (issue 15):
+#  0. skips, with one loud line on stderr ("Slurm cluster test skipped: <why>; run as
+#     root or install slurm") and exit 0, when it cannot run: not root, or Slurm not
+#     installed. With CTSDG_REQUIRE_SLURM=1 (set by .ci/run and `make test-slurm`) it
+#     never skips: not root is a failure, and missing packages are installed;
 #  1. installs Debian's slurmctld, slurmd, slurm-client and munge with apt-get if they
-#     are missing (fails loudly when that is impossible: this test never skips);
+#     are missing and CTSDG_REQUIRE_SLURM=1 (fails loudly when that is impossible);
 #  2. writes a munge key (dd from /dev/urandom, owner munge, mode 400) and a generated
 #     slurm.conf (SlurmUser=root, proctrack/linuxproc, task/none, select/cons_tres,
 #     state/spool/pid/log under a temporary directory, non-default ports, NodeName =
@@ -15,7 +19,7 @@
 #     leaves its jobs queued, that a second submission is refused meanwhile, and that
 #     `bench cancel` removes them;
 #  4. stops every daemon it started, by pid, whatever happened.
-# Must run as root. Stops by itself: the whole run is under `timeout` (TEST_TIMEOUT_S,
+# Runs as root only. Stops by itself: the whole run is under `timeout` (TEST_TIMEOUT_S,
 # default 480 s). Usage: scripts/slurm_cluster_test.sh [path/to/ctsdg-sim]
 set -euo pipefail
 
@@ -25,17 +29,26 @@ if [[ "${SLURM_TEST_INNER:-}" != 1 ]]; then
 fi
 
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
-BIN=$(realpath "${1:-$ROOT/target/release/ctsdg-sim}")
 fail() { echo "slurm test: FAILED: $*" >&2; exit 1; }
-[[ -x "$BIN" ]] || fail "no binary at $BIN (run cargo build --release first)"
-[[ $(id -u) == 0 ]] || fail "must run as root (slurmd runs jobs as root here; apt-get installs)"
-
-# 1. Packages.
+# 0. Skip (exit 0, one loud line) when this machine cannot run the test, unless
+# CTSDG_REQUIRE_SLURM=1 asks for the real test (then the reason is a failure).
+skip() {
+    [[ "${CTSDG_REQUIRE_SLURM:-}" == 1 ]] && fail "$* (CTSDG_REQUIRE_SLURM=1: the cluster test may not be skipped)"
+    echo "Slurm cluster test skipped: $*; run as root or install slurm" >&2
+    exit 0
+}
+[[ $(id -u) == 0 ]] || skip "not running as root (uid $(id -u); slurmd runs the jobs as root here)"
 need=()
 for exe in slurmctld slurmd sbatch squeue scancel munged; do
     command -v "$exe" >/dev/null 2>&1 || need+=("$exe")
 done
+((${#need[@]} == 0)) || [[ "${CTSDG_REQUIRE_SLURM:-}" == 1 ]] || skip "Slurm is not installed (no ${need[*]} on PATH)"
+BIN=$(realpath "${1:-$ROOT/target/release/ctsdg-sim}")
+[[ -x "$BIN" ]] || fail "no binary at $BIN (run cargo build --release first)"
+
+# 1. Packages (only with CTSDG_REQUIRE_SLURM=1, see 0).
 if ((${#need[@]})); then
+    command -v apt-get >/dev/null 2>&1 || fail "Slurm is not installed (no ${need[*]} on PATH) and there is no apt-get to install it"
     echo "slurm test: missing ${need[*]}: installing slurmctld slurmd slurm-client munge with apt-get" >&2
     export DEBIAN_FRONTEND=noninteractive
     apt-get update -q >&2 || fail "apt-get update failed: no package mirror reachable, so Slurm cannot be installed"

@@ -46,5 +46,6 @@ mod simulate_determinism;
 mod simulate_horizon;
 mod simulate_lateral_sampling;
 mod simulate_quick;
+mod slurm_skip;
 mod stream;
 mod stream_ssm_vs_sumo;
