@@ -265,6 +265,33 @@ pub fn load_record(dir: &Path) -> Result<DatasetRecord, RunError> {
     serde_json::from_str(&text).map_err(|e| io(&p, e))
 }
 
+/// Whether `name` is the name of a temporary directory [`run_domain`] makes for
+/// `domain` (`.<domain>.` and tempfile's 6 random characters).
+fn is_temp_dir_of(name: &str, domain: &str) -> bool {
+    name.strip_prefix('.').and_then(|r| r.strip_prefix(domain)).and_then(|r| r.strip_prefix('.')).is_some_and(|r| r.len() == 6 && r.chars().all(|c| c.is_ascii_alphanumeric()))
+}
+
+/// Removes the temporary directories of `domain` in `out_root` that a killed or
+/// interrupted worker left (its run never reached the rename); returns how many. Only
+/// call it while holding `out_root`'s lock ([`crate::dirlock`]): then no worker of
+/// another run is writing there.
+pub fn remove_temp_dirs(out_root: &Path, domain: &str) -> Result<usize, RunError> {
+    let rd = match std::fs::read_dir(out_root) {
+        Ok(rd) => rd,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(io(out_root, e)),
+    };
+    let mut n = 0;
+    for e in rd.flatten() {
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && e.file_name().to_str().is_some_and(|name| is_temp_dir_of(name, domain)) {
+            std::fs::remove_dir_all(e.path()).map_err(|err| io(&e.path(), err))?;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
 /// A line a worker prints on stdout.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -306,9 +333,11 @@ impl crate::worker::Task for SimTask {
 }
 
 /// Runs `jobs` in up to `workers` `sim-worker` processes of `exe` (the `ctsdg-sim`
-/// binary; see [`crate::worker`]), trying each domain up to `max_attempts` times and
-/// stopping when `stop()` turns true. `on_msg` sees every message; results come back
-/// in job order.
+/// binary; see [`crate::worker`]), trying a crashed domain up to `max_attempts` times
+/// and stopping when `stop()` turns true. `on_msg` sees every message; results come
+/// back in job order. The temporary directories of killed, crashed or interrupted
+/// workers (and stale ones of an earlier run) are removed: the caller holds `out`'s
+/// lock.
 #[allow(clippy::too_many_arguments)]
 pub fn run_pool(
     exe: &Path,
@@ -326,6 +355,11 @@ pub fn run_pool(
     let opts = PoolOptions { exe, workers, max_attempts, stop };
     // Whether the current attempt of each domain has said how it ended.
     let mut said = vec![false; jobs.len()];
+    for j in jobs {
+        if let Err(e) = remove_temp_dirs(out, &j.domain) {
+            return jobs.iter().map(|j| Err(RunError::Worker { domain: j.domain.clone(), msg: format!("not started: removing a stale temporary directory: {e}") })).collect();
+        }
+    }
     let outcomes = crate::worker::run(&opts, &tasks, |ev| match ev {
         Event::Started { idx, .. } => said[idx] = false,
         Event::Msg { idx, msg } => {
@@ -339,10 +373,16 @@ pub fn run_pool(
     outcomes
         .into_iter()
         .zip(jobs)
-        .map(|(o, j)| match o {
-            Outcome::Ok(r) => Ok(r),
-            Outcome::Failed { error, .. } => Err(RunError::Worker { domain: j.domain.clone(), msg: error }),
-            Outcome::Unfinished => Err(RunError::Worker { domain: j.domain.clone(), msg: "interrupted".into() }),
+        .map(|(o, j)| {
+            let msg = match o {
+                Outcome::Ok(r) => return Ok(r),
+                Outcome::Failed { error, .. } => error,
+                Outcome::Unfinished => "interrupted".into(),
+            };
+            match remove_temp_dirs(out, &j.domain) {
+                Ok(_) => Err(RunError::Worker { domain: j.domain.clone(), msg }),
+                Err(e) => Err(RunError::Worker { domain: j.domain.clone(), msg: format!("{msg}; and its temporary directory stays: {e}") }),
+            }
         })
         .collect()
 }

@@ -10,18 +10,40 @@
 //!   the last one says how it ended ([`Task::outcome`]); other lines are ignored;
 //! - **logs**: stderr goes to the task's log file ([`Task::log`]) or, without one, is
 //!   kept for the error message;
-//! - **retry**: an attempt that fails (exit status, no final message, or a failed
-//!   outcome) is tried again up to `max_attempts` times;
-//! - **stop token**: when `stop()` turns true, running workers are killed and their
-//!   tasks reported unfinished; a killed parent takes its workers with it (each worker
-//!   watches its stdin, which closes when the parent dies; see [`serve`]).
+//! - **retry**: only an attempt that crashed or was killed (it exited without its last
+//!   word, or with a failure status after a success message) is tried again, up to
+//!   `max_attempts` times. A failure the task itself reports (its final message is a
+//!   failed outcome: bad input, a NaN in a dataset) is deterministic: it is final at
+//!   the first attempt and reported once;
+//! - **stop token**: when `stop()` turns true (see [`request_stop`], set from a
+//!   Ctrl-C or SIGTERM handler), running workers are killed and their tasks reported
+//!   unfinished;
+//! - **parent death**: each worker runs in its own process group (a Ctrl-C at the
+//!   terminal reaches only the parent, which stops them in order) and with
+//!   `PR_SET_PDEATHSIG` = SIGKILL, so a parent killed in any way takes its workers
+//!   with it at once; they also watch their stdin, which closes when the parent dies
+//!   (see [`serve`]).
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks running pools to stop (from a Ctrl-C or SIGTERM handler): no new work starts,
+/// running workers are ended, finished work stays.
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Whether [`request_stop`] was called.
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
 
 /// A kind of work a worker process does.
 pub trait Task: Serialize + DeserializeOwned + Clone {
@@ -108,7 +130,8 @@ pub struct PoolOptions<'a> {
 #[derive(Debug)]
 pub enum Outcome<O> {
     Ok(O),
-    /// Every attempt failed; the last attempt's error.
+    /// Failed for good: the task reported a failure (never retried), or every attempt
+    /// crashed; the last attempt's error.
     Failed { error: String, attempts: u32, wall_s: f64 },
     /// Stopped (or never started) because of a stop request.
     Unfinished,
@@ -119,7 +142,7 @@ pub enum Event<'a, T: Task> {
     Started { idx: usize, attempt: u32 },
     /// A message line of task `idx`'s worker (progress and final alike).
     Msg { idx: usize, msg: &'a T::Msg },
-    /// An attempt failed and the task will be tried again.
+    /// An attempt crashed or was killed and the task will be tried again.
     Retrying { idx: usize, error: &'a str },
     /// Task `idx` is finished (ok or failed for good).
     Finished { idx: usize, outcome: &'a Outcome<T::Output> },
@@ -156,16 +179,16 @@ fn spawn<T: Task>(exe: &Path, task: &T, idx: usize, attempt: u32, tx: mpsc::Send
         Some(p) => Stdio::from(std::fs::File::create(p).map_err(|e| format!("{}: {e}", p.display()))?),
         None => Stdio::piped(),
     };
-    let mut child = Command::new(exe)
-        .arg(T::SUBCOMMAND)
+    let mut cmd = Command::new(exe);
+    cmd.arg(T::SUBCOMMAND)
         .arg(args.to_arg())
         .env("RAYON_NUM_THREADS", "1")
         .env("CANDLE_NUM_THREADS", "1")
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
-        .stderr(stderr)
-        .spawn()
-        .map_err(|e| format!("cannot start worker {}: {e}", exe.display()))?;
+        .stderr(stderr);
+    die_with_parent(&mut cmd);
+    let mut child = cmd.spawn().map_err(|e| format!("cannot start worker {}: {e}", exe.display()))?;
     let stdin = child.stdin.take().expect("piped stdin");
     let stdout = child.stdout.take().expect("piped stdout");
     let err = child.stderr.take();
@@ -188,6 +211,37 @@ fn spawn<T: Task>(exe: &Path, task: &T, idx: usize, attempt: u32, tx: mpsc::Send
     Ok((child, stdin, log))
 }
 
+/// Puts the process `cmd` starts into a process group of its own (a Ctrl-C at the
+/// terminal then reaches only this process, which ends its workers itself) and makes
+/// the kernel send it SIGKILL when this thread's process dies (`PR_SET_PDEATHSIG`;
+/// the pool spawns from the thread that waits for its workers, so that thread
+/// outlives them). A parent that died before the child got there makes it exit.
+fn die_with_parent(cmd: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    let parent = std::process::id() as libc::pid_t;
+    cmd.process_group(0);
+    // SAFETY: only async-signal-safe calls (prctl, getppid, _exit) between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL as libc::c_ulong, 0, 0, 0) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != parent {
+                libc::_exit(1);
+            }
+            Ok(())
+        });
+    }
+}
+
+/// Kills a worker and whatever it started in its process group, and reaps it.
+fn kill_group(child: &mut Child) {
+    // SAFETY: kill(2) on the group the worker leads (its pid; see die_with_parent).
+    unsafe { libc::kill(-(child.id() as libc::pid_t), libc::SIGKILL) };
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
 /// Runs every task with up to `opts.workers` processes at once; returns each task's
 /// outcome, in task order. `on_event` sees progress, retries and finished tasks.
 pub fn run<T: Task>(opts: &PoolOptions, tasks: &[T], mut on_event: impl FnMut(Event<T>)) -> Vec<Outcome<T::Output>> {
@@ -206,8 +260,7 @@ pub fn run<T: Task>(opts: &PoolOptions, tasks: &[T], mut on_event: impl FnMut(Ev
     loop {
         if (opts.stop)() {
             for r in &mut running {
-                let _ = r.child.kill();
-                let _ = r.child.wait();
+                kill_group(&mut r.child);
                 // Not finished, even if it already said it succeeded: not reported.
                 outcomes[r.idx] = None;
             }
@@ -273,10 +326,11 @@ pub fn run<T: Task>(opts: &PoolOptions, tasks: &[T], mut on_event: impl FnMut(Ev
                 Some(p) => last_line(&std::fs::read_to_string(p).unwrap_or_default()),
                 None => last_line(r.eof.as_deref().unwrap_or("")),
             };
+            // Err((error, crashed)): a crash may be retried, a reported failure not.
             let result = match (&r.last, status.success()) {
                 (Some(Ok(())), true) => Ok(()),
-                (Some(Err(e)), _) => Err(e.clone()),
-                (Some(Ok(())), false) | (None, _) => Err(format!("worker exited with {status}: {stderr_tail}")),
+                (Some(Err(e)), _) => Err((e.clone(), false)),
+                (Some(Ok(())), false) | (None, _) => Err((format!("worker exited with {status}: {stderr_tail}"), true)),
             };
             match result {
                 Ok(()) => {
@@ -284,12 +338,12 @@ pub fn run<T: Task>(opts: &PoolOptions, tasks: &[T], mut on_event: impl FnMut(Ev
                     let o = outcomes[r.idx].take().expect("an ok outcome was stored");
                     finish(r.idx, o, &mut outcomes, &mut on_event);
                 }
-                Err(e) if r.attempt < max_attempts => {
+                Err((e, true)) if r.attempt < max_attempts => {
                     outcomes[r.idx] = None;
                     on_event(Event::Retrying { idx: r.idx, error: &e });
                     queue.push_back((r.idx, r.attempt + 1));
                 }
-                Err(error) => {
+                Err((error, _)) => {
                     failed += 1;
                     outcomes[r.idx] = None;
                     finish(r.idx, Outcome::Failed { error, attempts: r.attempt, wall_s: r.started.elapsed().as_secs_f64() }, &mut outcomes, &mut on_event);
@@ -303,4 +357,111 @@ pub fn run<T: Task>(opts: &PoolOptions, tasks: &[T], mut on_event: impl FnMut(Ev
     }
     on_event(Event::Tick { running: 0, ok, failed });
     outcomes.into_iter().map(|o| o.unwrap_or(Outcome::Unfinished)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    //! The pool's protocol with shell scripts standing in for the binary: which ends
+    //! are retried, and that a stop ends a worker's whole process group.
+    use super::*;
+    use std::os::unix::fs::PermissionsExt;
+
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct ShTask;
+
+    #[derive(Debug, Serialize, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    enum ShMsg {
+        Done(u32),
+        Failed(String),
+    }
+
+    impl Task for ShTask {
+        type Msg = ShMsg;
+        type Output = u32;
+        const SUBCOMMAND: &'static str = "x";
+        fn outcome(msg: &ShMsg) -> Option<Result<u32, String>> {
+            Some(match msg {
+                ShMsg::Done(n) => Ok(*n),
+                ShMsg::Failed(e) => Err(e.clone()),
+            })
+        }
+    }
+
+    /// A script that appends a line to `runs` each time it starts, then does `body`.
+    fn script(dir: &Path, name: &str, body: &str) -> (PathBuf, PathBuf) {
+        let runs = dir.join(format!("{name}.runs"));
+        let p = dir.join(format!("{name}.sh"));
+        std::fs::write(&p, format!("#!/bin/sh\necho run >> '{}'\n{body}\n", runs.display())).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+        (p, runs)
+    }
+
+    fn runs(p: &Path) -> usize {
+        std::fs::read_to_string(p).map(|t| t.lines().count()).unwrap_or(0)
+    }
+
+    /// Runs one task of `exe` with 2 attempts; the outcome and the number of retries.
+    fn run_one(exe: &Path, stop: &(dyn Fn() -> bool + Sync)) -> (Outcome<u32>, usize) {
+        let opts = PoolOptions { exe, workers: 1, max_attempts: 2, stop };
+        let mut retries = 0;
+        let mut o = run(&opts, &[ShTask], |ev| {
+            if let Event::Retrying { .. } = ev {
+                retries += 1;
+            }
+        });
+        (o.remove(0), retries)
+    }
+
+    #[test]
+    fn a_reported_failure_is_final_at_once_and_a_crash_is_retried() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (ok, ok_runs) = script(tmp.path(), "ok", r#"echo '{"done":7}'"#);
+        assert!(matches!(run_one(&ok, &|| false), (Outcome::Ok(7), 0)));
+        assert_eq!(runs(&ok_runs), 1);
+
+        // The task says why it failed (bad input): deterministic, not tried again.
+        let (bad, bad_runs) = script(tmp.path(), "bad", "echo 'noise that is not a message'\necho '{\"failed\":\"windows.csv: field x is NaN\"}'\nexit 1");
+        match run_one(&bad, &|| false) {
+            (Outcome::Failed { error, attempts: 1, .. }, 0) => assert_eq!(error, "windows.csv: field x is NaN"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(runs(&bad_runs), 1, "a reported failure must not be retried");
+
+        // Killed without its last word: a crash, tried again, then failed for good.
+        let (crash, crash_runs) = script(tmp.path(), "crash", "echo 'dying' >&2\nkill -9 $$");
+        match run_one(&crash, &|| false) {
+            (Outcome::Failed { error, attempts: 2, .. }, 1) => assert!(error.contains("signal: 9") && error.contains("dying"), "{error}"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(runs(&crash_runs), 2);
+
+        // Exit 0 without a message is a crash too (it never said it finished).
+        let (silent, silent_runs) = script(tmp.path(), "silent", "exit 0");
+        assert!(matches!(run_one(&silent, &|| false), (Outcome::Failed { attempts: 2, .. }, 1)));
+        assert_eq!(runs(&silent_runs), 2);
+    }
+
+    fn alive(pid: i32) -> bool {
+        // A zombie (killed, not yet reaped by init) counts as gone.
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| s.rsplit(')').next().is_some_and(|r| !r.trim_start().starts_with('Z')))
+    }
+
+    #[test]
+    fn a_stop_ends_the_worker_and_what_it_started_and_reports_the_task_unfinished() {
+        let tmp = tempfile::tempdir().unwrap();
+        let pids = tmp.path().join("pids");
+        let (exe, _) = script(tmp.path(), "slow", &format!("sleep 60 &\necho $! > '{0}.tmp'\necho $$ >> '{0}.tmp'\nmv '{0}.tmp' '{0}'\nwait", pids.display()));
+        let (o, retries) = run_one(&exe, &|| pids.is_file());
+        assert!(matches!(o, Outcome::Unfinished) && retries == 0, "{o:?}");
+        let pids: Vec<i32> = std::fs::read_to_string(&pids).unwrap().lines().map(|l| l.parse().unwrap()).collect();
+        assert_eq!(pids.len(), 2);
+        let t0 = Instant::now();
+        while pids.iter().any(|&p| alive(p)) && t0.elapsed() < Duration::from_secs(5) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        for p in pids {
+            assert!(!alive(p), "process {p} of the stopped worker is still running");
+        }
+    }
 }

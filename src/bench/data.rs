@@ -94,7 +94,7 @@ pub fn fingerprint(dir: &Path) -> Result<String, BenchError> {
 
 /// Makes sure every domain in `domains` has a current dataset in `data_dir`,
 /// simulating the others in up to `workers` processes of `exe` (one retry for a
-/// failed domain). `on_msg` sees the simulation workers' messages.
+/// crashed worker), with `data_dir` locked meanwhile. `on_msg` sees the simulation workers' messages.
 #[allow(clippy::too_many_arguments)]
 pub fn ensure(
     exe: &Path,
@@ -110,6 +110,8 @@ pub fn ensure(
     let mut status = DataStatus::default();
     let stale: Vec<&Domain> = domains.iter().copied().filter(|d| !is_current(data_dir, suite, d, preset_name, preset)).collect();
     if !stale.is_empty() {
+        // One run simulates into a dataset directory at a time (see crate::dirlock).
+        let _lock = crate::dirlock::lock_dir(data_dir)?;
         let env = crate::pyenv::SumoEnv::discover().map_err(|e| BenchError::Simulation(e.to_string()))?;
         let jobs = simulate::ensure_nets(&env, nets_root, suite, &stale).map_err(|e| BenchError::Simulation(e.to_string()))?;
         let workers = workers.min(jobs.len()).max(1);

@@ -30,7 +30,6 @@ use plan::{JobFile, PlannedJob, JOB_FILE, PLAN_FILE, RESULTS_FILE};
 use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
@@ -52,20 +51,26 @@ pub enum BenchError {
     ForeignData { dir: PathBuf, wanted: String, found: String },
     #[error("slurm: {0}")]
     Slurm(String),
+    #[error(transparent)]
+    Lock(#[from] crate::dirlock::LockError),
     #[error("interrupted: {done} of {total} jobs are done; run the same command again to resume")]
     Interrupted { done: usize, total: usize },
+    #[error("interrupted while simulating the datasets: {}; run the same command again to resume", sim_progress(.simulated, .total))]
+    InterruptedSimulating { simulated: Vec<String>, total: usize },
+    #[error("the dataset of domain {domain} is unusable, so no job was run: {msg} (delete {} to simulate it again)", .dir.display())]
+    BadDataset { domain: String, dir: PathBuf, msg: String },
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
+/// Stopping a running benchmark (from a Ctrl-C or SIGTERM handler): no new work
+/// starts, running workers are ended, finished work stays. The one stop flag of every
+/// worker pool.
+pub use crate::worker::{request_stop, stop_requested};
 
-/// Asks a running benchmark to stop (from a Ctrl-C handler): no new work starts,
-/// running workers are ended, finished work stays.
-pub fn request_stop() {
-    STOP.store(true, Ordering::SeqCst);
-}
-
-pub fn stop_requested() -> bool {
-    STOP.load(Ordering::SeqCst)
+fn sim_progress(simulated: &[String], total: &usize) -> String {
+    match simulated.len() {
+        0 => format!("none of {total} domain(s) finished"),
+        n => format!("{n} of {total} domain(s) finished ({})", simulated.join(", ")),
+    }
 }
 
 /// How to run a benchmark.
@@ -236,7 +241,16 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
         on_event(BenchEvent::Sim { domain: d, msg: m })
     })?;
     if stop_requested() {
-        return Err(BenchError::Interrupted { done: 0, total: 0 });
+        return Err(BenchError::InterruptedSimulating { simulated: status.simulated.clone(), total: stale.len() });
+    }
+    // Every dataset is read once here, so that a damaged one (a NaN, a cut file) is
+    // one error before any job, not the same error from every job that reads it.
+    for d in &domains {
+        if status.failed.contains_key(&d.name) {
+            continue;
+        }
+        let dir = data_dir.join(&d.name);
+        crate::dataset::read_domain(&dir).map_err(|e| BenchError::BadDataset { domain: d.name.clone(), dir: dir.clone(), msg: e.to_string() })?;
     }
 
     // 2. The plan.
@@ -344,7 +358,10 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     }
     compact_results(&results_path)?;
     if stop_requested() || sum.unfinished > 0 {
-        return Err(BenchError::Interrupted { done: p.skipped + sum.ok, total: p.jobs.len() });
+        // Counted as the rerun will: a worker killed just after its `done` marker
+        // counts as done (its result line is restored then).
+        let done = p.jobs.iter().filter(|j| job::is_done(&plan::job_dir(&opts.out, &j.key))).count();
+        return Err(BenchError::Interrupted { done, total: p.jobs.len() });
     }
     Ok(RunSummary {
         total: p.jobs.len(),

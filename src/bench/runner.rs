@@ -1,6 +1,8 @@
 //! The job pool: up to `workers` `bench-worker` processes at once (the shared pool of
 //! [`crate::worker`]), each training on one CPU thread, so the pool never asks for more
-//! cores than it was given. A failed job is tried once more, then recorded as failed. A stop request
+//! cores than it was given. A job that fails (its worker reports the error: bad input,
+//! a NaN in a dataset) is recorded as failed at once, never retried: it would fail the
+//! same way. Only a worker that crashed or was killed is tried once more. A stop request
 //! (Ctrl-C) ends the running workers and returns without recording them; a killed
 //! parent takes its workers with it (each watches its stdin, which closes when the
 //! parent dies), so nothing runs on unobserved.
@@ -8,7 +10,7 @@ use super::job::{self, JobResult, Status};
 use super::plan::JOB_FILE;
 use std::path::{Path, PathBuf};
 
-/// Attempts per job (the first and one retry).
+/// Attempts per job (the first and one retry of a crashed or killed worker).
 pub const MAX_ATTEMPTS: u32 = 2;
 
 /// A job to run: its key and directory (holding `job.json`).
@@ -42,20 +44,32 @@ pub struct PoolSummary {
 }
 
 /// A `bench-worker` process's task: run the job in `dir` (holding `job.json`). The
-/// worker prints the job's [`JobResult`] as its one message line; its stderr goes to
-/// `dir/attempt-N.log`.
+/// worker prints one message line ([`JobMsg`]): the job's [`JobResult`], or the error
+/// that failed it; its stderr goes to `dir/attempt-N.log`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JobTask {
     pub dir: PathBuf,
 }
 
+/// The one line a `bench-worker` prints: its job's result, or why the job failed (a
+/// deterministic failure: not retried).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JobMsg {
+    Done(JobResult),
+    Failed(String),
+}
+
 impl crate::worker::Task for JobTask {
-    type Msg = JobResult;
+    type Msg = JobMsg;
     type Output = JobResult;
     const SUBCOMMAND: &'static str = "bench-worker";
-    fn outcome(msg: &JobResult) -> Option<Result<JobResult, String>> {
-        Some(Ok(msg.clone()))
+    fn outcome(msg: &JobMsg) -> Option<Result<JobResult, String>> {
+        Some(match msg {
+            JobMsg::Done(r) => Ok(r.clone()),
+            JobMsg::Failed(e) => Err(e.clone()),
+        })
     }
     fn log(&self, attempt: u32) -> Option<PathBuf> {
         Some(self.dir.join(format!("attempt-{attempt}.log")))

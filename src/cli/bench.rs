@@ -8,7 +8,6 @@ use ctsdg_sim::simulate::WorkerMsg;
 use super::progress::{println_above, sim_plan_line, Progress, SimProgress};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[derive(clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -111,14 +110,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         false => PathBuf::from(format!("results/{}-{}-train-{}", suite.name, cfg.preset, cfg.train_preset)),
     });
     let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
-    static PRESSES: AtomicUsize = AtomicUsize::new(0);
-    ctrlc::set_handler(|| {
-        if PRESSES.fetch_add(1, Ordering::SeqCst) >= 1 {
-            std::process::exit(130);
-        }
-        bench::request_stop();
-    })
-    .context("installing the Ctrl-C handler")?;
+    super::progress::stop_on_interrupt()?;
+    // One run per output directory (held until this process ends).
+    let _lock = ctsdg_sim::dirlock::lock_dir(&out)?;
     let opts = bench::RunOptions {
         scenario: scenario.clone(),
         out: out.clone(),
@@ -138,6 +132,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut bar = Progress::new("bench", "jobs", "[{elapsed_precise}] [{bar:30}] {pos}/{len} jobs  {msg}  ETA {eta}");
     bar.bar().set_draw_target(indicatif::ProgressDrawTarget::hidden());
     let mut sims: Option<SimProgress> = None;
+    // Each error text is printed once: a job failing like an earlier one names it.
+    let mut first_failed: std::collections::HashMap<String, String> = std::collections::HashMap::new();
     let result = bench::run(&opts, |ev| match ev {
         BenchEvent::Simulating { domains, preset, spec, data_dir } => {
             let names: Vec<&str> = domains.iter().map(String::as_str).collect();
@@ -169,7 +165,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             PoolEvent::Finished { job, result } => {
                 bar.inc(1);
                 if result.status == bench::Status::Failed {
-                    bar.println(format!("FAILED {}: {}", job.label, result.error.as_deref().unwrap_or("")));
+                    let error = result.error.clone().unwrap_or_default();
+                    match first_failed.get(&error) {
+                        Some(first) => bar.println(format!("FAILED {}: the same error as {first}", job.label)),
+                        None => {
+                            bar.println(format!("FAILED {}: {error}", job.label));
+                            first_failed.insert(error, job.label.clone());
+                        }
+                    }
                 }
             }
             PoolEvent::Retrying { job, error } => bar.println(format!("retrying {}: {error}", job.label)),
@@ -180,7 +183,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     sim_bar.finish_and_clear();
     let summary = match result {
         Ok(s) => s,
-        Err(e @ bench::BenchError::Interrupted { .. }) => {
+        Err(e @ (bench::BenchError::Interrupted { .. } | bench::BenchError::InterruptedSimulating { .. })) => {
             eprintln!("{e}");
             std::process::exit(130);
         }
@@ -202,6 +205,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // so that the committed outputs stay byte-identical.
     if record.ran > 0 || !rp.is_file() {
         ctsdg_sim::util::write_atomic(&rp, &serde_json::to_vec_pretty(&record)?).with_context(|| format!("writing {}", rp.display()))?;
+    }
+    if summary.failed > 0 && summary.ran_ok == 0 && summary.skipped == 0 {
+        // Nothing to tabulate: one error with each distinct cause once, no README of
+        // empty tables.
+        let lines = bench::latest_results(bench::read_results(&out.join(bench::plan::RESULTS_FILE))?);
+        let mut causes: Vec<String> = Vec::new();
+        for r in lines.values().filter(|r| r.status == bench::Status::Failed) {
+            let e = r.error.clone().unwrap_or_default();
+            if !causes.contains(&e) {
+                causes.push(e);
+            }
+        }
+        anyhow::bail!("all {} job(s) failed, so no tables were written: {}", summary.failed, causes.join("; "));
     }
     if !a.no_collect {
         collect(&out)?;
@@ -237,12 +253,20 @@ pub fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
 pub fn worker(a: WorkerArgs) -> anyhow::Result<()> {
     let args = ctsdg_sim::worker::WorkerArgs::<bench::runner::JobTask>::parse(&a.args)?;
     let dir = args.task.dir;
-    ctsdg_sim::worker::serve(|emit: &mut dyn FnMut(&bench::JobResult)| {
-        let r = bench::run_worker(&dir, args.attempt).with_context(|| format!("job {}", dir.display()))?;
+    ctsdg_sim::worker::serve(|emit: &mut dyn FnMut(&bench::runner::JobMsg)| {
+        // A job's own error is its last word (the pool does not retry it); the parent
+        // names the job, so the message is the error alone.
+        let r = match bench::run_worker(&dir, args.attempt) {
+            Ok(r) => r,
+            Err(e) => {
+                emit(&bench::runner::JobMsg::Failed(e.to_string()));
+                return Err(anyhow::Error::new(e).context(format!("job {}", dir.display())));
+            }
+        };
         if let Some(o) = &r.offline {
             eprintln!("{} {} seed {}: accuracy {:.4} ({} windows), {} epochs, {:.1} s", r.split, r.method, r.seed_index, o.accuracy, o.n, o.epochs_run, o.train_s);
         }
-        emit(&r);
+        emit(&bench::runner::JobMsg::Done(r));
         Ok(())
     })
 }

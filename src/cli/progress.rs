@@ -294,3 +294,20 @@ mod tests {
         assert_eq!(fmt_duration(Duration::from_secs(3720)), "1h02m");
     }
 }
+
+/// Installs the Ctrl-C (and SIGTERM, SIGHUP) handler of a long command: the first
+/// signal asks the worker pools to stop ([`ctsdg_sim::worker::request_stop`]: running
+/// workers are ended, finished work stays, and the command says what it finished and
+/// how to resume); a second one exits at once with 130 (the workers die with this
+/// process, see [`ctsdg_sim::worker`]).
+pub fn stop_on_interrupt() -> anyhow::Result<()> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static PRESSES: AtomicUsize = AtomicUsize::new(0);
+    ctrlc::set_handler(|| {
+        if PRESSES.fetch_add(1, Ordering::SeqCst) >= 1 {
+            std::process::exit(130);
+        }
+        ctsdg_sim::worker::request_stop();
+    })
+    .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))
+}

@@ -3,7 +3,7 @@
 //! `sim-worker` (hidden) is one such process.
 use ctsdg_sim::pyenv::SumoEnv;
 use ctsdg_sim::scenario;
-use ctsdg_sim::simulate::{self, WorkerMsg};
+use ctsdg_sim::simulate::{self, DatasetRecord, WorkerMsg};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use super::progress::{sim_fraction, sim_plan_line, SimProgress};
@@ -28,8 +28,9 @@ pub struct Args {
     /// Root of the built nets.
     #[arg(long, default_value = "sumo_nets")]
     pub nets: PathBuf,
-    /// Write into --out even when it holds another preset's or suite's datasets (they
-    /// are overwritten).
+    /// Simulate every domain again, also those whose dataset in --out is complete and
+    /// current (same domain, suite and preset: kept by default), and write into --out
+    /// even when it holds another preset's or suite's datasets (they are overwritten).
     #[arg(long)]
     pub force: bool,
     /// Also print, per domain and 1 s bin of the arrival gap, the share of accepted
@@ -54,12 +55,41 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, a.preset)));
+    super::progress::stop_on_interrupt()?;
+    // One run per dataset directory (held until this process ends); then no other
+    // run's worker writes here, and temporary directories left by a killed run go.
+    let _lock = ctsdg_sim::dirlock::lock_dir(&out)?;
+    // Resume: a domain whose dataset is complete and current is kept (bench's test).
+    let (kept, domains): (Vec<_>, Vec<_>) = domains.into_iter().partition(|d| !a.force && bench::data::is_current(&out, &suite, d, &a.preset, &preset));
+    let kept: Vec<(String, DatasetRecord)> = kept.iter().map(|d| Ok((d.name.clone(), simulate::load_record(&out.join(&d.name))?))).collect::<Result<_, simulate::RunError>>()?;
+    if !kept.is_empty() {
+        let names: Vec<&str> = kept.iter().map(|(n, _)| n.as_str()).collect();
+        eprintln!(
+            "{} domain(s) already simulated into {} with preset '{}', kept: {} (--force simulates them again)",
+            kept.len(),
+            out.display(),
+            a.preset,
+            names.join(", ")
+        );
+    }
     let names: Vec<&str> = domains.iter().map(|d| d.name.as_str()).collect();
     bench::data::check_not_foreign(&out, &suite.name, &names, &a.preset, a.force)?;
     let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
-    eprintln!("{}", sim_plan_line(&names, &out, &a.preset, &preset, workers));
-    let env = SumoEnv::discover()?;
-    let jobs = simulate::ensure_nets(&env, &a.nets, &suite, &domains)?;
+    let jobs = if domains.is_empty() {
+        Vec::new()
+    } else {
+        eprintln!("{}", sim_plan_line(&names, &out, &a.preset, &preset, workers));
+        let env = SumoEnv::discover()?;
+        match simulate::ensure_nets(&env, &a.nets, &suite, &domains) {
+            Ok(jobs) => jobs,
+            // netconvert shares the terminal's Ctrl-C: its failure is the interrupt.
+            Err(_) if ctsdg_sim::worker::stop_requested() => {
+                eprintln!("interrupted while building the nets: no domain was simulated; run the same command again to resume");
+                std::process::exit(130);
+            }
+            Err(e) => return Err(e.into()),
+        }
+    };
     let mp = MultiProgress::new();
     let style = ProgressStyle::with_template("{prefix:>10} [{bar:25}] {msg}").unwrap().progress_chars("=> ");
     let bars: Vec<ProgressBar> = jobs
@@ -74,7 +104,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .collect();
     let exe = std::env::current_exe()?;
     let mut plain = SimProgress::new("simulate", jobs.iter().map(|j| j.domain.clone()).collect());
-    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, 1, &|| false, |i, m| {
+    let results = simulate::run_pool(&exe, &jobs, &out, &a.preset, &preset, workers, 1, &ctsdg_sim::worker::stop_requested, |i, m| {
         plain.on_msg(i, m);
         match m {
             WorkerMsg::Progress(p) => {
@@ -87,14 +117,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     });
     plain.finish();
     mp.clear().ok();
+    let interrupted = ctsdg_sim::worker::stop_requested();
+    // The summary in the scenario's domain order, kept domains marked.
+    let mut rows: Vec<(String, Result<DatasetRecord, String>, bool)> = jobs.iter().zip(results).map(|(j, r)| (j.domain.clone(), r.map_err(|e| e.to_string()), false)).collect();
+    rows.extend(kept.into_iter().map(|(n, r)| (n, Ok(r), true)));
+    rows.sort_by_key(|(n, _, _)| suite.domains.iter().position(|d| &d.name == n));
     println!("dataset {}  (preset {}, {} per class wanted)", out.display(), a.preset, preset.samples_per_class);
     println!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "sd dA m", "sd dB m", "stopped");
     let mut failed = Vec::new();
-    for (j, r) in jobs.iter().zip(&results) {
+    let mut unfinished = Vec::new();
+    for (domain, r, was_kept) in &rows {
         match r {
             Ok(r) => println!(
-                "{:<12} {:>9.0} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8.3} {:>8.3}  {}",
-                j.domain,
+                "{:<12} {:>9.0} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8.3} {:>8.3}  {}{}",
+                domain,
                 r.simulated_s,
                 r.counts.candidates,
                 r.counts.found[0],
@@ -103,24 +139,40 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 r.counts.kept[1],
                 r.lateral.std_d_a_m,
                 r.lateral.std_d_b_m,
-                r.stopped
+                r.stopped,
+                if *was_kept { " (kept from an earlier run)" } else { "" }
             ),
+            Err(e) if interrupted && e.ends_with(": interrupted") => {
+                println!("{domain:<12} interrupted");
+                unfinished.push(domain.clone());
+            }
             Err(e) => {
-                println!("{:<12} failed: {e}", j.domain);
-                failed.push(j.domain.clone());
+                println!("{domain:<12} failed: {e}");
+                failed.push(domain.clone());
             }
         }
     }
     if a.stats {
         println!("\naccepted pairs by arrival gap: share whose second (first) vehicle slowed to <= {:.0}% of its speed at the window's start", 100.0 * ctsdg_sim::extract::SLOWED_FRACTION);
         println!("{:<12} {:>9} {:>8} {:>12} {:>12}", "domain", "gap s", "pairs", "2nd slowed %", "1st slowed %");
-        for (j, r) in jobs.iter().zip(&results) {
+        for (domain, r, _) in &rows {
             let Ok(r) = r else { continue };
             for b in &r.counts.by_arrival_gap {
                 let pct = |k: u64| if b.pairs > 0 { format!("{:.1}", 100.0 * k as f64 / b.pairs as f64) } else { "-".into() };
-                println!("{:<12} {:>9} {:>8} {:>12} {:>12}", j.domain, format!("{}-{}", b.gap_from_s, b.gap_to_s), b.pairs, pct(b.second_slowed), pct(b.first_slowed));
+                println!("{:<12} {:>9} {:>8} {:>12} {:>12}", domain, format!("{}-{}", b.gap_from_s, b.gap_to_s), b.pairs, pct(b.second_slowed), pct(b.first_slowed));
             }
         }
+    }
+    if interrupted {
+        let done: Vec<&str> = rows.iter().filter(|(_, r, _)| r.is_ok()).map(|(n, _, _)| n.as_str()).collect();
+        let done = if done.is_empty() { "none".to_string() } else { done.join(", ") };
+        eprintln!(
+            "interrupted: {} of {} domain(s) are done ({done}); not finished: {}; run the same command again to resume (the done domains are kept)",
+            rows.len() - unfinished.len() - failed.len(),
+            rows.len(),
+            unfinished.join(", ")
+        );
+        std::process::exit(130);
     }
     if !failed.is_empty() {
         anyhow::bail!("{} domain(s) failed: {}", failed.len(), failed.join(", "));

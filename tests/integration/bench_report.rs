@@ -1,7 +1,9 @@
 //! The README's Markdown table holds exactly the numbers recomputed from the JSON
 //! lines (mean and sample std over seeds per cell, mean of cell means per average), and
-//! a job that fails (CTSDG on a single source domain) is tried twice, recorded as
-//! failed, shown as missing, and does not stop the others. The in-domain ceiling
+//! a job that fails (CTSDG on a single source domain) is recorded as failed at its
+//! first attempt (the job reports its error: deterministic, never retried, issue 28),
+//! its error printed once for the three seeds, shown as missing, and does not stop
+//! the others. The in-domain ceiling
 //! (issue 10 part 2) trains ERM on a held-out split of each target that never shares a
 //! sample with its scored part, and shows CTSDG as needing several sources.
 use crate::bench_support;
@@ -41,6 +43,9 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "failed jobs make bench exit non-zero");
     assert!(stderr.contains("3 job(s) failed"), "{stderr}");
+    assert!(!stderr.contains("retrying"), "a failure the job reports is not retried:\n{stderr}");
+    assert_eq!(stderr.matches("at least 2 source domains").count(), 1, "the error is printed once:\n{stderr}");
+    assert_eq!(stderr.matches(": the same error as A / C ctsdg seed ").count(), 2, "{stderr}");
 
     let lines = result_lines(&out);
     let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
@@ -48,7 +53,7 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
     for f in &failed {
         assert_eq!(f["method"], "ctsdg");
         assert_eq!(f["split"], "A / C");
-        assert_eq!(f["attempts"], 2, "retried once");
+        assert_eq!(f["attempts"], 1, "not retried");
         assert!(f["error"].as_str().unwrap().contains("at least 2 source domains"), "{f}");
     }
     assert_eq!(lines.iter().filter(|l| l["status"] == "ok").count(), 4 * 2 * 3 - 3 + 3 * 3, "plus ERM in-domain on A, B, C");

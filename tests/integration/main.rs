@@ -10,6 +10,7 @@ mod bench_support;
 mod common;
 mod fuzz_support;
 
+mod bench_bad_dataset;
 mod bench_closed_loop;
 mod bench_config;
 mod bench_end_to_end;
@@ -30,6 +31,7 @@ mod highway_env;
 mod import_cycles;
 mod import_interaction;
 mod interaction_roundtrip;
+mod interrupt_resume;
 mod issue_13_seam_same_bytes;
 mod issue_16_complete_foes;
 mod issue_17_newcomer;
