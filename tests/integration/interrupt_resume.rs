@@ -1,6 +1,7 @@
 //! Ctrl-C, SIGKILL and a second run on the same directory, with the real `simulate` and
 //! `bench` on the tiny three-domain suite (issue 28): a Ctrl-C is sent to the run's
-//! process group as a terminal sends it, while a worker is in flight. Then no process
+//! process group as a terminal sends it (and a SIGTERM to the parent alone), while a
+//! worker is in flight. Then no process
 //! of the run is left (checked by pid), no temporary directory remains, the command
 //! said what it finished and how to resume, and the rerun's files are byte-identical
 //! to an uninterrupted run's. A second run on a directory in use is refused, naming
@@ -149,6 +150,17 @@ fn simulate_ctrl_c_sigkill_and_a_second_run_then_the_rerun_resumes_to_the_same_b
     assert_all_gone(&seen.iter().copied().chain(in_flight.iter().map(|(p, _)| *p)).collect::<Vec<_>>(), "the interrupted run's workers");
     assert_eq!(hidden_dirs(&out), Vec::<String>::new(), "no temporary directory stays");
     assert!(!out.join("B").exists() && !out.join("C").exists());
+
+    // SIGTERM (`kill PID`, to the parent alone) ends the run the same way.
+    let run = start(simulate_cmd(&suite, &out, &nets), tmp.path(), "term");
+    wait_for("B in flight", 120, || hidden_dirs(&out).iter().any(|d| d.starts_with(".B.")) && !workers_of(run.pid(), "sim-worker").is_empty());
+    let workers = workers_of(run.pid(), "sim-worker");
+    assert_eq!(unsafe { libc::kill(run.pid(), libc::SIGTERM) }, 0);
+    let (rc, text) = run.finish();
+    assert_eq!(rc, 130, "{text}");
+    assert!(text.contains("interrupted: 1 of 3 domain(s) are done (A); not finished: B, C;") && text.contains("kept: A"), "{text}");
+    assert_all_gone(&workers, "the terminated run's workers");
+    assert_eq!(hidden_dirs(&out), Vec::<String>::new(), "no temporary directory stays");
 
     // 2. The rerun resumes (A kept) and is killed with SIGKILL while B is in flight; a
     // second run meanwhile is refused, naming the first one's pid.
