@@ -46,3 +46,37 @@ fn a_nan_in_a_bench_dataset_is_one_error_before_any_job() {
     assert!(!out.join("README.md").exists() && !out.join("tables").exists(), "no README of empty tables");
     assert!(!out.join("jobs").exists(), "no job was started");
 }
+
+/// CTSDG on one source domain: every job fails the same deterministic way.
+const ALL_FAIL: &str = r#"
+[benchmark]
+seeds = 2
+methods = ["ctsdg"]
+preset = "tiny"
+[[benchmark.split]]
+source = ["A"]
+target = ["C"]
+[benchmark.training.tiny]
+max_epochs = 2
+patience = 1
+hparams = { phase1_epochs = 1 }
+"#;
+
+#[test]
+fn when_every_job_fails_bench_gives_one_error_and_no_readme_of_empty_tables() {
+    let tmp = tempfile::tempdir().unwrap();
+    let suite = tiny_suite(tmp.path(), ALL_FAIL);
+    let out = tmp.path().join("out");
+    let o = bench_cmd(&suite, &out, &tmp.path().join("data"), &tmp.path().join("nets")).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("error: all 2 job(s) failed, so no tables were written: "), "{text}");
+    // Printed twice in all: once when the first job failed, once in the final error.
+    assert_eq!(text.matches("at least 2 source domains").count(), 2, "{text}");
+    assert!(text.contains("FAILED A / C ctsdg seed 1: the same error as A / C ctsdg seed 0") || text.contains("FAILED A / C ctsdg seed 0: the same error as A / C ctsdg seed 1"), "{text}");
+    assert!(!text.contains("retrying"), "{text}");
+    assert!(!out.join("README.md").exists() && !out.join("tables").exists(), "no README of empty tables");
+    let lines = result_lines(&out);
+    assert_eq!(lines.len(), 2);
+    assert!(lines.iter().all(|l| l["status"] == "failed" && l["attempts"] == 1), "{lines:?}");
+}
