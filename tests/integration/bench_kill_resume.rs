@@ -40,7 +40,8 @@ fn bench_sigkill_mid_run_then_rerun_gives_the_table_of_an_uninterrupted_run() {
         std::thread::sleep(Duration::from_millis(5));
     }
     child.wait().unwrap();
-    // The workers notice their parent is gone (stdin closes) and stop.
+    // The kernel kills the workers with their parent (PR_SET_PDEATHSIG; they also
+    // watch their stdin, which closes).
     std::thread::sleep(Duration::from_millis(500));
     let done_at_kill = done_jobs(&b);
     assert!(done_at_kill.len() >= 4 && done_at_kill.len() < total, "{} of {total} done at the kill", done_at_kill.len());

@@ -178,6 +178,7 @@ fn simulate_ctrl_c_sigkill_and_a_second_run_then_the_rerun_resumes_to_the_same_b
     assert!(text.contains("1 domain(s) already simulated into") && text.contains("kept: A"), "{text}");
     // The kernel kills the workers of a dead parent (PR_SET_PDEATHSIG).
     assert_all_gone(&workers, "the killed run's workers");
+    assert!(!hidden_dirs(&out).is_empty(), "a SIGKILL leaves the temporary directory of the domain in flight");
 
     // 3. The next run takes the killed run's lock over, removes its temporary
     // directory, keeps A and ends with the bytes of the uninterrupted run.
