@@ -68,7 +68,7 @@ use crate::model::TrainOptions;
 use crate::scenario::Suite;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A bad `[benchmark]` section: the file, the dotted field and what is wrong.
 #[derive(Debug, thiserror::Error)]
@@ -260,16 +260,13 @@ pub fn default_training(preset: &str) -> (TrainOptions, serde_json::Map<String, 
     }
 }
 
-/// Reads the `[benchmark]` table of `file` (absent: `None`).
-fn read_raw(file: &Path) -> Result<Option<RawBench>, ConfigError> {
-    let err = |field: &str, msg: String| ConfigError { file: file.to_path_buf(), field: field.to_string(), msg };
-    let text = std::fs::read_to_string(file).map_err(|e| err("file", e.to_string()))?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| err("toml", e.message().to_string()))?;
-    let Some(v) = table.get("benchmark") else { return Ok(None) };
+/// The suite's `[benchmark]` table, checked against its schema (absent: `None`).
+fn read_raw(suite: &Suite) -> Result<Option<RawBench>, ConfigError> {
+    let Some(v) = &suite.benchmark else { return Ok(None) };
     let raw: RawBench = serde_path_to_error::deserialize(v.clone()).map_err(|e| {
         let path = e.path().to_string();
         let field = if path == "." { "benchmark".to_string() } else { format!("benchmark.{path}") };
-        err(&field, e.into_inner().to_string().lines().next().unwrap_or("").to_string())
+        ConfigError { file: suite.file.clone(), field, msg: e.into_inner().to_string().lines().next().unwrap_or("").to_string() }
     })?;
     Ok(Some(raw))
 }
@@ -291,7 +288,7 @@ impl BenchConfig {
     /// Like [`Self::load`], with the extraction (`data`) and training (`train`) presets
     /// chosen apart; each defaults to the section's `preset`, else `quick`.
     pub fn load_presets(suite: &Suite, data: Option<&str>, train: Option<&str>) -> Result<BenchConfig, ConfigError> {
-        let raw = read_raw(&suite.file)?.unwrap_or_default();
+        let raw = read_raw(suite)?.unwrap_or_default();
         Self::resolve(raw, suite, data, train)
     }
 
@@ -723,14 +720,10 @@ pub struct SweepInfo {
     pub members: BTreeMap<String, (String, Option<f64>)>,
 }
 
-/// Reads the first `[[sweep]]` table of `file`, if any, and matches the suite's domains
-/// to its name pattern.
+/// The suite's first `[[sweep]]` table, if any, with the suite's domains matched to its
+/// name pattern.
 pub fn sweep_info(suite: &Suite) -> Result<Option<SweepInfo>, ConfigError> {
-    let file = &suite.file;
-    let err = |field: &str, msg: String| ConfigError { file: file.clone(), field: field.to_string(), msg };
-    let text = std::fs::read_to_string(file).map_err(|e| err("file", e.to_string()))?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| err("toml", e.message().to_string()))?;
-    let Some(first) = table.get("sweep").and_then(|v| v.as_array()).and_then(|a| a.first()) else { return Ok(None) };
+    let Some(first) = &suite.sweep else { return Ok(None) };
     let (Some(pattern), Some(vary)) = (first.get("name").and_then(|v| v.as_str()), first.get("vary").and_then(|v| v.as_str())) else {
         return Ok(None);
     };

@@ -339,6 +339,14 @@ pub struct Suite {
     pub recorded: Vec<RecordedDomain>,
     /// Extraction presets by name (built-in `quick` and `full`, overridable in the file).
     pub presets: std::collections::BTreeMap<String, Preset>,
+    /// The `[benchmark]` table as written, read once with the file; `bench::config`
+    /// validates it.
+    #[serde(skip)]
+    pub benchmark: Option<toml::Value>,
+    /// The first `[[sweep]]` table as written (its name pattern and varied field label
+    /// the sweep's report).
+    #[serde(skip)]
+    pub sweep: Option<toml::Value>,
 }
 
 impl Suite {
@@ -462,7 +470,9 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
                 .map_err(|e| err(Some(&d.name), &e.field, format!("{} (with preset '{pname}')", e.msg)))?;
         }
     }
-    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, recorded, presets })
+    let benchmark = table.get("benchmark").cloned();
+    let sweep = table.get("sweep").and_then(|v| v.as_array()).and_then(|a| a.first()).cloned();
+    Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, recorded, presets, benchmark, sweep })
 }
 
 /// The `[[recorded]]` tables: name and dataset directory (relative to the suite file's
