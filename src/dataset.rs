@@ -23,6 +23,12 @@ pub enum DatasetError {
     Bad { path: PathBuf, sample: String, msg: String },
     #[error("dataset {dir}: no domain '{domain}' (available: {available})")]
     MissingDomain { dir: PathBuf, domain: String, available: String },
+    #[error("dataset {dir}: domain '{domain}' is named twice (each domain counts once)")]
+    DuplicateDomain { dir: PathBuf, domain: String },
+    #[error("domain {domain}: no windows (its interactions.csv has no rows)")]
+    NoWindows { domain: String },
+    #[error("domain {domain}: {n_pass} pass and {n_yield} yield windows, not both classes")]
+    SingleClass { domain: String, n_pass: usize, n_yield: usize },
 }
 
 /// Interaction outcome for vehicle A.
@@ -309,7 +315,10 @@ pub fn list_domains(dir: &Path) -> Result<Vec<String>, DatasetError> {
 pub fn read_domains(dir: &Path, domains: &[String]) -> Result<Vec<Sample>, DatasetError> {
     let available = list_domains(dir)?;
     let mut out = Vec::new();
-    for d in domains {
+    for (i, d) in domains.iter().enumerate() {
+        if domains[..i].contains(d) {
+            return Err(DatasetError::DuplicateDomain { dir: dir.to_path_buf(), domain: d.clone() });
+        }
         if !available.contains(d) {
             return Err(DatasetError::MissingDomain {
                 dir: dir.to_path_buf(),
@@ -320,4 +329,27 @@ pub fn read_domains(dir: &Path, domains: &[String]) -> Result<Vec<Sample>, Datas
         out.extend(read_domain(&dir.join(d))?);
     }
     Ok(out)
+}
+
+/// Checks that each of `domains` has windows in `samples` and, unless
+/// `allow_single_class`, windows of both classes: a domain with none trains nothing
+/// (while a model's `config.json` would list it), and a single-class domain gives an
+/// accuracy that only measures the bias towards that class.
+pub fn check_domains(samples: &[Sample], domains: &[String], allow_single_class: bool) -> Result<(), DatasetError> {
+    for d in domains {
+        let (mut n_pass, mut n_yield) = (0, 0);
+        for s in samples.iter().filter(|s| &s.domain == d) {
+            match s.label {
+                Label::Pass => n_pass += 1,
+                Label::Yield => n_yield += 1,
+            }
+        }
+        if n_pass + n_yield == 0 {
+            return Err(DatasetError::NoWindows { domain: d.clone() });
+        }
+        if !allow_single_class && (n_pass == 0 || n_yield == 0) {
+            return Err(DatasetError::SingleClass { domain: d.clone(), n_pass, n_yield });
+        }
+    }
+    Ok(())
 }

@@ -192,7 +192,7 @@ pub fn run_domain(
     let d = DomainRecord::load(net_dir)?.domain;
     let want = wanted(&d, preset);
     std::fs::create_dir_all(out_root).map_err(|e| io(out_root, e))?;
-    let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(out_root).map_err(|e| io(out_root, e))?;
+    let tmp = crate::util::temp_dir_in(out_root, &format!(".{}.", d.name)).map_err(|e| io(out_root, e))?;
     let dir = tmp.path();
     let rd = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?.for_extraction();
     let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir"));

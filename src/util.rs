@@ -4,15 +4,29 @@ use std::io::Write;
 use std::path::Path;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a
-/// rename, so a killed run never leaves a half-written file.
+/// rename, so a killed run never leaves a half-written file. The file gets the mode a
+/// plain `File::create` gives (0666 less the umask: 0644 usually), not the temporary
+/// file's private 0600.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    let mut tmp = tempfile::Builder::new().permissions(mode(0o666)).tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
+}
+
+/// A hidden temporary directory `<prefix>XXXXXX` in `parent`, to be renamed into place
+/// when complete, with the mode `create_dir` gives (0777 less the umask: 0755
+/// usually), not the temporary directory's private 0700.
+pub fn temp_dir_in(parent: &Path, prefix: &str) -> std::io::Result<tempfile::TempDir> {
+    tempfile::Builder::new().prefix(prefix).permissions(mode(0o777)).tempdir_in(parent)
+}
+
+#[cfg(unix)]
+fn mode(m: u32) -> std::fs::Permissions {
+    std::os::unix::fs::PermissionsExt::from_mode(m)
 }
 
 /// A 64-bit seed derived from a parent seed and a name (SHA-256), so adding a domain

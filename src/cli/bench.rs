@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Processes at once, simulation and training alike (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one)]
     pub jobs: Option<usize>,
     /// Shorthand for `--data-preset P --train-preset P`.
     #[arg(long, conflicts_with_all = ["data_preset", "train_preset"])]
@@ -186,7 +186,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
-    println!(
+    outln!(
         "{} jobs: {} run now, {} already done, {} failed; {:.0} s",
         summary.total, summary.ran_ok, summary.skipped, summary.failed, summary.wall_s
     );
@@ -221,7 +221,7 @@ pub fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
     for w in &c.warnings {
         eprintln!("note: {w}");
     }
-    println!(
+    outln!(
         "{}: {}/{} jobs ok, {} failed, {} not run; {} tables, {} plots",
         c.readme.display(),
         c.ok,

@@ -16,11 +16,14 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let c = ctsdg_sim::report::compare::compare(&a.a, &a.b)?;
-    print!("{}", c.render());
+    // The file first: a reader that stops early (`| head`) must not cost it.
     if let Some(p) = &a.json {
         let text = serde_json::to_vec_pretty(&c).expect("comparison serialises");
         ctsdg_sim::util::write_atomic(p, &text).with_context(|| format!("writing {}", p.display()))?;
-        println!("wrote {}", p.display());
+    }
+    out!("{}", c.render());
+    if let Some(p) = &a.json {
+        outln!("wrote {}", p.display());
     }
     Ok(())
 }

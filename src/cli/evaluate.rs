@@ -18,6 +18,11 @@ pub struct Args {
     /// Also write the result to this JSON file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Evaluate even when a target domain holds windows of one class only (by default
+    /// an error: its accuracy measures only the bias towards that class; a domain
+    /// without windows is always an error).
+    #[arg(long)]
+    pub allow_single_class: bool,
 }
 
 #[derive(serde::Serialize)]
@@ -34,8 +39,10 @@ struct Output<'a> {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = TrainedModel::load(&a.model).context("loading model")?;
     let samples = ctsdg_sim::dataset::read_domains(&a.data, &a.target).with_context(|| format!("reading target domains from {}", a.data.display()))?;
+    ctsdg_sim::dataset::check_domains(&samples, &a.target, a.allow_single_class)
+        .with_context(|| format!("target domains in {} (pass --allow-single-class to evaluate on a one-class domain anyway)", a.data.display()))?;
     let report = model.evaluate(&samples)?;
-    println!(
+    outln!(
         "{} (sources {}) on {}: accuracy {:.4} ({} windows), cross-entropy {:.4}",
         model.config.method,
         model.config.source_domains.join(","),
@@ -45,7 +52,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         report.nll
     );
     for (d, s) in &report.per_domain {
-        println!("  {d}: accuracy {:.4} ({} windows)", s.accuracy, s.n);
+        outln!("  {d}: accuracy {:.4} ({} windows)", s.accuracy, s.n);
     }
     if let Some(p) = &a.json {
         let out = Output {

@@ -35,7 +35,7 @@ pub fn run(c: ExportCmd) -> anyhow::Result<()> {
     }
     let env = ctsdg_sim::pyenv::SumoEnv::discover()?;
     let rec = export::export_domain(&env, &dir, &a.out)?;
-    println!(
+    outln!(
         "{}: {} vehicles, {} frames -> {}; {} lanelets, {} right-of-way element(s) -> {}; conflict zone {} ({}, lanelets {} / {}) -> import with --zone {}",
         rec.domain,
         rec.vehicles.len(),

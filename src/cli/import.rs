@@ -39,7 +39,7 @@ pub struct Args {
     #[arg(long, default_value = "auto")]
     pub reference_path: ctsdg_sim::recorded::refpath::MeanPathMode,
     /// Samples kept per class (reservoir sampling, as in simulated extraction).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = super::at_least_one)]
     pub samples_per_class: usize,
 }
 
@@ -48,7 +48,7 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
     let imp = Import::load(&a.tracks, &a.map)?;
     let off: usize = imp.matched.iter().map(|m| m.off_frames).sum();
     let frames: usize = imp.tracks.iter().map(|t| t.frames.len()).sum();
-    println!("{} tracks ({} frames, {} off the lanelets) from {} file(s); {} lanelets", imp.tracks.len(), frames, off, imp.track_files.len(), imp.map.lanelets.len());
+    outln!("{} tracks ({} frames, {} off the lanelets) from {} file(s); {} lanelets", imp.tracks.len(), frames, off, imp.track_files.len(), imp.map.lanelets.len());
     let zs = imp.zones();
     if !a.list_zones && a.zone.is_empty() {
         anyhow::bail!("nothing to do: give --list-zones and/or --zone ID,...");
@@ -57,10 +57,10 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
     let chosen = zones::select(&zs, &a.zone, &a.map.display().to_string())?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     if a.list_zones {
-        print!("{}", zones::format_table(&zs));
+        out!("{}", zones::format_table(&zs));
         let p = a.out.join("zones.csv");
         ctsdg_sim::util::write_atomic(&p, &zones::csv_bytes(&zs)).with_context(|| format!("writing {}", p.display()))?;
-        println!("{} zone(s) -> {}", zs.len(), p.display());
+        outln!("{} zone(s) -> {}", zs.len(), p.display());
     }
     let cfg = ctsdg_sim::extract::ExtractConfig::default();
     let paths = ctsdg_sim::recorded::refpath::RefPathConfig { mode: a.reference_path, ..Default::default() };
@@ -69,13 +69,13 @@ pub fn run(c: ImportCmd) -> anyhow::Result<()> {
         let rec = ctsdg_sim::recorded::replay::write_domain_with(&imp, z, &domain, &a.out, &cfg, a.samples_per_class, &paths)?;
         for (name, p) in [("A", &rec.path_a), ("B", &rec.path_b)] {
             let r = &p.reference;
-            println!(
+            outln!(
                 "{domain}: path {name} (lanelets {:?}): {}, moved max {:.2} m, mean {:.2} m (vehicles' mean path: {} vehicles, {:.0} m observed, max {:.2} m, mean {:.2} m off the centerline; {})",
                 p.lanelets, r.source, r.max_shift_m, r.mean_shift_m, r.vehicles, r.observed_m, r.mean_path_max_shift_m, r.mean_path_mean_shift_m, r.why
             );
         }
         let c = &rec.counts;
-        println!(
+        outln!(
             "{domain}: {} vehicles, {} candidate pairs, kept {} yield / {} pass (rejected: {} not interactive, {} not observed, {} late, {} crossed between, {} unresolved) -> {}",
             rec.vehicles, c.candidates, c.kept[0], c.kept[1], c.rejected_not_interactive, c.rejected_not_observed, c.rejected_late, c.rejected_crossed_between, c.rejected_unresolved,
             a.out.join(&domain).display()

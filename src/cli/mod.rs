@@ -3,6 +3,27 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// `println!` that returns the write error (`?`) instead of panicking: a closed pipe
+/// (`| head`) then ends the command quietly through `main` (as ripgrep does).
+macro_rules! outln {
+    () => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock())?;
+    }};
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($t)*)?;
+    }};
+}
+
+/// `print!` that returns the write error; see [`outln!`].
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($t)*)?;
+    }};
+}
+
 mod bench;
 mod bench_slurm;
 mod bench_train;
@@ -97,10 +118,10 @@ pub fn main() -> ExitCode {
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            if let Some(io) = e.downcast_ref::<std::io::Error>() {
-                if io.kind() == std::io::ErrorKind::BrokenPipe {
-                    return ExitCode::SUCCESS;
-                }
+            // A reader that stopped reading (`| head`) is not an error, wherever in the
+            // chain the failed write is.
+            if e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)) {
+                return ExitCode::SUCCESS;
             }
             eprintln!("error: {}", chain_text(&e));
             ExitCode::FAILURE
@@ -124,4 +145,22 @@ fn chain_text(e: &anyhow::Error) -> String {
         out.push_str(&c);
     }
     out
+}
+
+/// A count option that must be at least 1 (`--epochs`, `--repeats`, ...).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1, got 0".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("'{s}' is not a whole number >= 1")),
+    }
+}
+
+/// A duration option in seconds: a finite number above 0 (not NaN, not negative).
+pub fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a finite number of seconds above 0, got {v}")),
+        Err(_) => Err(format!("'{s}' is not a number of seconds")),
+    }
 }

@@ -71,30 +71,30 @@ fn show(a: ShowArgs) -> anyhow::Result<()> {
         net.geometry(&rec.geometry.conflict_node, &rec.geometry.path_a.edges, &rec.geometry.path_b.edges)
             .with_context(|| format!("measuring {}", a.dir.display()))?
     };
-    println!("domain        {} (suite {})", d.name, rec.suite);
+    outln!("domain        {} (suite {})", d.name, rec.suite);
     if let Some(desc) = &d.description {
-        println!("description   {desc}");
+        outln!("description   {desc}");
     }
-    println!("topology      {} {}", d.topology.kind(), serde_json::to_string(&d.topology)?);
+    outln!("topology      {} {}", d.topology.kind(), serde_json::to_string(&d.topology)?);
     if hwy {
-        println!("backend       highway-env (yield points in {})", netgen::highway_env::ROAD_FILE);
-        println!("rule          {:?}", d.rule);
+        outln!("backend       highway-env (yield points in {})", netgen::highway_env::ROAD_FILE);
+        outln!("rule          {:?}", d.rule);
     } else {
-        println!("rule          {:?} (node type {})", d.rule, d.rule.sumo_node_type());
+        outln!("rule          {:?} (node type {})", d.rule, d.rule.sumo_node_type());
     }
-    println!("speed limit   {} = {:.2} m/s", String::from(d.speed_limit), d.speed_limit_mps);
-    println!("demand        {} veh/h per approach, turn shares {:?}", d.demand.veh_per_hour, d.demand.turn_shares);
-    println!("drivers       {} types: {}", d.drivers.types, serde_json::to_string(&d.drivers.params)?);
+    outln!("speed limit   {} = {:.2} m/s", String::from(d.speed_limit), d.speed_limit_mps);
+    outln!("demand        {} veh/h per approach, turn shares {:?}", d.demand.veh_per_hour, d.demand.turn_shares);
+    outln!("drivers       {} types: {}", d.drivers.types, serde_json::to_string(&d.drivers.params)?);
     if hwy {
-        println!("duration      {} s, seed {}, {}", d.duration_s, d.seed, rec.sumo_version);
+        outln!("duration      {} s, seed {}, {}", d.duration_s, d.seed, rec.sumo_version);
     } else {
-        println!("duration      {} s, seed {}, SUMO {}", d.duration_s, d.seed, rec.sumo_version);
+        outln!("duration      {} s, seed {}, SUMO {}", d.duration_s, d.seed, rec.sumo_version);
     }
-    println!("measured from {}:", rec.files.net);
-    println!("  conflict point   ({:.2}, {:.2}) at junction {} ({})", g.conflict_x_m, g.conflict_y_m, g.conflict_node, if g.merging { "merge" } else { "crossing" });
-    println!("  intersect angle  {:.1} deg (scenario {:.1})", g.intersect_angle_deg, d.intersect_angle_deg);
+    outln!("measured from {}:", rec.files.net);
+    outln!("  conflict point   ({:.2}, {:.2}) at junction {} ({})", g.conflict_x_m, g.conflict_y_m, g.conflict_node, if g.merging { "merge" } else { "crossing" });
+    outln!("  intersect angle  {:.1} deg (scenario {:.1})", g.intersect_angle_deg, d.intersect_angle_deg);
     for (n, p) in [("A", &g.path_a), ("B", &g.path_b)] {
-        println!(
+        outln!(
             "  path {n}  edges {:<32} {:.1} m to the conflict point, link '{}', speed {:.2} m/s",
             p.edges.join(","),
             p.conflict_s_m,

@@ -23,7 +23,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     pub domain: Vec<String>,
     /// Worker processes (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one)]
     pub jobs: Option<usize>,
     /// Root of the built nets.
     #[arg(long, default_value = "sumo_nets")]
@@ -87,12 +87,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     });
     plain.finish();
     mp.clear().ok();
-    println!("dataset {}  (preset {}, {} per class wanted)", out.display(), a.preset, preset.samples_per_class);
-    println!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "sd dA m", "sd dB m", "stopped");
+    outln!("dataset {}  (preset {}, {} per class wanted)", out.display(), a.preset, preset.samples_per_class);
+    outln!("{:<12} {:>9} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}  {}", "domain", "sim s", "candidates", "found Y", "found P", "kept Y", "kept P", "sd dA m", "sd dB m", "stopped");
     let mut failed = Vec::new();
     for (j, r) in jobs.iter().zip(&results) {
         match r {
-            Ok(r) => println!(
+            Ok(r) => outln!(
                 "{:<12} {:>9.0} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8.3} {:>8.3}  {}",
                 j.domain,
                 r.simulated_s,
@@ -106,19 +106,27 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 r.stopped
             ),
             Err(e) => {
-                println!("{:<12} failed: {e}", j.domain);
+                outln!("{:<12} failed: {e}", j.domain);
                 failed.push(j.domain.clone());
             }
         }
     }
+    for (j, r) in jobs.iter().zip(&results) {
+        let Ok(r) = r else { continue };
+        for (c, class) in [(0, "yield"), (1, "pass")] {
+            if (r.counts.kept[c] as usize) < r.samples_per_class {
+                eprintln!("{}", short_class_warning(&j.domain, class, r.counts.kept[c], r, &a.preset));
+            }
+        }
+    }
     if a.stats {
-        println!("\naccepted pairs by arrival gap: share whose second (first) vehicle slowed to <= {:.0}% of its speed at the window's start", 100.0 * ctsdg_sim::extract::SLOWED_FRACTION);
-        println!("{:<12} {:>9} {:>8} {:>12} {:>12}", "domain", "gap s", "pairs", "2nd slowed %", "1st slowed %");
+        outln!("\naccepted pairs by arrival gap: share whose second (first) vehicle slowed to <= {:.0}% of its speed at the window's start", 100.0 * ctsdg_sim::extract::SLOWED_FRACTION);
+        outln!("{:<12} {:>9} {:>8} {:>12} {:>12}", "domain", "gap s", "pairs", "2nd slowed %", "1st slowed %");
         for (j, r) in jobs.iter().zip(&results) {
             let Ok(r) = r else { continue };
             for b in &r.counts.by_arrival_gap {
                 let pct = |k: u64| if b.pairs > 0 { format!("{:.1}", 100.0 * k as f64 / b.pairs as f64) } else { "-".into() };
-                println!("{:<12} {:>9} {:>8} {:>12} {:>12}", j.domain, format!("{}-{}", b.gap_from_s, b.gap_to_s), b.pairs, pct(b.second_slowed), pct(b.first_slowed));
+                outln!("{:<12} {:>9} {:>8} {:>12} {:>12}", j.domain, format!("{}-{}", b.gap_from_s, b.gap_to_s), b.pairs, pct(b.second_slowed), pct(b.first_slowed));
             }
         }
     }
@@ -126,6 +134,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!("{} domain(s) failed: {}", failed.len(), failed.join(", "));
     }
     Ok(())
+}
+
+/// The warning for a class that kept fewer windows than wanted, with how to get more.
+fn short_class_warning(domain: &str, class: &str, kept: u64, r: &simulate::DatasetRecord, preset: &str) -> String {
+    let how = format!(
+        "it stopped at {:.0} s ({}): raise time_limit_s in [extraction.{preset}] of the scenario (now {:.0} s) or demand.veh_per_hour of domain {domain} (now {})",
+        r.simulated_s, r.stopped, r.preset.time_limit_s, r.domain.demand.veh_per_hour
+    );
+    let refuse = if kept == 0 { "; train and evaluate refuse this domain unless --allow-single-class" } else { "" };
+    format!("warning: {domain}: kept {kept} of {} {class} windows wanted; {how}{refuse}", r.samples_per_class)
 }
 
 pub fn worker(a: WorkerArgs) -> anyhow::Result<()> {

@@ -25,13 +25,13 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// Maximum epochs (default 500, paper).
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one)]
     pub epochs: Option<usize>,
     /// Early-stopping patience in epochs (default 20, paper).
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one)]
     pub patience: Option<usize>,
     /// Mini-batch size (default 16, paper).
-    #[arg(long)]
+    #[arg(long, value_parser = super::at_least_one)]
     pub batch_size: Option<usize>,
     /// Hyperparameter override `key=value` (repeatable), e.g. `--hparam gamma=0.001`.
     #[arg(long = "hparam", value_name = "KEY=VALUE")]
@@ -39,6 +39,11 @@ pub struct Args {
     /// Hyperparameter overrides as one JSON object (applied before `--hparam`).
     #[arg(long)]
     pub hparams_json: Option<String>,
+    /// Train even when a source domain holds windows of one class only (by default an
+    /// error: such a domain teaches the class bias; a domain without windows is always
+    /// an error).
+    #[arg(long)]
+    pub allow_single_class: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -57,6 +62,20 @@ impl Progress for Bar {
     fn finish(&mut self) {
         self.0.finish();
     }
+}
+
+/// A budget or domain-count error with the command-line change that fixes it.
+fn with_fix(e: model::ModelError) -> anyhow::Error {
+    use ctsdg_sim::algorithms::AlgorithmError;
+    let fix = match &e {
+        model::ModelError::Algorithm(AlgorithmError::Budget { field, value, max_epochs, .. }) => {
+            let fits = max_epochs.div_ceil(2).min(max_epochs.saturating_sub(1));
+            format!("pass --hparam {field}={fits} (below --epochs {max_epochs}), or raise --epochs above {value}")
+        }
+        model::ModelError::Algorithm(AlgorithmError::TooFewDomains { needed, .. }) => format!("give at least {needed} distinct domains to --source, or another --method"),
+        _ => return e.into(),
+    };
+    anyhow::anyhow!("{e}; {fix}")
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -80,6 +99,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     algorithms::find(&a.method)?;
     let samples = ctsdg_sim::dataset::read_domains(&a.data, &a.source).with_context(|| format!("reading source domains from {}", a.data.display()))?;
+    ctsdg_sim::dataset::check_domains(&samples, &a.source, a.allow_single_class)
+        .with_context(|| format!("source domains in {} (pass --allow-single-class to train on a one-class domain anyway)", a.data.display()))?;
     let spec = TrainSpec { method: a.method.clone(), hparams: overrides, seed: a.seed, source_domains: a.source.clone(), options };
     let bar = if a.quiet {
         Display::hidden()
@@ -88,10 +109,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     bar.bar().set_prefix(a.method.clone());
     let mut progress = Bar(bar);
-    let trained = model::train(&samples, &spec, &mut progress).context("training failed")?;
+    let trained = model::train(&samples, &spec, &mut progress).map_err(with_fix).context("training failed")?;
     trained.save(&a.out).with_context(|| format!("writing model directory {}", a.out.display()))?;
     let c = &trained.config;
-    println!(
+    outln!(
         "{}: {} epochs{}, best epoch {}, validation loss {}, validation accuracy {}, {} parameters, {:.1} s -> {}",
         c.method,
         c.epochs_run,

@@ -99,7 +99,12 @@ impl TrainedModel {
             let x = windows_tensor(norm.iter(), norm.len())?;
             let p = self.algorithm.predict(&x, norm.len())?;
             let classes = p.dims2()?.1;
-            out.extend(p.flatten_all()?.to_vec1::<f32>()?.chunks_exact(classes).map(|r| [r[0], r[1]]));
+            let p = p.flatten_all()?.to_vec1::<f32>()?;
+            if let Some(i) = p.iter().position(|x| !x.is_finite()) {
+                let w = out.len() + i / classes;
+                return Err(ModelError::Data(format!("{} predicted {} for window {w} (of {}), not a finite probability: the weights overflow on this input", self.config.method, p[i], windows.len())));
+            }
+            out.extend(p.chunks_exact(classes).map(|r| [r[0], r[1]]));
         }
         Ok(out)
     }
@@ -152,9 +157,13 @@ impl TrainedModel {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let state: HashMap<String, candle_core::Tensor> = self.algorithm.state()?.into_iter().collect();
         let wp = dir.join(WEIGHTS_FILE);
+        // Serialised to a scratch file (candle writes files only, with mode 0600), then
+        // written atomically with the usual mode.
         let tmp = dir.join(format!(".{WEIGHTS_FILE}.tmp"));
         candle_core::safetensors::save(&state, &tmp)?;
-        std::fs::rename(&tmp, &wp).map_err(io_err(&wp))?;
+        let bytes = std::fs::read(&tmp).map_err(io_err(&tmp))?;
+        std::fs::remove_file(&tmp).map_err(io_err(&tmp))?;
+        crate::util::write_atomic(&wp, &bytes).map_err(io_err(&wp))?;
         let cp = dir.join(CONFIG_FILE);
         let cfg = serde_json::to_vec_pretty(&self.config).expect("config serialises");
         crate::util::write_atomic(&cp, &cfg).map_err(io_err(&cp))?;
@@ -200,9 +209,29 @@ impl TrainedModel {
         let bytes = std::fs::read(&wp).map_err(io_err(&wp))?;
         let state = candle_core::safetensors::load_buffer(&bytes, &super::DEVICE)
             .map_err(|e| ModelError::BadFile { path: wp.clone(), msg: format!("not a readable safetensors file: {e}") })?;
+        check_finite(&wp, &state)?;
         algorithm.load_state(&state).map_err(|msg| ModelError::BadFile { path: wp.clone(), msg: format!("does not fit method {}: {msg}", config.method) })?;
         Ok(TrainedModel { algorithm, normalizer, config, report: None })
     }
+}
+
+/// Refuses weights holding a NaN or an infinity: such a model predicts NaN, which
+/// every accuracy would silently count as "yield". The error names the first such
+/// tensor (by name) and how many of its values are not finite.
+fn check_finite(path: &Path, state: &HashMap<String, candle_core::Tensor>) -> Result<(), ModelError> {
+    let mut names: Vec<&String> = state.keys().collect();
+    names.sort();
+    for name in names {
+        let v = state[name].flatten_all()?.to_dtype(candle_core::DType::F64)?.to_vec1::<f64>()?;
+        let bad: Vec<(usize, f64)> = v.iter().copied().enumerate().filter(|(_, x)| !x.is_finite()).collect();
+        if let Some((i, x)) = bad.first() {
+            return Err(ModelError::BadFile {
+                path: path.to_path_buf(),
+                msg: format!("tensor {name}: {} of {} values are not finite (the first, index {i}, is {x}); retrain the model", bad.len(), v.len()),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Writes `history` as CSV, atomically: one row per epoch with `epoch`, `phase`,

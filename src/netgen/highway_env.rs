@@ -156,7 +156,7 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
     let final_dir = super::domain_dir(root, suite, &d.name);
     let parent = final_dir.parent().unwrap().to_path_buf();
     std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
-    let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(&parent).map_err(|e| io(&parent, e))?;
+    let tmp = crate::util::temp_dir_in(&parent, &format!(".{}.", d.name)).map_err(|e| io(&parent, e))?;
     let dir = tmp.path();
     let bad = |msg: String| NetgenError::BadDir { path: final_dir.clone(), msg: format!("domain {}: {msg}", d.name) };
     let road = hwy_road::build(d).map_err(bad)?;

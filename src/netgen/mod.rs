@@ -210,7 +210,7 @@ pub fn build_domain(env: &SumoEnv, root: &Path, suite: &str, d: &Domain) -> Resu
     let final_dir = domain_dir(root, suite, &d.name);
     let parent = final_dir.parent().unwrap().to_path_buf();
     std::fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
-    let tmp = tempfile::Builder::new().prefix(&format!(".{}.", d.name)).tempdir_in(&parent).map_err(|e| io(&parent, e))?;
+    let tmp = crate::util::temp_dir_in(&parent, &format!(".{}.", d.name)).map_err(|e| io(&parent, e))?;
     let dir = tmp.path();
     let plain = d.topology.build(&d.topology_params());
     let write = |name: &str, text: &str| std::fs::write(dir.join(name), text).map_err(|e| io(&dir.join(name), e));

@@ -329,7 +329,7 @@ pub fn write_domain_with(imp: &Import, zone: &Zone, domain: &str, out_root: &Pat
     // Pairs still pending when the recording ends are left unresolved by the extractor.
     let (samples, counts) = ex.into_samples();
     std::fs::create_dir_all(out_root).map_err(|e| ImportError::io(out_root, e))?;
-    let tmp = tempfile::Builder::new().prefix(&format!(".{domain}.")).tempdir_in(out_root).map_err(|e| ImportError::io(out_root, e))?;
+    let tmp = crate::util::temp_dir_in(out_root, &format!(".{domain}.")).map_err(|e| ImportError::io(out_root, e))?;
     crate::dataset::write_domain(tmp.path(), &samples).map_err(|e| ImportError::io(tmp.path(), e))?;
     let rec = RecordedRecord {
         domain: domain.to_string(),

@@ -82,7 +82,7 @@ where
     }
     let root = &root;
     let lo = b.values.iter().flatten().flatten().map(|(m, s)| m - s).fold(100.0f64, f64::min);
-    let y0 = ((lo / 10.0).floor() * 10.0 - 10.0).clamp(0.0, 90.0);
+    let y0 = accuracy_axis_start(lo);
     let n = b.splits.len() as f64;
     let mut chart = ChartBuilder::on(root)
         .caption(b.title.clone(), ("sans-serif", 22))
@@ -91,6 +91,7 @@ where
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..n, y0..100.0)?;
     chart.configure_mesh().disable_x_mesh().disable_x_axis().y_desc("accuracy (%)").draw()?;
+    chance_line(&mut chart, 0.0, n)?;
     let m = b.methods.len().max(1) as f64;
     let w = 0.8 / m;
     for (j, name) in b.methods.iter().enumerate() {
@@ -136,6 +137,33 @@ where
     Ok(())
 }
 
+/// Chance accuracy of the two-class task on class-balanced data, %.
+pub const CHANCE_PCT: f64 = 50.0;
+
+/// Where an accuracy axis starts: at chance when every value (minus its error bar) is
+/// at or above it, else at 0. Never anywhere in between, where a bar's length would
+/// no longer show its accuracy (86% drawn from a 70% axis looks like a third of 100%).
+pub fn accuracy_axis_start(lowest_pct: f64) -> f64 {
+    if lowest_pct >= CHANCE_PCT { CHANCE_PCT } else { 0.0 }
+}
+
+/// A dashed horizontal line at chance across `x0..x1`, labelled.
+fn chance_line<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    x0: f64,
+    x1: f64,
+) -> Result<(), DynErr>
+where
+    DB::ErrorType: 'static,
+{
+    let grey = RGBColor(110, 110, 110);
+    let steps = 60;
+    let dash = (x1 - x0) / steps as f64;
+    chart.draw_series((0..steps).step_by(2).map(|i| PathElement::new(vec![(x0 + dash * i as f64, CHANCE_PCT), (x0 + dash * (i + 1) as f64, CHANCE_PCT)], grey.stroke_width(1))))?;
+    chart.draw_series(std::iter::once(Text::new(format!("chance ({CHANCE_PCT:.0}%)"), (x0 + dash, CHANCE_PCT + 0.5), ("sans-serif", 12).into_font().color(&grey))))?;
+    Ok(())
+}
+
 /// Grouped bars: one group per split, one bar per method, error bars = std over seeds.
 pub fn accuracy_bars(plan: &Plan, s: &Summary, methods: &[String], title: &str, stem: &Path) -> Result<(), String> {
     let mut b = bars_data(plan, s, methods);
@@ -163,7 +191,7 @@ where
         lo = lo.min(m - s);
     }
     let pad = ((x1 - x0) * 0.05).max(1.0);
-    let y0 = ((lo / 10.0).floor() * 10.0 - 10.0).clamp(0.0, 90.0);
+    let y0 = accuracy_axis_start(lo);
     let mut chart = ChartBuilder::on(root)
         .caption(format!("Target accuracy against {}", l.vary), ("sans-serif", 22))
         .margin(12)
@@ -171,6 +199,7 @@ where
         .y_label_area_size(55)
         .build_cartesian_2d((x0 - pad)..(x1 + pad), y0..100.0)?;
     chart.configure_mesh().x_desc(l.vary.clone()).y_desc("accuracy (%)").draw()?;
+    chance_line(&mut chart, x0 - pad, x1 + pad)?;
     for (j, (name, p)) in l.series.iter().enumerate() {
         let col = colour(j);
         chart.draw_series(LineSeries::new(p.iter().map(|&(x, m, _)| (x, m)), col.stroke_width(2)))?.label(name.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], col.stroke_width(2)));

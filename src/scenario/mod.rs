@@ -97,7 +97,9 @@ impl TryFrom<String> for Speed {
     type Error = String;
     fn try_from(s: String) -> Result<Self, String> {
         let t = s.trim();
-        let (num, unit) = t.split_once(char::is_whitespace).ok_or_else(|| {
+        // The number ends at a space, or where the unit's letters begin ("70km/h").
+        let split = t.find(char::is_whitespace).or_else(|| t.find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+'))));
+        let (num, unit) = split.filter(|&i| i > 0).map(|i| t.split_at(i)).ok_or_else(|| {
             format!("speed '{s}' needs a unit: write e.g. \"25 mph\", \"40 km/h\" or \"11 m/s\"")
         })?;
         let value: f64 = num.trim().parse().map_err(|_| format!("speed '{s}': '{num}' is not a number"))?;
@@ -367,6 +369,11 @@ impl Suite {
     }
 }
 
+/// The error for a domain without a driver population, with a table to paste (one
+/// line, as every error): there is no default population, since the drivers are what
+/// tells one domain from another.
+const MISSING_DRIVERS: &str = "missing table [domain.drivers] (the driver population): add to the domain's fields e.g. `drivers = { types = 8, sigma = { uniform = [0.3, 0.6] }, tau = { uniform = [1.0, 1.6] }, accel = { uniform = [2.2, 3.0] }, decel = { uniform = [4.0, 5.0] }, speedFactor = { normal = [1.0, 0.08] }, impatience = { uniform = [0.1, 0.6] }, jmTimegapMinor = { uniform = [0.4, 1.6] } }` (8 driver types drawn from these distributions; `drivers = {}` gives 8 identical drivers with SUMO's defaults)";
+
 const TOP_KEYS: &[&str] = &["suite", "domain", "recorded", "sweep", "benchmark", "extraction"];
 
 /// Reads and validates a scenario file.
@@ -426,6 +433,9 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
     for (name, raw) in raws {
         if domains.iter().any(|d| d.name == name) {
             return Err(err(Some(&name), "name", "duplicate domain name".into()));
+        }
+        if raw.get("drivers").is_none() {
+            return Err(err(Some(&name), "drivers", MISSING_DRIVERS.into()));
         }
         let spec: DomainSpec = de_value(raw).map_err(|(f, m)| err(Some(&name), &f, m))?;
         let d = validate(spec, &header).map_err(|e| err(Some(&name), &e.field, e.msg))?;

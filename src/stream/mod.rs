@@ -156,7 +156,8 @@ pub struct StreamOptions {
     pub record_windows: bool,
     /// Also run SUMO's own SSM device and tripinfo output (`ssm-<mode>.xml`,
     /// `tripinfo-<mode>.xml`), to compare with the measures computed here
-    /// ([`ssm`]); ignored by other backends. The results never depend on it.
+    /// ([`ssm`]); SUMO only (the `stream` command refuses it for other backends). The
+    /// results never depend on it.
     pub sumo_ssm: bool,
     /// How the reactive vehicle treats the stop line and the junction.
     pub policy: react::Policy,
@@ -210,7 +211,8 @@ pub struct StreamSummary {
     pub pairs_dropped: usize,
     pub models: Vec<ModelMetrics>,
     pub timing: Timing,
-    /// The default run (controller "sumo") and, with `react`, one reactive run per
+    /// The default run (controller "sumo" or "highway-env": the simulator's own driver
+    /// model) and, with `react`, one reactive run per
     /// predictor (`react-<k>` files) and one of the oracle (`react-oracle` files).
     pub modes: Vec<react::ModeOutcome>,
 }
@@ -326,6 +328,9 @@ fn run_mode(
             for (k, p) in pairs.iter().enumerate() {
                 let o = open.entry((p.a.clone(), p.b.clone())).or_insert_with(|| Open { preds: BTreeMap::new() });
                 for (pr, ps) in predictors.iter().zip(&outs) {
+                    if !ps[k].is_finite() {
+                        return Err(StreamError::Predictor { name: pr.name().into(), msg: format!("p_pass {} for pair {}|{} at t {t:.1} s, not a finite number: not scored", ps[k], p.a, p.b) });
+                    }
                     o.preds.entry(pr.name().to_string()).or_default().push((t, ps[k]));
                 }
                 if let Some(w) = wout.as_mut() {
@@ -407,7 +412,8 @@ fn run_mode(
     crate::util::write_atomic(&safety_json, (serde_json::to_string_pretty(&doc).unwrap() + "\n").as_bytes()).map_err(|e| io(&safety_json, e))?;
     let backend_collisions = collided.iter().filter(|v| safety.seen().contains(*v)).count();
     let mut outcome = react::ModeOutcome::from_ssm(if reactive { "react" } else { "default" }, &safety.summary(), backend_collisions);
-    outcome.controller = if reactive { predictors[0].name().to_string() } else { "sumo".into() };
+    // The default run's vehicles follow the simulator's own driver model.
+    outcome.controller = if reactive { predictors[0].name().to_string() } else { d.backend.name().into() };
     if let Some(r) = &reactor {
         outcome.controlled_vehicles = r.reactive.len();
         outcome.go_decisions = r.go_decisions;
@@ -420,6 +426,12 @@ fn run_mode(
 pub fn run(net_dir: &Path, out: &Path, preset: &Preset, predictors: &mut [Box<dyn Predictor>], opts: &StreamOptions) -> Result<StreamSummary, StreamError> {
     if predictors.is_empty() {
         return Err(StreamError::Predictor { name: "-".into(), msg: "no predictor given".into() });
+    }
+    // Predictions are keyed by name: two predictors of one name would merge.
+    for (i, p) in predictors.iter().enumerate() {
+        if predictors[..i].iter().any(|q| q.name() == p.name()) {
+            return Err(StreamError::Predictor { name: p.name().into(), msg: "two predictors have this name; each needs its own (their predictions would share one key)".into() });
+        }
     }
     crate::model::init_threads();
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
@@ -489,7 +501,7 @@ pub fn markdown(s: &StreamSummary) -> String {
         t.latency_us_p50, t.latency_us_p99, t.windows_per_s, t.mean_live_pairs, t.max_live_pairs, 100.0 * t.predict_s / t.loop_s.max(1e-9)
     ));
     if s.modes.len() > 1 {
-        m.push_str("\nSafety and delay, computed from the observed tracks (module `stream::ssm`): collisions = vehicles whose footprints overlapped; encounters with a path-A vehicle; time loss over the observed stretch, unfinished trips included.\n\n");
+        m.push_str("\nSafety and delay, computed from the observed tracks (module `stream::ssm`): collisions = vehicles whose footprints overlapped; encounters with a path-A vehicle; time loss over the observed stretch, unfinished trips included. Simulator-reported = vehicles seen in the zone that the simulator itself flagged as collided (SUMO's collision check; highway-env's `crashed` flag, from its own vehicle rectangles). The two counts differ because they test different things at different moments: highway-env removes a crashed vehicle within the step it crashes, before the step is observed, so its overlap never reaches the tracks (simulator-reported > 0, collisions 0); the track count includes overlaps the simulator does not flag.\n\n");
         m.push_str("| mode | controller | path-A vehicles (controlled) | vehicle-h | collisions (vehicles) | per veh-h | simulator-reported | encounters | TTC < 1.5 s | per veh-h | min TTC (s) | PET < 1 s | min PET (s) | time loss A (s) | time loss all (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for o in &s.modes {
             let f = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
