@@ -39,8 +39,7 @@ struct Output<'a> {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = TrainedModel::load(&a.model).context("loading model")?;
     let samples = ctsdg_sim::dataset::read_domains(&a.data, &a.target).with_context(|| format!("reading target domains from {}", a.data.display()))?;
-    ctsdg_sim::dataset::check_domains(&samples, &a.target, a.allow_single_class)
-        .with_context(|| format!("target domains in {} (pass --allow-single-class to evaluate on a one-class domain anyway)", a.data.display()))?;
+    super::check_domains(&samples, &a.target, a.allow_single_class, "target", &a.data, "evaluate")?;
     let report = model.evaluate(&samples)?;
     outln!(
         "{} (sources {}) on {}: accuracy {:.4} ({} windows), cross-entropy {:.4}",

@@ -152,6 +152,7 @@ pub fn at_least_one(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(0) => Err("must be at least 1, got 0".into()),
         Ok(n) => Ok(n),
+        Err(_) if !s.trim().is_empty() && s.trim().bytes().all(|b| b.is_ascii_digit()) => Err(format!("{s} is too large (at most {})", usize::MAX)),
         Err(_) => Err(format!("'{s}' is not a whole number >= 1")),
     }
 }
@@ -163,4 +164,29 @@ pub fn positive_seconds(s: &str) -> Result<f64, String> {
         Ok(v) => Err(format!("must be a finite number of seconds above 0, got {v}")),
         Err(_) => Err(format!("'{s}' is not a number of seconds")),
     }
+}
+
+/// [`ctsdg_sim::dataset::check_domains`] for `train` and `evaluate`, naming the flag
+/// where it helps (a one-class domain; a domain without windows stays an error).
+pub fn check_domains(samples: &[ctsdg_sim::dataset::Sample], names: &[String], allow_single_class: bool, role: &str, data: &std::path::Path, verb: &str) -> anyhow::Result<()> {
+    use ctsdg_sim::dataset::DatasetError;
+    match ctsdg_sim::dataset::check_domains(samples, names, allow_single_class) {
+        Ok(()) => Ok(()),
+        Err(e @ DatasetError::SingleClass { .. }) => anyhow::bail!("{role} domains in {}: {e}; pass --allow-single-class to {verb} on it anyway", data.display()),
+        Err(e) => anyhow::bail!("{role} domains in {}: {e}", data.display()),
+    }
+}
+
+/// An `--out` directory that already exists as something else (a file) is refused
+/// before any work, naming the option.
+pub fn check_out_dir(out: &std::path::Path) -> anyhow::Result<()> {
+    if out.exists() && !out.is_dir() {
+        anyhow::bail!("--out {}: exists and is not a directory", out.display());
+    }
+    Ok(())
+}
+
+/// The error for a domain name a scenario does not have, listing those it has.
+pub fn no_domain(scenario: &std::path::Path, suite: &ctsdg_sim::scenario::Suite, name: &str) -> anyhow::Error {
+    anyhow::anyhow!("{}: no domain '{name}' (available: {})", scenario.display(), suite.domains.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", "))
 }

@@ -43,10 +43,13 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
     let env = SumoEnv::discover()?;
     for d in &a.domain {
         if suite.domain(d).is_none() {
-            anyhow::bail!("{}: no domain '{d}'", a.scenario.display());
+            return Err(super::no_domain(&a.scenario, &suite, d));
         }
     }
     let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
+    if domains.is_empty() {
+        anyhow::bail!("{}: no simulated domain ([[domain]]): no net to build (recorded domains have none)", a.scenario.display());
+    }
     let pb = ProgressBar::new(domains.len() as u64);
     pb.set_style(ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg}").unwrap().progress_chars("=> "));
     pb.set_prefix(format!("nets {}", suite.name));
@@ -61,6 +64,9 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
 }
 
 fn show(a: ShowArgs) -> anyhow::Result<()> {
+    if a.dir.join(ctsdg_sim::dataset::INTERACTIONS_CSV).is_file() {
+        anyhow::bail!("{}: a dataset domain directory (simulate's output), not a built net: give one under the nets root, e.g. sumo_nets/<suite>/<domain>", a.dir.display());
+    }
     let rec = DomainRecord::load(&a.dir)?;
     let d = &rec.domain;
     let hwy = d.backend == ctsdg_sim::sim::BackendKind::HighwayEnv;

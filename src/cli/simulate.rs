@@ -49,12 +49,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let preset = suite.preset(&a.preset)?.clone();
     for d in &a.domain {
         if suite.domain(d).is_none() {
-            anyhow::bail!("{}: no domain '{d}'", a.scenario.display());
+            return Err(super::no_domain(&a.scenario, &suite, d));
         }
     }
     let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
+    if domains.is_empty() {
+        anyhow::bail!("{}: no simulated domain ([[domain]]): nothing to simulate (recorded domains come from `import`)", a.scenario.display());
+    }
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, a.preset)));
     let names: Vec<&str> = domains.iter().map(|d| d.name.as_str()).collect();
+    super::check_out_dir(&out)?;
     bench::data::check_not_foreign(&out, &suite.name, &names, &a.preset, a.force)?;
     let workers = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1);
     eprintln!("{}", sim_plan_line(&names, &out, &a.preset, &preset, workers));

@@ -86,12 +86,19 @@ fn model_labels(dirs: &[PathBuf], methods: &[&str]) -> anyhow::Result<Vec<String
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if let Some(o) = &a.out {
+        super::check_out_dir(o)?;
+    }
     let suite = scenario::load(&a.scenario)?;
     let preset = suite.preset(&a.preset)?.clone();
     let domain = match &a.domain {
-        Some(d) => suite.domain(d).with_context(|| format!("{}: no domain '{d}'", a.scenario.display()))?,
-        None => &suite.domains[0],
+        Some(d) => suite.domain(d).ok_or_else(|| super::no_domain(&a.scenario, &suite, d))?,
+        None => suite.domains.first().ok_or_else(|| anyhow::anyhow!("{}: no simulated domain ([[domain]]) to stream: its domains are all recorded", a.scenario.display()))?,
     };
+    // The demand ends at the preset's time limit: a longer run would only drain it.
+    if a.duration > preset.time_limit_s {
+        anyhow::bail!("--duration {} s is beyond preset '{}''s time_limit_s ({} s), where the demand ends: lower --duration or raise time_limit_s in [extraction.{}]", a.duration, a.preset, preset.time_limit_s, a.preset);
+    }
     if a.sumo_ssm && !domain.backend.is_sumo() {
         anyhow::bail!("--sumo-ssm: domain {} runs on {}, which has no SSM device (it is SUMO's); drop --sumo-ssm (the TTC, PET and collision columns come from the tracks on every backend)", domain.name, domain.backend.name());
     }

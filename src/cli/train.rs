@@ -19,7 +19,7 @@ pub struct Args {
     #[arg(long, default_value = "ctsdg")]
     pub method: String,
     /// Seed of the run (split, batch order, weights, noise, matches).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Output model directory.
     #[arg(long)]
@@ -99,8 +99,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     algorithms::find(&a.method)?;
     let samples = ctsdg_sim::dataset::read_domains(&a.data, &a.source).with_context(|| format!("reading source domains from {}", a.data.display()))?;
-    ctsdg_sim::dataset::check_domains(&samples, &a.source, a.allow_single_class)
-        .with_context(|| format!("source domains in {} (pass --allow-single-class to train on a one-class domain anyway)", a.data.display()))?;
+    super::check_domains(&samples, &a.source, a.allow_single_class, "source", &a.data, "train")?;
+    super::check_out_dir(&a.out)?;
     let spec = TrainSpec { method: a.method.clone(), hparams: overrides, seed: a.seed, source_domains: a.source.clone(), options };
     let bar = if a.quiet {
         Display::hidden()

@@ -11,6 +11,7 @@ mod common;
 mod fuzz_support;
 
 mod accuracy_axis_chance;
+mod bad_inputs;
 mod bench_closed_loop;
 mod bench_config;
 mod bench_end_to_end;

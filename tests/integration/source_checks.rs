@@ -69,13 +69,13 @@ fn a_domain_without_windows_or_without_both_classes_is_refused_by_train_and_eval
     for extra in [&[][..], &["--allow-single-class"][..]] {
         let (code, text) = train(&data, "FT-1,E", "ctsdg", &m, extra);
         assert_eq!(code, Some(1), "{text}");
-        assert!(text.contains("domain E: no windows"), "{text}");
+        assert!(text.contains("domain E: no windows") && !text.contains("--allow-single-class"), "the flag does not help here: {text}");
         assert!(!m.exists(), "no model directory for a refused run");
     }
     // One class only: an error naming the counts and the flag...
     let (code, text) = train(&data, "FT-1,P", "ctsdg", &m, &[]);
     assert_eq!(code, Some(1), "{text}");
-    assert!(text.contains("domain P: ") && text.contains(" pass and 0 yield windows") && text.contains("--allow-single-class"), "{text}");
+    assert!(text.contains("domain P: ") && text.contains(" pass and 0 yield windows") && text.contains("pass --allow-single-class to train on it anyway"), "{text}");
     // ...and with the flag it trains.
     let (code, text) = train(&data, "FT-1,P", "erm", &m, &["--allow-single-class"]);
     assert_eq!(code, Some(0), "{text}");
