@@ -85,6 +85,12 @@ fn a_budget_error_names_the_fix_and_the_fix_works() {
     fixed.extend(["--hparam", "phase1_epochs=3"]);
     let (code, out) = run(&fixed);
     assert_eq!(code, Some(0), "the suggested fix must work: {out}");
+    // CTSDG on one source: the fix is named too.
+    let mut one = base.to_vec();
+    one[4] = "FT-1";
+    let (code, out) = run(&one);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("needs at least 2 source domains") && out.contains("give at least 2 distinct domains to --source, or another --method"), "{out}");
     // Counts below 1 are refused by the parser, naming the option.
     let mut zero = base.to_vec();
     zero[8] = "0";
