@@ -12,7 +12,7 @@ pub fn collect(dir: &std::path::Path) -> anyhow::Result<()> {
     for w in &c.warnings {
         eprintln!("note: {w}");
     }
-    println!(
+    outln!(
         "{}: {}/{} jobs ok, {} failed, {} not run; {} tables, {} plots",
         c.readme.display(),
         c.ok,

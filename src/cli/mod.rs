@@ -3,6 +3,27 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// `println!` that returns the write error (`?`) instead of panicking: a closed pipe
+/// (`| head`) then ends the command quietly through `main` (as ripgrep does).
+macro_rules! outln {
+    () => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock())?;
+    }};
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($t)*)?;
+    }};
+}
+
+/// `print!` that returns the write error; see [`outln!`].
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($t)*)?;
+    }};
+}
+
 mod bench;
 mod bench_collect;
 mod bench_slurm;
@@ -91,10 +112,10 @@ pub fn main() -> ExitCode {
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            if let Some(io) = e.downcast_ref::<std::io::Error>() {
-                if io.kind() == std::io::ErrorKind::BrokenPipe {
-                    return ExitCode::SUCCESS;
-                }
+            // A reader that stopped reading (`| head`) is not an error, wherever in the
+            // chain the failed write is.
+            if e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)) {
+                return ExitCode::SUCCESS;
             }
             eprintln!("error: {}", chain_text(&e));
             ExitCode::FAILURE
@@ -118,4 +139,48 @@ fn chain_text(e: &anyhow::Error) -> String {
         out.push_str(&c);
     }
     out
+}
+
+/// A count option that must be at least 1 (`--epochs`, `--repeats`, ...).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1, got 0".into()),
+        Ok(n) => Ok(n),
+        Err(_) if !s.trim().is_empty() && s.trim().bytes().all(|b| b.is_ascii_digit()) => Err(format!("{s} is too large (at most {})", usize::MAX)),
+        Err(_) => Err(format!("'{s}' is not a whole number >= 1")),
+    }
+}
+
+/// A duration option in seconds: a finite number above 0 (not NaN, not negative).
+pub fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a finite number of seconds above 0, got {v}")),
+        Err(_) => Err(format!("'{s}' is not a number of seconds")),
+    }
+}
+
+/// [`ctsdg_sim::dataset::check_domains`] for `train` and `evaluate`, naming the flag
+/// where it helps (a one-class domain; a domain without windows stays an error).
+pub fn check_domains(samples: &[ctsdg_sim::sample::Sample], names: &[String], allow_single_class: bool, role: &str, data: &std::path::Path, verb: &str) -> anyhow::Result<()> {
+    use ctsdg_sim::dataset::DatasetError;
+    match ctsdg_sim::dataset::check_domains(samples, names, allow_single_class) {
+        Ok(()) => Ok(()),
+        Err(e @ DatasetError::SingleClass { .. }) => anyhow::bail!("{role} domains in {}: {e}; pass --allow-single-class to {verb} on it anyway", data.display()),
+        Err(e) => anyhow::bail!("{role} domains in {}: {e}", data.display()),
+    }
+}
+
+/// An `--out` directory that already exists as something else (a file) is refused
+/// before any work, naming the option.
+pub fn check_out_dir(out: &std::path::Path) -> anyhow::Result<()> {
+    if out.exists() && !out.is_dir() {
+        anyhow::bail!("--out {}: exists and is not a directory", out.display());
+    }
+    Ok(())
+}
+
+/// The error for a domain name a scenario does not have, listing those it has.
+pub fn no_domain(scenario: &std::path::Path, suite: &ctsdg_sim::scenario::Suite, name: &str) -> anyhow::Error {
+    anyhow::anyhow!("{}: no domain '{name}' (available: {})", scenario.display(), suite.domains.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", "))
 }

@@ -43,10 +43,13 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
     let env = SumoEnv::discover()?;
     for d in &a.domain {
         if suite.domain(d).is_none() {
-            anyhow::bail!("{}: no domain '{d}'", a.scenario.display());
+            return Err(super::no_domain(&a.scenario, &suite, d));
         }
     }
     let domains: Vec<_> = suite.domains.iter().filter(|d| a.domain.is_empty() || a.domain.contains(&d.name)).collect();
+    if domains.is_empty() {
+        anyhow::bail!("{}: no simulated domain ([[domain]]): no net to build (recorded domains have none)", a.scenario.display());
+    }
     let pb = ProgressBar::new(domains.len() as u64);
     pb.set_style(ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg}").unwrap().progress_chars("=> "));
     pb.set_prefix(format!("nets {}", suite.name));
@@ -61,6 +64,9 @@ fn build(a: BuildArgs) -> anyhow::Result<()> {
 }
 
 fn show(a: ShowArgs) -> anyhow::Result<()> {
+    if a.dir.join(ctsdg_sim::dataset::INTERACTIONS_CSV).is_file() {
+        anyhow::bail!("{}: a dataset domain directory (simulate's output), not a built net: give one under the nets root, e.g. sumo_nets/<suite>/<domain>", a.dir.display());
+    }
     let rec = DomainRecord::load(&a.dir)?;
     let d = &rec.domain;
     let hwy = d.backend == ctsdg_sim::sim::BackendKind::HighwayEnv;
@@ -71,30 +77,30 @@ fn show(a: ShowArgs) -> anyhow::Result<()> {
         net.geometry(&rec.geometry.conflict_node, &rec.geometry.path_a.edges, &rec.geometry.path_b.edges)
             .with_context(|| format!("measuring {}", a.dir.display()))?
     };
-    println!("domain        {} (suite {})", d.name, rec.suite);
+    outln!("domain        {} (suite {})", d.name, rec.suite);
     if let Some(desc) = &d.description {
-        println!("description   {desc}");
+        outln!("description   {desc}");
     }
-    println!("topology      {} {}", d.topology.kind(), serde_json::to_string(&d.topology)?);
+    outln!("topology      {} {}", d.topology.kind(), serde_json::to_string(&d.topology)?);
     if hwy {
-        println!("backend       highway-env (yield points in {})", netgen::highway_env::ROAD_FILE);
-        println!("rule          {:?}", d.rule);
+        outln!("backend       highway-env (yield points in {})", netgen::highway_env::ROAD_FILE);
+        outln!("rule          {:?}", d.rule);
     } else {
-        println!("rule          {:?} (node type {})", d.rule, d.rule.sumo_node_type());
+        outln!("rule          {:?} (node type {})", d.rule, d.rule.sumo_node_type());
     }
-    println!("speed limit   {} = {:.2} m/s", String::from(d.speed_limit), d.speed_limit_mps);
-    println!("demand        {} veh/h per approach, turn shares {:?}", d.demand.veh_per_hour, d.demand.turn_shares);
-    println!("drivers       {} types: {}", d.drivers.types, serde_json::to_string(&d.drivers.params)?);
+    outln!("speed limit   {} = {:.2} m/s", String::from(d.speed_limit), d.speed_limit_mps);
+    outln!("demand        {} veh/h per approach, turn shares {:?}", d.demand.veh_per_hour, d.demand.turn_shares);
+    outln!("drivers       {} types: {}", d.drivers.types, serde_json::to_string(&d.drivers.params)?);
     if hwy {
-        println!("duration      {} s, seed {}, {}", d.duration_s, d.seed, rec.sumo_version);
+        outln!("duration      {} s, seed {}, {}", d.duration_s, d.seed, rec.sumo_version);
     } else {
-        println!("duration      {} s, seed {}, SUMO {}", d.duration_s, d.seed, rec.sumo_version);
+        outln!("duration      {} s, seed {}, SUMO {}", d.duration_s, d.seed, rec.sumo_version);
     }
-    println!("measured from {}:", rec.files.net);
-    println!("  conflict point   ({:.2}, {:.2}) at junction {} ({})", g.conflict_x_m, g.conflict_y_m, g.conflict_node, if g.merging { "merge" } else { "crossing" });
-    println!("  intersect angle  {:.1} deg (scenario {:.1})", g.intersect_angle_deg, d.intersect_angle_deg);
+    outln!("measured from {}:", rec.files.net);
+    outln!("  conflict point   ({:.2}, {:.2}) at junction {} ({})", g.conflict_x_m, g.conflict_y_m, g.conflict_node, if g.merging { "merge" } else { "crossing" });
+    outln!("  intersect angle  {:.1} deg (scenario {:.1})", g.intersect_angle_deg, d.intersect_angle_deg);
     for (n, p) in [("A", &g.path_a), ("B", &g.path_b)] {
-        println!(
+        outln!(
             "  path {n}  edges {:<32} {:.1} m to the conflict point, link '{}', speed {:.2} m/s",
             p.edges.join(","),
             p.conflict_s_m,
