@@ -30,7 +30,6 @@ use plan::{JobFile, PlannedJob, JOB_FILE, PLAN_FILE, RESULTS_FILE};
 use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
@@ -48,24 +47,28 @@ pub enum BenchError {
     Model(#[from] crate::model::ModelError),
     #[error("job: {0}")]
     Job(String),
-    #[error("{dir} holds data of another preset or suite ({found}), not {wanted}: give another --data directory, choose that preset with --data-preset, or pass --force to overwrite it")]
-    ForeignData { dir: PathBuf, wanted: String, found: String },
     #[error("slurm: {0}")]
     Slurm(String),
+    #[error(transparent)]
+    Lock(#[from] crate::dirlock::LockError),
     #[error("interrupted: {done} of {total} jobs are done; run the same command again to resume")]
     Interrupted { done: usize, total: usize },
+    #[error("interrupted while simulating the datasets: {}; run the same command again to resume", sim_progress(.simulated, .total))]
+    InterruptedSimulating { simulated: Vec<String>, total: usize },
+    #[error("the dataset of domain {domain} is unusable, so no job was run: {msg} (delete {} to simulate it again)", .dir.display())]
+    BadDataset { domain: String, dir: PathBuf, msg: String },
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
+/// Stopping a running benchmark (from a Ctrl-C or SIGTERM handler): no new work
+/// starts, running workers are ended, finished work stays. The one stop flag of every
+/// worker pool.
+pub use crate::worker::{request_stop, stop_requested};
 
-/// Asks a running benchmark to stop (from a Ctrl-C handler): no new work starts,
-/// running workers are ended, finished work stays.
-pub fn request_stop() {
-    STOP.store(true, Ordering::SeqCst);
-}
-
-pub fn stop_requested() -> bool {
-    STOP.load(Ordering::SeqCst)
+fn sim_progress(simulated: &[String], total: &usize) -> String {
+    match simulated.len() {
+        0 => format!("none of {total} domain(s) finished"),
+        n => format!("{n} of {total} domain(s) finished ({})", simulated.join(", ")),
+    }
 }
 
 /// How to run a benchmark.
@@ -94,7 +97,7 @@ pub struct RunOptions {
 pub enum BenchEvent<'a> {
     /// Domains to simulate (the others are current), with what and where.
     Simulating { domains: &'a [String], preset: &'a str, spec: &'a crate::scenario::Preset, data_dir: &'a Path },
-    Sim { domain: &'a str, msg: &'a crate::simulate::WorkerMsg },
+    Sim { domain: &'a str, msg: &'a crate::dataset::generate::WorkerMsg },
     /// The grid: jobs in total and already done before this run.
     Planned { total: usize, done: usize },
     Pool(runner::PoolEvent<'a>),
@@ -226,17 +229,26 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     // cores; training waits for them).
     let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
     let domains = cfg.domains_used(&suite);
-    let stale: Vec<String> = domains.iter().filter(|d| !data::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
+    let stale: Vec<String> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
     if !stale.is_empty() {
         let names: Vec<&str> = stale.iter().map(String::as_str).collect();
-        data::check_not_foreign(&data_dir, &suite.name, &names, &cfg.preset, opts.force)?;
+        crate::dataset::fresh::check_not_foreign(&data_dir, &suite.name, &names, &cfg.preset, opts.force)?;
         on_event(BenchEvent::Simulating { domains: &stale, preset: &cfg.preset, spec: &preset, data_dir: &data_dir });
     }
     let status = data::ensure(&opts.exe, &suite, &domains, &cfg.preset, &preset, &data_dir, &opts.nets_root, opts.workers, |d, m| {
         on_event(BenchEvent::Sim { domain: d, msg: m })
     })?;
     if stop_requested() {
-        return Err(BenchError::Interrupted { done: 0, total: 0 });
+        return Err(BenchError::InterruptedSimulating { simulated: status.simulated.clone(), total: stale.len() });
+    }
+    // Every dataset is read once here, so that a damaged one (a NaN, a cut file) is
+    // one error before any job, not the same error from every job that reads it.
+    for d in &domains {
+        if status.failed.contains_key(&d.name) {
+            continue;
+        }
+        let dir = data_dir.join(&d.name);
+        crate::dataset::read_domain(&dir).map_err(|e| BenchError::BadDataset { domain: d.name.clone(), dir: dir.clone(), msg: e.to_string() })?;
     }
 
     // 2. The plan.
@@ -344,7 +356,10 @@ pub fn run(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Result<Ru
     }
     compact_results(&results_path)?;
     if stop_requested() || sum.unfinished > 0 {
-        return Err(BenchError::Interrupted { done: p.skipped + sum.ok, total: p.jobs.len() });
+        // Counted as the rerun will: a worker killed just after its `done` marker
+        // counts as done (its result line is restored then).
+        let done = p.jobs.iter().filter(|j| job::is_done(&plan::job_dir(&opts.out, &j.key))).count();
+        return Err(BenchError::Interrupted { done, total: p.jobs.len() });
     }
     Ok(RunSummary {
         total: p.jobs.len(),

@@ -25,18 +25,17 @@ macro_rules! out {
 }
 
 mod bench;
+mod bench_collect;
 mod bench_slurm;
-mod bench_train;
 mod compare;
 mod evaluate;
 mod export;
 mod import;
 mod nets;
+mod perf;
 mod progress;
 mod simulate;
 mod stream;
-mod bench_stream;
-mod bench_sim;
 mod train;
 
 #[derive(Parser)]
@@ -55,10 +54,6 @@ enum Cmd {
     Simulate(simulate::Args),
     /// Run a domain with trained predictors in the loop (closed-loop evaluation).
     Stream(stream::Args),
-    /// Cost of a trained predictor in the streaming loop, and its raw throughput.
-    BenchStream(bench_stream::Args),
-    /// Throughput of simulate-and-extract against plain SUMO on a large network.
-    BenchSim(bench_sim::Args),
     /// One simulation worker process (used by `simulate`).
     #[command(hide = true)]
     SimWorker(simulate::WorkerArgs),
@@ -82,8 +77,9 @@ enum Cmd {
     /// What the scripts of `bench --executor slurm` run.
     #[command(hide = true, subcommand)]
     BenchSlurm(bench_slurm::SlurmWorkerCmd),
-    /// Time training steps and inference of CTSDG and ERM (and optionally full runs).
-    BenchTrain(bench_train::Args),
+    /// Speed of the tool itself: `perf sim`, `perf stream`, `perf train`.
+    #[command(subcommand)]
+    Perf(perf::PerfCmd),
 }
 
 pub fn main() -> ExitCode {
@@ -102,15 +98,13 @@ pub fn main() -> ExitCode {
         Cmd::Nets(c) => nets::run(c),
         Cmd::Simulate(a) => simulate::run(a),
         Cmd::SimWorker(a) => simulate::worker(a),
-        Cmd::BenchSim(a) => bench_sim::run(a),
         Cmd::Stream(a) => stream::run(a),
-        Cmd::BenchStream(a) => bench_stream::run(a),
         Cmd::Train(a) => train::run(a),
         Cmd::Import(c) => import::run(c),
         Cmd::Compare(a) => compare::run(a),
         Cmd::Export(c) => export::run(c),
         Cmd::Evaluate(a) => evaluate::run(a),
-        Cmd::BenchTrain(a) => bench_train::run(a),
+        Cmd::Perf(c) => perf::run(c),
         Cmd::Bench(a) => bench::run(a),
         Cmd::BenchWorker(a) => bench::worker(a),
         Cmd::BenchSlurm(c) => bench_slurm::worker(c),
@@ -168,7 +162,7 @@ pub fn positive_seconds(s: &str) -> Result<f64, String> {
 
 /// [`ctsdg_sim::dataset::check_domains`] for `train` and `evaluate`, naming the flag
 /// where it helps (a one-class domain; a domain without windows stays an error).
-pub fn check_domains(samples: &[ctsdg_sim::dataset::Sample], names: &[String], allow_single_class: bool, role: &str, data: &std::path::Path, verb: &str) -> anyhow::Result<()> {
+pub fn check_domains(samples: &[ctsdg_sim::sample::Sample], names: &[String], allow_single_class: bool, role: &str, data: &std::path::Path, verb: &str) -> anyhow::Result<()> {
     use ctsdg_sim::dataset::DatasetError;
     match ctsdg_sim::dataset::check_domains(samples, names, allow_single_class) {
         Ok(()) => Ok(()),

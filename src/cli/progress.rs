@@ -2,7 +2,7 @@
 //! every subcommand: an indicatif bar on a terminal, and when stderr is not a terminal
 //! (a log file, a pipe, CI) a plain line every `CTSDG_PROGRESS_S` seconds (default 20)
 //! and at the end: `bench: 12/40 jobs (30%), 1.5 jobs/min, ETA 18m40s, running 2`.
-use ctsdg_sim::simulate::WorkerMsg;
+use ctsdg_sim::dataset::generate::WorkerMsg;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
@@ -207,7 +207,7 @@ pub fn sim_plan_line(domains: &[&str], dir: &std::path::Path, preset_name: &str,
 
 /// How far along a domain's simulation is, in [0, 1]: simulated time against its limit,
 /// or samples kept against those wanted, whichever is further.
-pub fn sim_fraction(p: &ctsdg_sim::simulate::Progress) -> f64 {
+pub fn sim_fraction(p: &ctsdg_sim::dataset::generate::Progress) -> f64 {
     let frac_t = p.t_s / p.limit_s;
     let frac_n = p.kept[0].min(p.kept[1]) as f64 / p.wanted.max(1) as f64;
     frac_t.max(frac_n).clamp(0.0, 1.0)
@@ -293,4 +293,21 @@ mod tests {
         assert_eq!(fmt_duration(Duration::from_secs(200)), "3m20s");
         assert_eq!(fmt_duration(Duration::from_secs(3720)), "1h02m");
     }
+}
+
+/// Installs the Ctrl-C (and SIGTERM, SIGHUP) handler of a long command: the first
+/// signal asks the worker pools to stop ([`ctsdg_sim::worker::request_stop`]: running
+/// workers are ended, finished work stays, and the command says what it finished and
+/// how to resume); a second one exits at once with 130 (the workers die with this
+/// process, see [`ctsdg_sim::worker`]).
+pub fn stop_on_interrupt() -> anyhow::Result<()> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static PRESSES: AtomicUsize = AtomicUsize::new(0);
+    ctrlc::set_handler(|| {
+        if PRESSES.fetch_add(1, Ordering::SeqCst) >= 1 {
+            std::process::exit(130);
+        }
+        ctsdg_sim::worker::request_stop();
+    })
+    .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))
 }

@@ -3,7 +3,6 @@
 //! and [`train()`], which runs the loop and assembles a [`TrainedModel`]. The network building blocks live in
 //! [`crate::nn`] and the methods in [`crate::algorithms`]; this module sits above both.
 
-pub mod speed;
 pub mod store;
 pub mod train;
 
@@ -12,7 +11,7 @@ pub use store::{EvalReport, TrainedModel, TrainingConfig};
 pub use train::{Progress, TrainOptions, TrainReport, TrainSpec};
 
 use crate::algorithms::{self, InputSpec};
-use crate::dataset::Sample;
+use crate::sample::Sample;
 use std::path::PathBuf;
 use train::fit;
 
@@ -31,12 +30,13 @@ pub enum ModelError {
     Data(String),
     #[error("invalid option: {0}")]
     Config(String),
+    /// A training option out of its range; `field` is its name in `TrainOptions`.
+    #[error("invalid option: {field} {msg}")]
+    OptionRange { field: &'static str, msg: String },
     #[error(transparent)]
     Nn(#[from] crate::nn::NnError),
     #[error(transparent)]
     Algorithm(#[from] crate::algorithms::AlgorithmError),
-    #[error(transparent)]
-    Dataset(#[from] crate::dataset::DatasetError),
 }
 
 // By hand rather than `#[from]`: the message already shows the cause, and a `#[from]`

@@ -186,6 +186,7 @@ fn options_without_help(cmd: &[&str]) -> Vec<String> {
     let mut args = cmd.to_vec();
     args.push("--help");
     let o = Command::new(common::bin()).args(&args).output().unwrap();
+    assert!(o.status.success(), "{args:?}: no such command");
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let lines: Vec<&str> = text.lines().collect();
     let mut missing = Vec::new();
@@ -207,7 +208,7 @@ fn options_without_help(cmd: &[&str]) -> Vec<String> {
 
 #[test]
 fn every_option_has_help_text_and_stream_help_says_what_it_does() {
-    // bench-sim and bench-stream are the lead's (being moved); every other command.
+    // Every command.
     let cmds: &[&[&str]] = &[
         &["nets", "build"],
         &["nets", "show"],
@@ -219,7 +220,10 @@ fn every_option_has_help_text_and_stream_help_says_what_it_does() {
         &["train"],
         &["evaluate"],
         &["bench"],
-        &["bench-train"],
+        &["bench", "collect"],
+        &["perf", "sim"],
+        &["perf", "stream"],
+        &["perf", "train"],
     ];
     let missing: Vec<String> = cmds.iter().flat_map(|c| options_without_help(c)).collect();
     assert!(missing.is_empty(), "options without help: {missing:?}");

@@ -7,7 +7,7 @@
 //! `--allow-single-class`), and simulate warns with how to get more. Real binary,
 //! real training, a real (short) SUMO run.
 use crate::common;
-use ctsdg_sim::dataset::{Label, Sample};
+use ctsdg_sim::sample::{Label, Sample};
 use ctsdg_sim::nn::synthetic::synthetic_domains;
 use std::path::Path;
 use std::process::Command;
@@ -110,7 +110,7 @@ fn simulate_warns_about_a_class_below_its_target_and_says_how_to_get_more() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    let rec = ctsdg_sim::simulate::load_record(&ds.join("FT-1")).unwrap();
+    let rec = ctsdg_sim::dataset::load_record(&ds.join("FT-1")).unwrap();
     assert!(rec.counts.kept[0] < 20 && rec.counts.kept[1] < 20, "{:?}", rec.counts);
     for (c, class) in [(0, "yield"), (1, "pass")] {
         let line = err.lines().find(|l| l.starts_with(&format!("warning: FT-1: kept {} of 20 {class} windows wanted", rec.counts.kept[c]))).unwrap_or_else(|| panic!("no {class} warning in:\n{err}"));

@@ -4,10 +4,9 @@
 //! run writes `<out>/<domain>/` with `interactions.csv`, `windows.csv`, `domain.json`
 //! and a self-contained replay (`sim.sumocfg`, `net.net.xml`, `routes.rou.xml`):
 //! `sumo -c sim.sumocfg` replays the same vehicles.
-use crate::dataset;
-use crate::extract::{Counts, ExtractConfig, Extractor};
-use crate::netgen::{self, DomainRecord};
-use crate::netxml::Geometry;
+use crate::dataset::{self, DatasetRecord};
+use crate::extract::{ExtractConfig, Extractor};
+use crate::netgen::{self, DomainNet, DomainRecord};
 use crate::scenario::{Domain, Preset};
 use crate::sim::highway_env::{HighwayEnv, HwyRun, HwyZone};
 use crate::sim::sumo::{Sumo, SumoRun, SumoZone};
@@ -34,30 +33,6 @@ fn io(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Io { path: path.to_path_buf(), msg: e.to_string() }
 }
 
-/// `domain.json` of a dataset directory: what produced it and what was found.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct DatasetRecord {
-    pub suite: String,
-    pub domain: Domain,
-    pub preset_name: String,
-    pub preset: Preset,
-    pub extraction: ExtractConfig,
-    /// SUMO's `--seed` (also in `sim.sumocfg`).
-    pub sumo_seed: u32,
-    pub sumo_version: String,
-    pub samples_per_class: usize,
-    /// Simulated time at which the run stopped, seconds.
-    pub simulated_s: f64,
-    /// Why it stopped: "complete" (both classes full), "time_limit" or "demand_exhausted".
-    pub stopped: String,
-    pub counts: Counts,
-    /// Spread of the kept samples' lateral offsets d_A, d_B (all window steps), metres.
-    #[serde(default)]
-    pub lateral: dataset::LateralSpread,
-    /// Conflict point and reference paths (as in the net's domain.json).
-    pub geometry: Geometry,
-}
-
 /// Progress of a running domain.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Progress {
@@ -66,7 +41,7 @@ pub struct Progress {
     pub limit_s: f64,
     pub kept: [u64; 2],
     pub wanted: usize,
-    /// Steps simulated and calls into the simulator's API so far (see `bench-sim`).
+    /// Steps simulated and calls into the simulator's API so far (see `perf sim`).
     #[serde(default)]
     pub steps: u64,
     #[serde(default)]
@@ -232,7 +207,7 @@ pub fn run_domain(
         std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
     }
     dataset::write_domain(dir, &samples)?;
-    let lateral = dataset::LateralSpread::of(&samples);
+    let lateral = crate::sample::LateralSpread::of(&samples);
     let out = DatasetRecord {
         suite: rec.suite.clone(),
         domain: d.clone(),
@@ -251,18 +226,35 @@ pub fn run_domain(
     let json = dir.join(netgen::DOMAIN_JSON);
     std::fs::write(&json, serde_json::to_string_pretty(&out).unwrap() + "\n").map_err(|e| io(&json, e))?;
     let final_dir = out_root.join(&d.name);
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(|e| io(&final_dir, e))?;
-    }
-    std::fs::rename(tmp.keep(), &final_dir).map_err(|e| io(&final_dir, e))?;
+    crate::util::replace_dir(tmp, &final_dir).map_err(|e| io(&final_dir, e))?;
     Ok(out)
 }
 
-/// Loads a dataset directory's `domain.json`.
-pub fn load_record(dir: &Path) -> Result<DatasetRecord, RunError> {
-    let p = dir.join(netgen::DOMAIN_JSON);
-    let text = std::fs::read_to_string(&p).map_err(|e| io(&p, e))?;
-    serde_json::from_str(&text).map_err(|e| io(&p, e))
+/// Whether `name` is the name of a temporary directory [`run_domain`] makes for
+/// `domain` (`.<domain>.` and tempfile's 6 random characters).
+fn is_temp_dir_of(name: &str, domain: &str) -> bool {
+    name.strip_prefix('.').and_then(|r| r.strip_prefix(domain)).and_then(|r| r.strip_prefix('.')).is_some_and(|r| r.len() == 6 && r.chars().all(|c| c.is_ascii_alphanumeric()))
+}
+
+/// Removes the temporary directories of `domain` in `out_root` that a killed or
+/// interrupted worker left (its run never reached the rename); returns how many. Only
+/// call it while holding `out_root`'s lock ([`crate::dirlock`]): then no worker of
+/// another run is writing there.
+pub fn remove_temp_dirs(out_root: &Path, domain: &str) -> Result<usize, RunError> {
+    let rd = match std::fs::read_dir(out_root) {
+        Ok(rd) => rd,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(io(out_root, e)),
+    };
+    let mut n = 0;
+    for e in rd.flatten() {
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && e.file_name().to_str().is_some_and(|name| is_temp_dir_of(name, domain)) {
+            std::fs::remove_dir_all(e.path()).map_err(|err| io(&e.path(), err))?;
+            n += 1;
+        }
+    }
+    Ok(n)
 }
 
 /// A line a worker prints on stdout.
@@ -272,13 +264,6 @@ pub enum WorkerMsg {
     Progress(Progress),
     Done(Box<DatasetRecord>),
     Failed(String),
-}
-
-/// One domain for the pool.
-#[derive(Debug, Clone)]
-pub struct Job {
-    pub domain: String,
-    pub net_dir: PathBuf,
 }
 
 /// A `sim-worker` process's task: simulate the domain whose net is in `net_dir` into
@@ -306,13 +291,15 @@ impl crate::worker::Task for SimTask {
 }
 
 /// Runs `jobs` in up to `workers` `sim-worker` processes of `exe` (the `ctsdg-sim`
-/// binary; see [`crate::worker`]), trying each domain up to `max_attempts` times and
-/// stopping when `stop()` turns true. `on_msg` sees every message; results come back
-/// in job order.
+/// binary; see [`crate::worker`]), trying a crashed domain up to `max_attempts` times
+/// and stopping when `stop()` turns true. `on_msg` sees every message; results come
+/// back in job order. The temporary directories of killed, crashed or interrupted
+/// workers (and stale ones of an earlier run) are removed: the caller holds `out`'s
+/// lock.
 #[allow(clippy::too_many_arguments)]
 pub fn run_pool(
     exe: &Path,
-    jobs: &[Job],
+    jobs: &[DomainNet],
     out: &Path,
     preset_name: &str,
     preset: &Preset,
@@ -326,6 +313,11 @@ pub fn run_pool(
     let opts = PoolOptions { exe, workers, max_attempts, stop };
     // Whether the current attempt of each domain has said how it ended.
     let mut said = vec![false; jobs.len()];
+    for j in jobs {
+        if let Err(e) = remove_temp_dirs(out, &j.domain) {
+            return jobs.iter().map(|j| Err(RunError::Worker { domain: j.domain.clone(), msg: format!("not started: removing a stale temporary directory: {e}") })).collect();
+        }
+    }
     let outcomes = crate::worker::run(&opts, &tasks, |ev| match ev {
         Event::Started { idx, .. } => said[idx] = false,
         Event::Msg { idx, msg } => {
@@ -339,25 +331,16 @@ pub fn run_pool(
     outcomes
         .into_iter()
         .zip(jobs)
-        .map(|(o, j)| match o {
-            Outcome::Ok(r) => Ok(r),
-            Outcome::Failed { error, .. } => Err(RunError::Worker { domain: j.domain.clone(), msg: error }),
-            Outcome::Unfinished => Err(RunError::Worker { domain: j.domain.clone(), msg: "interrupted".into() }),
+        .map(|(o, j)| {
+            let msg = match o {
+                Outcome::Ok(r) => return Ok(r),
+                Outcome::Failed { error, .. } => error,
+                Outcome::Unfinished => "interrupted".into(),
+            };
+            match remove_temp_dirs(out, &j.domain) {
+                Ok(_) => Err(RunError::Worker { domain: j.domain.clone(), msg }),
+                Err(e) => Err(RunError::Worker { domain: j.domain.clone(), msg: format!("{msg}; and its temporary directory stays: {e}") }),
+            }
         })
         .collect()
-}
-
-/// Makes sure every domain's net is built and current (rebuilt when its `domain.json`
-/// records different parameters); returns the jobs.
-pub fn ensure_nets(env: &crate::pyenv::SumoEnv, nets_root: &Path, suite: &crate::scenario::Suite, domains: &[&Domain]) -> Result<Vec<Job>, RunError> {
-    let mut jobs = Vec::new();
-    for d in domains {
-        let dir = netgen::domain_dir(nets_root, &suite.name, &d.name);
-        let current = DomainRecord::load(&dir).map(|r| r.domain == **d && r.suite == suite.name).unwrap_or(false);
-        if !current {
-            netgen::build_domain(env, nets_root, &suite.name, d)?;
-        }
-        jobs.push(Job { domain: d.name.clone(), net_dir: dir });
-    }
-    Ok(jobs)
 }
