@@ -138,33 +138,33 @@ pub fn submit_and_watch(opts: &bench::RunOptions, s: &slurm::SlurmOptions, no_wa
     })?;
     let sd = out.join(slurm::SLURM_DIR);
     if sum.submitted.jobs.is_empty() && !bench::stop_requested() {
-        println!("{} jobs, all done: nothing to submit", sum.total);
+        outln!("{} jobs, all done: nothing to submit", sum.total);
     }
     for j in &sum.submitted.jobs {
         let what = match j.tasks {
             0 => "nets and datasets".to_string(),
             n => format!("array of {n} task(s)"),
         };
-        println!("submitted {} (Slurm job {}): {what}; script {}", j.name, j.id, j.script.display());
+        outln!("submitted {} (Slurm job {}): {what}; script {}", j.name, j.id, j.script.display());
     }
     let ids = sum.submitted.ids().join(", ");
     if bench::stop_requested() {
-        println!("interrupted while submitting: the jobs submitted so far ({ids}) stay queued; `ctsdg-sim bench status {0}` shows them, `ctsdg-sim bench cancel {0}` cancels them", out.display());
+        outln!("interrupted while submitting: the jobs submitted so far ({ids}) stay queued; `ctsdg-sim bench status {0}` shows them, `ctsdg-sim bench cancel {0}` cancels them", out.display());
         std::process::exit(130);
     }
     if !sum.submitted.jobs.is_empty() {
         let done = if sum.prepare { "the prepare job finds which are done".to_string() } else { format!("{} already done", sum.done) };
-        println!("{}: {} jobs ({done}); scripts, task lists and logs in {}", out.display(), sum.total, sd.display());
+        outln!("{}: {} jobs ({done}); scripts, task lists and logs in {}", out.display(), sum.total, sd.display());
     }
     if no_wait {
-        println!("not waiting: `ctsdg-sim bench status {0}` shows progress, `ctsdg-sim bench collect {0}` makes the tables when they are done", out.display());
+        outln!("not waiting: `ctsdg-sim bench status {0}` shows progress, `ctsdg-sim bench collect {0}` makes the tables when they are done", out.display());
         return Ok(());
     }
     let ids = sum.submitted.ids();
     let mut last = String::new();
     loop {
         if bench::stop_requested() {
-            println!(
+            outln!(
                 "stopped watching; the submitted Slurm jobs ({}) keep running: `ctsdg-sim bench status {1}` shows them, `ctsdg-sim bench cancel {1}` cancels them, `ctsdg-sim bench collect {1}` makes the tables",
                 ids.join(", "),
                 out.display()
@@ -172,7 +172,7 @@ pub fn submit_and_watch(opts: &bench::RunOptions, s: &slurm::SlurmOptions, no_wa
             std::process::exit(130);
         }
         let Some(queue) = slurm::squeue(&ids)? else {
-            println!("squeue is not installed: cannot watch; `ctsdg-sim bench status {0}` and `ctsdg-sim bench collect {0}` work once the jobs are done", out.display());
+            outln!("squeue is not installed: cannot watch; `ctsdg-sim bench status {0}` and `ctsdg-sim bench collect {0}` work once the jobs are done", out.display());
             return Ok(());
         };
         if out.join(bench::plan::PLAN_FILE).is_file() {
@@ -195,7 +195,7 @@ pub fn submit_and_watch(opts: &bench::RunOptions, s: &slurm::SlurmOptions, no_wa
     let added = slurm::merge_job_results(out)?;
     let (states, _) = slurm::job_states(out)?;
     let c = counts(&states);
-    println!("{} jobs: {}; {added} new result(s) merged into {}", states.len(), counts_line(c), out.join(bench::plan::RESULTS_FILE).display());
+    outln!("{} jobs: {}; {added} new result(s) merged into {}", states.len(), counts_line(c), out.join(bench::plan::RESULTS_FILE).display());
     if !no_collect {
         super::bench_collect::collect(out)?;
     }
@@ -207,44 +207,44 @@ pub fn submit_and_watch(opts: &bench::RunOptions, s: &slurm::SlurmOptions, no_wa
 
 pub fn status(dir: &Path) -> anyhow::Result<()> {
     let (states, queue) = slurm::job_states(dir)?;
-    println!("{}: {} jobs: {}", dir.display(), states.len(), counts_line(counts(&states)));
+    outln!("{}: {} jobs: {}", dir.display(), states.len(), counts_line(counts(&states)));
     for (j, s) in &states {
         if *s != slurm::JobState::Done {
-            println!("  {:?}\t{}\t{:?}\t{}\t{}\tseed {}", s, j.key, j.spec.kind, j.spec.split, j.spec.method, j.spec.seed_index);
+            outln!("  {:?}\t{}\t{:?}\t{}\t{}\tseed {}", s, j.key, j.spec.kind, j.spec.split, j.spec.method, j.spec.seed_index);
         }
     }
     let sub = slurm::read_submitted(dir)?;
     if sub.jobs.is_empty() {
-        println!("no Slurm submission recorded (local run, or not submitted)");
+        outln!("no Slurm submission recorded (local run, or not submitted)");
         return Ok(());
     }
     for j in &sub.jobs {
-        println!("submitted {} = Slurm job {} ({} task(s))", j.name, j.id, j.tasks);
+        outln!("submitted {} = Slurm job {} ({} task(s))", j.name, j.id, j.tasks);
     }
     match queue {
-        None => println!("squeue: not installed"),
-        Some(q) if q.is_empty() => println!("squeue: none of these jobs is queued or running"),
+        None => outln!("squeue: not installed"),
+        Some(q) if q.is_empty() => outln!("squeue: none of these jobs is queued or running"),
         Some(q) => {
-            println!("squeue:");
+            outln!("squeue:");
             for (id, st) in q {
-                println!("  {id}\t{st}");
+                outln!("  {id}\t{st}");
             }
         }
     }
     match slurm::sacct(dir)? {
         Ok(text) => {
-            println!("sacct:");
+            outln!("sacct:");
             for l in text.lines() {
-                println!("  {l}");
+                outln!("  {l}");
             }
         }
-        Err(why) => println!("sacct: unavailable ({why})"),
+        Err(why) => outln!("sacct: unavailable ({why})"),
     }
     Ok(())
 }
 
 pub fn cancel(dir: &Path) -> anyhow::Result<()> {
     let ids = slurm::cancel(dir)?;
-    println!("cancelled Slurm job(s) {}; finished jobs keep their results, `ctsdg-sim bench status {}` shows what is left", ids.join(", "), dir.display());
+    outln!("cancelled Slurm job(s) {}; finished jobs keep their results, `ctsdg-sim bench status {}` shows what is left", ids.join(", "), dir.display());
     Ok(())
 }

@@ -38,20 +38,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return run_highway_env(a);
     }
     let suite = scenario::load(&a.scenario)?;
-    let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
+    let domain = match &a.domain {
+        Some(d) => d.clone(),
+        None => suite.domains.first().map(|d| d.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: no simulated domain ([[domain]]) to measure", a.scenario.display()))?,
+    };
     let work = tempfile::tempdir()?;
     let exe = std::env::current_exe()?;
     eprintln!("perf sim: {domain}, {} repetition(s) of the pipeline, plain sumo and the floor (libsumo stepping alone) ...", a.repeats);
     let r = simbench::run(&exe, &suite, &domain, &a.preset, &a.nets, work.path(), a.repeats)?;
-    println!("domain {}: {:.0} s simulated, {:.0} vehicles on the road on average, {:.2e} vehicle-steps", r.domain, r.simulated_s, r.mean_vehicles, r.vehicle_steps);
+    outln!("domain {}: {:.0} s simulated, {:.0} vehicles on the road on average, {:.2e} vehicle-steps", r.domain, r.simulated_s, r.mean_vehicles, r.vehicle_steps);
     let med = ctsdg_sim::util::median;
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
-    println!("{:<24} {:>14} {:>12} {:>16}   (wall s each; cpu s each)", "", "median wall s", "median cpu s", "vehicle-steps/s");
-    println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "plain sumo (no client)", med(&r.plain_s), med(&r.plain_cpu_s), r.plain_vehicle_steps_per_s, fmt(&r.plain_s), fmt(&r.plain_cpu_s));
-    println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "simulate + extract", med(&r.pipeline_s), med(&r.pipeline_cpu_s), r.pipeline_vehicle_steps_per_s, fmt(&r.pipeline_s), fmt(&r.pipeline_cpu_s));
-    println!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "floor (libsumo, no read)", med(&r.floor_s), med(&r.floor_cpu_s), r.vehicle_steps / med(&r.floor_s), fmt(&r.floor_s), fmt(&r.floor_cpu_s));
-    println!("ratio pipeline / plain: wall {:.3}x, cpu {:.3}x   libsumo calls per step: {:.1}   samples found: {}", r.ratio, r.cpu_ratio, r.api_calls_per_step, r.samples_found);
-    println!("cpu ratios: floor / plain {:.3}x (libsumo over the sumo binary, nothing read), pipeline / floor {:.3}x (reading and extraction)", r.floor_cpu_ratio, r.pipeline_over_floor_cpu_ratio);
+    outln!("{:<24} {:>14} {:>12} {:>16}   (wall s each; cpu s each)", "", "median wall s", "median cpu s", "vehicle-steps/s");
+    outln!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "plain sumo (no client)", med(&r.plain_s), med(&r.plain_cpu_s), r.plain_vehicle_steps_per_s, fmt(&r.plain_s), fmt(&r.plain_cpu_s));
+    outln!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "simulate + extract", med(&r.pipeline_s), med(&r.pipeline_cpu_s), r.pipeline_vehicle_steps_per_s, fmt(&r.pipeline_s), fmt(&r.pipeline_cpu_s));
+    outln!("{:<24} {:>14.2} {:>12.2} {:>16.0}   ({}; {})", "floor (libsumo, no read)", med(&r.floor_s), med(&r.floor_cpu_s), r.vehicle_steps / med(&r.floor_s), fmt(&r.floor_s), fmt(&r.floor_cpu_s));
+    outln!("ratio pipeline / plain: wall {:.3}x, cpu {:.3}x   libsumo calls per step: {:.1}   samples found: {}", r.ratio, r.cpu_ratio, r.api_calls_per_step, r.samples_found);
+    outln!("cpu ratios: floor / plain {:.3}x (libsumo over the sumo binary, nothing read), pipeline / floor {:.3}x (reading and extraction)", r.floor_cpu_ratio, r.pipeline_over_floor_cpu_ratio);
     if let Some(p) = a.json {
         ctsdg_sim::util::write_atomic(&p, (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
     }
@@ -64,16 +67,19 @@ fn run_highway_env(mut a: Args) -> anyhow::Result<()> {
         a.domain.get_or_insert_with(|| "HE-FT-2".into());
     }
     let suite = scenario::load(&a.scenario)?;
-    let domain = a.domain.clone().unwrap_or_else(|| suite.domains[0].name.clone());
+    let domain = match &a.domain {
+        Some(d) => d.clone(),
+        None => suite.domains.first().map(|d| d.name.clone()).ok_or_else(|| anyhow::anyhow!("{}: no simulated domain ([[domain]]) to measure", a.scenario.display()))?,
+    };
     let work = tempfile::tempdir()?;
     eprintln!("perf sim --highway-env: {domain}, {} step(s), {} repetition(s) of plain highway-env and the backend ...", a.steps, a.repeats);
     let r = simbench::run_highway_env(&suite, &domain, &a.nets, work.path(), a.steps, a.repeats)?;
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(" ");
-    println!("domain {}: {} steps of 0.1 s, {} vehicles on the road at the end, {:.1} observed per step", r.domain, r.steps, r.vehicles_at_end, r.mean_observed);
-    println!("{:<40} {:>12}   wall s", "", "steps/s");
-    println!("{:<40} {:>12.0}   ({})", "plain highway-env (road.act + road.step)", r.plain_steps_per_s, fmt(&r.plain_s));
-    println!("{:<40} {:>12.0}   ({})", "backend + extraction (pyo3)", r.backend_steps_per_s, fmt(&r.backend_s));
-    println!("ratio (median backend / median plain): {:.3}x", r.ratio);
+    outln!("domain {}: {} steps of 0.1 s, {} vehicles on the road at the end, {:.1} observed per step", r.domain, r.steps, r.vehicles_at_end, r.mean_observed);
+    outln!("{:<40} {:>12}   wall s", "", "steps/s");
+    outln!("{:<40} {:>12.0}   ({})", "plain highway-env (road.act + road.step)", r.plain_steps_per_s, fmt(&r.plain_s));
+    outln!("{:<40} {:>12.0}   ({})", "backend + extraction (pyo3)", r.backend_steps_per_s, fmt(&r.backend_s));
+    outln!("ratio (median backend / median plain): {:.3}x", r.ratio);
     if let Some(p) = a.json {
         ctsdg_sim::util::write_atomic(&p, (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
     }

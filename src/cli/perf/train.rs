@@ -53,24 +53,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         measure("ctsdg", &p2, 0, a.batch_size, a.steps, 20, &infer)?,
         measure("erm", &none, 0, a.batch_size, a.steps, 20, &infer)?,
     ];
-    println!("one CPU thread; step = forward + backward + Adam, batch {}; {} timed steps", a.batch_size, a.steps);
-    println!("| method | phase | params | ms/step median (p10-p90) | windows/s @1 | @256 | @1024 | windows per CPU s @1 | @256 | @1024 |");
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    outln!("one CPU thread; step = forward + backward + Adam, batch {}; {} timed steps", a.batch_size, a.steps);
+    outln!("| method | phase | params | ms/step median (p10-p90) | windows/s @1 | @256 | @1024 | windows per CPU s @1 | @256 | @1024 |");
+    outln!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for r in &rows {
         let w: Vec<String> = r.infer_windows_per_s.iter().chain(&r.infer_windows_per_cpu_s).map(|(_, w)| format!("{w:.0}")).collect();
-        println!(
+        outln!(
             "| {} | {} | {} | {:.3} ({:.3}-{:.3}) | {} |",
             r.method, r.phase, r.n_params, r.step_ms_median, r.step_ms_p10, r.step_ms_p90, w.join(" | ")
         );
     }
-    println!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
+    outln!("(PyTorch 2.15 CPU prototype on this machine, DESIGN.md: 12.3-14.5 ms/step; 5x target: <= 2.46 ms/step)");
     let paths = ctsdg_sim::perf::train::compare_inference(&[1, 16, 256, 1024], 7, 20_000)?;
-    println!();
-    println!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, windows per CPU second of the thread; input tensor built beforehand, except for Algorithm::predict)");
-    println!("| batch | nn::fast windows/s | Algorithm::predict (tensor per call) | predict / fast | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    outln!();
+    outln!("CTSDG inference paths side by side (one thread, best of 7 interleaved rounds, windows per CPU second of the thread; input tensor built beforehand, except for Algorithm::predict)");
+    outln!("| batch | nn::fast windows/s | Algorithm::predict (tensor per call) | predict / fast | one window at a time | blocking gain | candle windows/s | fast / candle | max abs diff |");
+    outln!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for r in &paths {
-        println!(
+        outln!(
             "| {} | {:.0} | {:.0} | {:.3} | {:.0} | {:.2}x | {:.0} | {:.2}x | {:.1e} |",
             r.batch,
             r.fast_windows_per_s,
@@ -96,15 +96,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let mut shares = Vec::new();
     if a.share_epochs > 0 && !jobs.is_empty() {
-        println!();
-        println!("Where an epoch's time goes ({} epochs, batch {}, seed 0; CPU seconds of the process, summed over the epochs)", a.share_epochs, a.batch_size);
-        println!("| data | method | train/val windows | updates s | begin_epoch s | shuffle s | validate s | select s | overhead share |");
-        println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+        outln!();
+        outln!("Where an epoch's time goes ({} epochs, batch {}, seed 0; CPU seconds of the process, summed over the epochs)", a.share_epochs, a.batch_size);
+        outln!("| data | method | train/val windows | updates s | begin_epoch s | shuffle s | validate s | select s | overhead share |");
+        outln!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     }
     for (label, sources, samples) in jobs.iter().filter(|_| a.share_epochs > 0) {
         for m in &a.methods {
             let s = ctsdg_sim::perf::train::epoch_shares(samples, sources, m, &Default::default(), a.batch_size, a.share_epochs, 0)?;
-            println!(
+            outln!(
                 "| {label} | {m} | {}/{} | {:.3} | {:.3} | {:.4} | {:.3} | {:.4} | {:.1}% |",
                 s.n_train,
                 s.n_val,
@@ -130,7 +130,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             };
             let t = model::train(samples, &spec, &mut NoProgress)?;
             let c = &t.config;
-            println!(
+            outln!(
                 "full run {m} on {label} ({}): {} train windows, {} epochs{}, {:.1} s",
                 sources.join(","),
                 c.n_train,
