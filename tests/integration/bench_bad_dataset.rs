@@ -4,22 +4,10 @@
 //! tested on the pool itself in `worker::tests`.)
 use crate::bench_support::*;
 
-const GRID: &str = r#"
-[benchmark]
-seeds = 2
-methods = ["erm"]
-preset = "tiny"
-[[benchmark.split]]
-leave_one_out = ["A", "B", "C"]
-[benchmark.training.tiny]
-max_epochs = 4
-patience = 2
-"#;
-
 #[test]
 fn a_nan_in_a_bench_dataset_is_one_error_before_any_job() {
     let tmp = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(tmp.path(), GRID);
+    let suite = tiny_suite(tmp.path(), ERM_TINY_GRID);
     let (out, data, nets) = (tmp.path().join("out"), tmp.path().join("data"), tmp.path().join("nets"));
     let o = std::process::Command::new(bin()).arg("simulate").arg(&suite).args(["--preset", "tiny", "--jobs", "2"]).arg("--out").arg(&data).arg("--nets").arg(&nets).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

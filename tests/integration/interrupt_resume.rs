@@ -6,7 +6,7 @@
 //! said what it finished and how to resume, and the rerun's files are byte-identical
 //! to an uninterrupted run's. A second run on a directory in use is refused, naming
 //! the first run's pid; a killed run's lock is taken over.
-use crate::bench_support::{self, bin, tiny_suite};
+use crate::bench_support::{self, bin, tiny_suite, ERM_TINY_GRID};
 use crate::common::tree;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -194,22 +194,11 @@ fn simulate_ctrl_c_sigkill_and_a_second_run_then_the_rerun_resumes_to_the_same_b
     }
 }
 
-const ERM_GRID: &str = r#"
-[benchmark]
-seeds = 2
-methods = ["erm"]
-preset = "tiny"
-[[benchmark.split]]
-leave_one_out = ["A", "B", "C"]
-[benchmark.training.tiny]
-max_epochs = 4
-patience = 2
-"#;
 
 #[test]
 fn bench_ctrl_c_while_simulating_and_while_training_then_the_rerun_gives_the_same_tables() {
     let tmp = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(tmp.path(), ERM_GRID);
+    let suite = tiny_suite(tmp.path(), ERM_TINY_GRID);
     let nets = tmp.path().join("nets");
     let (ref_out, ref_data) = (tmp.path().join("ref"), tmp.path().join("ref-data"));
     let (out, data) = (tmp.path().join("out"), tmp.path().join("data"));

@@ -180,3 +180,17 @@ pub fn csv_table(out: &Path, id: &str) -> (Vec<String>, Vec<Vec<String>>) {
     let header = r.headers().unwrap().iter().map(str::to_string).collect();
     (header, r.records().map(|x| x.unwrap().iter().map(str::to_string).collect()).collect())
 }
+
+/// A `[benchmark]` section for [`tiny_suite`]: ERM, leave-one-out over A, B and C,
+/// 2 seeds, 4 epochs at most.
+pub const ERM_TINY_GRID: &str = r#"
+[benchmark]
+seeds = 2
+methods = ["erm"]
+preset = "tiny"
+[[benchmark.split]]
+leave_one_out = ["A", "B", "C"]
+[benchmark.training.tiny]
+max_epochs = 4
+patience = 2
+"#;
