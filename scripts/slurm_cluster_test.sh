@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A real one-node Slurm cluster on this machine, and a small benchmark grid through
-# `ctsdg-sim bench --executor slurm` (issue 15):
+# `ctsdg-sim bench --executor slurm`:
 #  0. skips, with one loud line on stderr ("Slurm cluster test skipped: <why>; run as
 #     root or install slurm") and exit 0, when it cannot run: not root, or Slurm not
 #     installed. With CTSDG_REQUIRE_SLURM=1 (set by .ci/run and `make test-slurm`) it

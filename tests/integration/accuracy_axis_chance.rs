@@ -1,4 +1,4 @@
-//! Issue 28, item 6: `accuracy.png` started its y-axis at 70%, which made 86% look
+//! `accuracy.png` started its y-axis at 70%, which made 86% look
 //! like a third of 100%. Accuracy axes now start at chance (50%) when every bar is
 //! above it, else at 0, and draw a chance line.
 use crate::bench_support::{plan_of, synthetic_results, tiny_suite, write_bench_dir, TWO_BY_TWO};

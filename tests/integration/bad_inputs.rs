@@ -1,4 +1,4 @@
-//! Issue 28's "more bad inputs of your own" (docs/reliability.md lists them all): each
+//! Bad inputs users make (docs/reliability.md lists them all): each
 //! of these panicked, exited 0 having done nothing, or gave an unclear error. Now each
 //! is one error naming the option or file, exit 1 (2 for what the parser refuses),
 //! before anything is written. Real binary.

@@ -1,4 +1,4 @@
-//! Issue 28, item 6, what a new user met in the first hour: a domain without
+//! What a new user met in the first hour: a domain without
 //! `[domain.drivers]` failed with ``missing field `drivers` `` (now: a complete table to
 //! paste); `"70km/h"` needed a space; `train --method ctsdg --epochs 5` failed on
 //! `phase1_epochs` without naming the fix; `nets show | head -1` and `compare | head`

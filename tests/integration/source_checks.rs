@@ -1,4 +1,4 @@
-//! Issue 28, items 4 and 5: `train --source RB50,RB50` loaded one domain twice and
+//! `train --source RB50,RB50` loaded one domain twice and
 //! passed CTSDG's "at least 2 source domains" check; a source domain with empty CSVs
 //! was accepted (the model trained on the other alone, under a config.json listing
 //! both); a domain with no pass window trained, and `evaluate` printed "accuracy

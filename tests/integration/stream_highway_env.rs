@@ -1,4 +1,4 @@
-//! Issue 28, item 6, the closed loop on highway-env: its default controller was
+//! The closed loop on highway-env: its default controller was
 //! labelled "sumo"; the report showed simulator-reported collisions against none from
 //! the tracks without saying why; `--sumo-ssm` was ignored without a word. Real
 //! highway-env (the venv's).

@@ -1,4 +1,4 @@
-//! Issue 28, item 1: two `stream --model` directories with the same name (`a/model`,
+//! Two `stream --model` directories with the same name (`a/model`,
 //! `b/model`) were both labelled `erm:model`; their predictions interleaved under one
 //! key of `pairs.jsonl` and both rows of the tables showed the merged numbers, exit 0.
 //! Now each gets its own label and key; one directory given twice is an error. Two

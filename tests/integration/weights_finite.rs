@@ -1,4 +1,4 @@
-//! Issue 28, item 2: a safetensors file with an intact header and all-NaN weights
+//! A safetensors file with an intact header and all-NaN weights
 //! loaded; `evaluate` reported 0.857 and `stream` 1.000 while every prediction in
 //! `pairs.jsonl` was `null`. Now non-finite weights are refused at load (one error
 //! naming the file and the tensor), and weights that are finite but overflow on the
