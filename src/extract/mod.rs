@@ -92,10 +92,16 @@ impl Default for ExtractConfig {
     }
 }
 
+/// Checks a prediction horizon (`extraction.trigger_tta_s`, seconds): the one place its
+/// range is stated, for presets and for a domain's own override.
+pub fn check_trigger_tta_s(t: f64) -> Result<(), crate::validate::FieldError> {
+    crate::validate::check_range("extraction.trigger_tta_s", t, 0.1, 30.0)
+}
+
 impl ExtractConfig {
     pub fn validate(&self) -> Result<(), crate::validate::FieldError> {
         use crate::validate::check_range;
-        check_range("extraction.trigger_tta_s", self.trigger_tta_s, 0.1, 30.0)?;
+        check_trigger_tta_s(self.trigger_tta_s)?;
         check_range("extraction.trigger_tolerance_s", self.trigger_tolerance_s, 0.0, self.trigger_tta_s)?;
         check_range("extraction.tta_speed_floor_mps", self.tta_speed_floor_mps, 0.1, 10.0)?;
         check_range("extraction.max_arrival_gap_s", self.max_arrival_gap_s, 0.0, 60.0)?;

@@ -536,7 +536,7 @@ fn validate(s: DomainSpec, suite: &SuiteHeader) -> Result<Domain, FieldError> {
     check_range("duration_s", s.duration_s, 10.0, 86_400.0)?;
     check_range("demand.veh_per_hour", s.demand.veh_per_hour, 1.0, 3600.0)?;
     if let Some(t) = s.extraction.trigger_tta_s {
-        check_range("extraction.trigger_tta_s", t, 0.1, 30.0)?;
+        crate::extract::check_trigger_tta_s(t)?;
     }
     s.drivers.validate()?;
     let turns = s.topology.n_turns();
