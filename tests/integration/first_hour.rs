@@ -6,7 +6,6 @@
 //! and then failed in SUMO; output files were 0600; options without help text. Real
 //! binary, real netconvert, real training.
 use crate::common;
-use ctsdg_sim::nn::synthetic::synthetic_domains;
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -16,14 +15,6 @@ fn run(args: &[&str]) -> (Option<i32>, String) {
     (o.status.code(), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
 }
 
-fn dataset(dir: &Path) {
-    let all = synthetic_domains(&["FT-1", "FT-2"], 40, 3);
-    for d in ["FT-1", "FT-2"] {
-        let ds: Vec<_> = all.iter().filter(|s| s.domain == d).cloned().collect();
-        std::fs::create_dir_all(dir.join(d)).unwrap();
-        ctsdg_sim::dataset::write_domain(&dir.join(d), &ds).unwrap();
-    }
-}
 
 const ONE_DOMAIN: &str = r#"
 [suite]
@@ -75,7 +66,7 @@ fn speed_units_parse_with_or_without_the_space() {
 fn a_budget_error_names_the_fix_and_the_fix_works() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let m = tmp.path().join("model");
     let base = ["train", "--data", data.to_str().unwrap(), "--source", "FT-1,FT-2", "--method", "ctsdg", "--epochs", "5", "--out", m.to_str().unwrap(), "--quiet"];
     let (code, out) = run(&base);
@@ -114,7 +105,7 @@ fn a_closed_pipe_ends_nets_show_compare_and_evaluate_quietly_with_exit_0() {
     let nets = tmp.path().join("nets");
     common::run_bin(&["nets", "build", common::scenario("paper.toml").to_str().unwrap(), "--domain", "FT-1", "--out", nets.to_str().unwrap()]);
     let data = tmp.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let m = tmp.path().join("model");
     common::run_bin(&["train", "--data", data.to_str().unwrap(), "--source", "FT-1", "--method", "erm", "--epochs", "2", "--out", m.to_str().unwrap(), "--quiet"]);
     let json = tmp.path().join("cmp.json");
@@ -159,7 +150,7 @@ fn expected_mode(base: u32) -> u32 {
 fn output_files_and_directories_follow_the_umask_not_0600() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let m = tmp.path().join("model");
     common::run_bin(&["train", "--data", data.to_str().unwrap(), "--source", "FT-1", "--method", "erm", "--epochs", "2", "--out", m.to_str().unwrap(), "--quiet"]);
     let nets = tmp.path().join("nets");

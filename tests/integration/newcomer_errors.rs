@@ -3,9 +3,9 @@
 //! normaliser and train "fine" at best epoch 0); a malformed CSV record prints its cause
 //! once; `--preset full` is not ambiguous between full datasets and full training.
 //! Real binary, small synthetic data.
+use crate::common;
 use crate::bench_support;
 use ctsdg_sim::bench::BenchConfig;
-use ctsdg_sim::nn::synthetic::synthetic_domains;
 use std::path::Path;
 use std::process::Command;
 
@@ -13,15 +13,6 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ctsdg-sim"))
 }
 
-/// FT-1 and FT-2, 40 synthetic windows each, in the dataset layout.
-fn dataset(dir: &Path) {
-    let all = synthetic_domains(&["FT-1", "FT-2"], 40, 3);
-    for d in ["FT-1", "FT-2"] {
-        let ds: Vec<_> = all.iter().filter(|s| s.domain == d).cloned().collect();
-        std::fs::create_dir_all(dir.join(d)).unwrap();
-        ctsdg_sim::dataset::write_domain(&dir.join(d), &ds).unwrap();
-    }
-}
 
 fn train(data: &Path, out: &Path) -> Command {
     let mut c = bin();
@@ -32,7 +23,7 @@ fn train(data: &Path, out: &Path) -> Command {
 #[test]
 fn piped_train_prints_plain_progress_lines() {
     let t = tempfile::tempdir().unwrap();
-    dataset(&t.path().join("data"));
+    common::synthetic_dataset(&t.path().join("data"));
     let o = train(&t.path().join("data"), &t.path().join("model")).env("CTSDG_PROGRESS_S", "0").output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -52,7 +43,7 @@ fn piped_train_prints_plain_progress_lines() {
 fn a_nan_in_windows_csv_is_refused_naming_file_sample_and_field() {
     let t = tempfile::tempdir().unwrap();
     let data = t.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let wp = data.join("FT-2").join("windows.csv");
     let text = std::fs::read_to_string(&wp).unwrap();
     // Row 5 (sample 0, step 4): its d_b_m (column 7) becomes NaN.
@@ -69,7 +60,7 @@ fn a_nan_in_windows_csv_is_refused_naming_file_sample_and_field() {
     assert!(!t.path().join("model").exists());
 
     // The same in interactions.csv (an infinite crossing time).
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let ip = data.join("FT-1").join("interactions.csv");
     let text = std::fs::read_to_string(&ip).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
@@ -87,7 +78,7 @@ fn a_nan_in_windows_csv_is_refused_naming_file_sample_and_field() {
 fn a_short_csv_record_prints_its_cause_once() {
     let t = tempfile::tempdir().unwrap();
     let data = t.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let wp = data.join("FT-1").join("windows.csv");
     let mut text = std::fs::read_to_string(&wp).unwrap();
     text += "x,1,2\n";

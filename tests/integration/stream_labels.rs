@@ -4,20 +4,10 @@
 //! Now each gets its own label and key; one directory given twice is an error. Two
 //! real trained models, a real SUMO run.
 use crate::common;
-use ctsdg_sim::nn::synthetic::synthetic_domains;
 use ctsdg_sim::stream::metrics::PairRecord;
 use ctsdg_sim::stream::StreamSummary;
 use std::path::Path;
 
-/// FT-1 and FT-2, 40 synthetic windows each, in the dataset layout.
-fn dataset(dir: &Path) {
-    let all = synthetic_domains(&["FT-1", "FT-2"], 40, 3);
-    for d in ["FT-1", "FT-2"] {
-        let ds: Vec<_> = all.iter().filter(|s| s.domain == d).cloned().collect();
-        std::fs::create_dir_all(dir.join(d)).unwrap();
-        ctsdg_sim::dataset::write_domain(&dir.join(d), &ds).unwrap();
-    }
-}
 
 fn train(data: &Path, seed: &str, out: &Path) {
     common::run_bin(&["train", "--data", data.to_str().unwrap(), "--source", "FT-1,FT-2", "--method", "erm", "--epochs", "3", "--seed", seed, "--out", out.to_str().unwrap(), "--quiet"]);
@@ -27,7 +17,7 @@ fn train(data: &Path, seed: &str, out: &Path) {
 fn two_model_directories_of_one_name_get_two_labels_and_two_keys() {
     let tmp = tempfile::tempdir().unwrap();
     let (data, nets, st) = (tmp.path().join("data"), tmp.path().join("nets"), tmp.path().join("stream"));
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let (a, b) = (tmp.path().join("a/model"), tmp.path().join("b/model"));
     train(&data, "1", &a);
     train(&data, "2", &b);
@@ -59,7 +49,7 @@ fn two_model_directories_of_one_name_get_two_labels_and_two_keys() {
 fn one_model_directory_given_twice_is_an_error_before_anything_is_written() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let m = tmp.path().join("model");
     train(&data, "1", &m);
     let spelled_otherwise = tmp.path().join("x/../model");

@@ -6,19 +6,10 @@
 //! streaming loop, never a score. Real trained models, real SUMO.
 use crate::common;
 use candle_core::{DType, Tensor};
-use ctsdg_sim::nn::synthetic::synthetic_domains;
 use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 
-fn dataset(dir: &Path) {
-    let all = synthetic_domains(&["FT-1", "FT-2"], 40, 3);
-    for d in ["FT-1", "FT-2"] {
-        let ds: Vec<_> = all.iter().filter(|s| s.domain == d).cloned().collect();
-        std::fs::create_dir_all(dir.join(d)).unwrap();
-        ctsdg_sim::dataset::write_domain(&dir.join(d), &ds).unwrap();
-    }
-}
 
 /// A trained ERM model whose weights `f(name, tensor)` rewrites; returns the name of
 /// the first tensor (sorted), the one rewritten when `f` touches only that one.
@@ -44,7 +35,7 @@ fn run(args: &[&str]) -> (Option<i32>, String) {
 fn nan_weights_are_refused_at_load_naming_the_file_and_the_tensor() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     let (m, name) = model_with(tmp.path(), &data, |_, t| t.clone());
     // Every tensor NaN, as in the issue.
     let wp = m.join("weights.safetensors");
@@ -85,7 +76,7 @@ fn nan_weights_are_refused_at_load_naming_the_file_and_the_tensor() {
 fn finite_weights_that_overflow_give_an_error_in_evaluate_and_in_the_loop_never_a_score() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
-    dataset(&data);
+    common::synthetic_dataset(&data);
     // Finite, so the load check passes; the products overflow to inf and the class
     // probabilities become NaN.
     let (m, _) = model_with(tmp.path(), &data, |_, t| (t.ones_like().unwrap() * 3.0e38).unwrap().to_dtype(DType::F32).unwrap());

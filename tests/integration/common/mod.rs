@@ -66,3 +66,13 @@ pub fn run_bin(args: &[&str]) -> String {
 
 /// A small extraction preset for tests.
 pub const TINY_PRESET: &str = "[extraction.tiny]\nsamples_per_class = 30\ntime_limit_s = 10000\n";
+
+/// FT-1 and FT-2, 40 synthetic windows each (seed 3), in the dataset layout under `dir`.
+pub fn synthetic_dataset(dir: &Path) {
+    let all = ctsdg_sim::nn::synthetic::synthetic_domains(&["FT-1", "FT-2"], 40, 3);
+    for d in ["FT-1", "FT-2"] {
+        let ds: Vec<_> = all.iter().filter(|s| s.domain == d).cloned().collect();
+        std::fs::create_dir_all(dir.join(d)).unwrap();
+        ctsdg_sim::dataset::write_domain(&dir.join(d), &ds).unwrap();
+    }
+}
