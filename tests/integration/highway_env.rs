@@ -2,7 +2,9 @@
 //! builds (the same geometry record as a SUMO domain, `:` lanes inside the junction,
 //! `nets show` re-measures it), simulates to a dataset with both labels, the same
 //! seed gives the same files, and the closed loop (with the reactive vehicle) runs
-//! on it. Also: what highway-env cannot express is rejected before anything runs.
+//! on it, its default controller is labelled highway-env and its collision counts are
+//! explained. Also: what highway-env cannot express (SUMO's SSM device among it) is
+//! rejected before anything runs.
 use crate::common;
 use std::path::Path;
 
@@ -116,4 +118,36 @@ fn what_highway_env_cannot_express_is_rejected() {
     // The same fields are fine in SUMO.
     let text = SUITE.replace("rule = \"stop\"", "rule = \"allway_stop\"").replace("backend = \"highway-env\"\nspeed_limit = \"25 mph\"\nrule = \"allway_stop\"", "speed_limit = \"25 mph\"\nrule = \"allway_stop\"");
     ctsdg_sim::scenario::parse(&text, Path::new("hwy.toml")).unwrap();
+}
+
+/// The closed loop's default controller on highway-env is labelled after it, and the
+/// simulator-reported collisions (highway-env removes a crashed vehicle within the
+/// step) are explained beside those from the tracks.
+#[test]
+fn highway_env_default_controller_is_named_after_it_and_the_collision_columns_are_explained() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = write_suite(tmp.path());
+    let (nets, st) = (tmp.path().join("nets"), tmp.path().join("st"));
+    common::run_bin(&["stream", scen.to_str().unwrap(), "--domain", "R", "--constant", "pass", "--duration", "120", "--react", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()]);
+    let s: ctsdg_sim::stream::StreamSummary = serde_json::from_str(&std::fs::read_to_string(st.join("summary.json")).unwrap()).unwrap();
+    let names: Vec<(&str, &str)> = s.modes.iter().map(|m| (m.mode.as_str(), m.controller.as_str())).collect();
+    assert_eq!(names, [("default", "highway-env"), ("react", "always-pass"), ("react", "oracle")]);
+    let md = std::fs::read_to_string(st.join("summary.md")).unwrap();
+    assert!(md.contains("| default | highway-env |") && !md.contains("| sumo |"), "{md}");
+    assert!(md.contains("Simulator-reported = ") && md.contains("highway-env removes a crashed vehicle"), "{md}");
+}
+
+#[test]
+fn sumo_ssm_on_highway_env_is_an_error_before_anything_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = write_suite(tmp.path());
+    let (nets, st) = (tmp.path().join("nets"), tmp.path().join("st"));
+    let o = std::process::Command::new(common::bin())
+        .args(["stream", scen.to_str().unwrap(), "--domain", "R", "--constant", "pass", "--duration", "60", "--sumo-ssm", "--out", st.to_str().unwrap(), "--nets", nets.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.starts_with("error: --sumo-ssm: domain R runs on highway-env"), "{err}");
+    assert!(!nets.exists() && !st.exists());
 }

@@ -54,7 +54,6 @@ mod simulate_quick;
 mod slurm_skip;
 mod source_checks;
 mod stream;
-mod stream_highway_env;
 mod stream_labels;
 mod stream_ssm_vs_sumo;
 mod weights_finite;
