@@ -12,8 +12,9 @@
 //! GRU); the outputs agree with candle's to 1e-5 (tested below on batches of 1 to 1024
 //! windows).
 use super::approx::{sigmoid_approx, tanh_approx};
+use super::kernels::{tensor_vec, Dense};
 use super::frontend::{Classifier, FEAT_DIM};
-use super::params::{Linear, Mlp2};
+use super::params::Mlp2;
 use super::vrnn::{Vrnn, H_DIM, Z_DIM};
 use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
@@ -32,17 +33,6 @@ const BLOCK: usize = 4;
 /// their biases), a function of the step's normalised input alone.
 type StepProjection = [f32; FG];
 
-/// A dense layer `y = x W + b` with `W` row-major `[IN, OUT]`.
-#[derive(Clone)]
-struct Dense<const IN: usize, const OUT: usize> {
-    w: Box<[[f32; OUT]; IN]>,
-    b: [f32; OUT],
-}
-
-fn tensor_vec(t: &Tensor) -> candle_core::Result<Vec<f32>> {
-    t.flatten_all()?.to_vec1::<f32>()
-}
-
 /// Runs `f` on the values of the f32 tensor `t` in row-major order: borrowed from the
 /// tensor's storage when it is a contiguous CPU tensor (no copy), else copied.
 pub fn with_values<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::Result<R> {
@@ -55,57 +45,6 @@ pub fn with_values<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::R
         }
     }
     Ok(f(&tensor_vec(t)?))
-}
-
-impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
-    /// From column blocks `[IN, out_k]` (laid side by side) and their biases (`None`:
-    /// zero), taking only the first `take_k` columns of each block.
-    fn from_blocks(blocks: &[(&Tensor, Option<&Tensor>, usize)]) -> candle_core::Result<Self> {
-        let mut w = Box::new([[0f32; OUT]; IN]);
-        let mut b = [0f32; OUT];
-        let mut col = 0;
-        for (wt, bt, take) in blocks {
-            let (inp, out) = wt.dims2()?;
-            if inp != IN || col + take > OUT || *take > out {
-                candle_core::bail!("fast path: layer of shape [{inp}, {out}] does not fit [{IN}, {OUT}] at column {col}");
-            }
-            let wv = tensor_vec(wt)?;
-            for (k, row) in w.iter_mut().enumerate() {
-                row[col..col + take].copy_from_slice(&wv[k * out..k * out + take]);
-            }
-            if let Some(bt) = bt {
-                b[col..col + take].copy_from_slice(&tensor_vec(bt)?[..*take]);
-            }
-            col += take;
-        }
-        if col != OUT {
-            candle_core::bail!("fast path: blocks fill {col} of {OUT} columns");
-        }
-        Ok(Dense { w, b })
-    }
-
-    fn lin(l: &Linear) -> candle_core::Result<Self> {
-        Self::from_blocks(&[(&l.w, Some(&l.b), OUT)])
-    }
-
-    /// `x W + b` for `B` inputs at once (with `FMA` as fused multiply-adds, only where
-    /// the CPU has them: elsewhere `mul_add` is a slow library call): the `B` accumulators are independent, so the
-    /// multiply-adds of different inputs overlap instead of waiting on each other
-    /// (one input alone is a chain of `IN` dependent multiply-adds), and each weight
-    /// row is loaded once for all `B`.
-    #[inline(always)]
-    fn apply_b<const FMA: bool, const B: usize>(&self, x: &[[f32; IN]; B]) -> [[f32; OUT]; B] {
-        let mut y = [self.b; B];
-        for (k, row) in self.w.iter().enumerate() {
-            for b in 0..B {
-                let xk = x[b][k];
-                for (yj, wj) in y[b].iter_mut().zip(row) {
-                    *yj = if FMA { xk.mul_add(*wj, *yj) } else { *yj + xk * wj };
-                }
-            }
-        }
-        y
-    }
 }
 
 #[inline(always)]

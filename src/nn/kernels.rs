@@ -1,11 +1,104 @@
-//! Fixed-size kernels shared by the hand-written passes: one GRU step forward and its
-//! backward, used by the front end's GRU op ([`super::recurrence`]) and by the VRNN's
-//! training step ([`super::vrnn_grad`]). The candle model ([`super::vrnn`]) stays the
-//! reference the gradient tests compare both against.
+//! Fixed-size kernels shared by the hand-written passes: the dense layer [`Dense`]
+//! (inference in [`super::fast`], the VRNN's training step in [`super::vrnn_grad`]) and
+//! one GRU step forward and its backward (the front end's GRU op in
+//! [`super::recurrence`], and the training step). The candle model ([`super::vrnn`])
+//! stays the reference the gradient and inference tests compare them against.
 //!
 //! Gate layout of a `3H` row: reset `r` | update `u` | candidate `c`;
 //! `h' = c + u (h - c)`, with `c = tanh(gi_c + r * gh_c)`.
 use super::approx::{sigmoid_approx, tanh_approx};
+use super::params::Linear;
+use candle_core::Tensor;
+
+pub(crate) fn tensor_vec(t: &Tensor) -> candle_core::Result<Vec<f32>> {
+    t.flatten_all()?.to_vec1::<f32>()
+}
+
+/// A dense layer `y = x W + b` with `W` row-major `[IN, OUT]`.
+#[derive(Clone)]
+pub(crate) struct Dense<const IN: usize, const OUT: usize> {
+    pub(crate) w: Box<[[f32; OUT]; IN]>,
+    pub(crate) b: [f32; OUT],
+}
+
+impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
+    /// From column blocks `[IN, out_k]` (laid side by side) and their biases (`None`:
+    /// zero), taking only the first `take_k` columns of each block.
+    pub(crate) fn from_blocks(blocks: &[(&Tensor, Option<&Tensor>, usize)]) -> candle_core::Result<Self> {
+        let mut w = Box::new([[0f32; OUT]; IN]);
+        let mut b = [0f32; OUT];
+        let mut col = 0;
+        for (wt, bt, take) in blocks {
+            let (inp, out) = wt.dims2()?;
+            if inp != IN || col + take > OUT || *take > out {
+                candle_core::bail!("dense layer: weight of shape [{inp}, {out}] does not fit [{IN}, {OUT}] at column {col}");
+            }
+            let wv = tensor_vec(wt)?;
+            for (k, row) in w.iter_mut().enumerate() {
+                row[col..col + take].copy_from_slice(&wv[k * out..k * out + take]);
+            }
+            if let Some(bt) = bt {
+                b[col..col + take].copy_from_slice(&tensor_vec(bt)?[..*take]);
+            }
+            col += take;
+        }
+        if col != OUT {
+            candle_core::bail!("dense layer: blocks fill {col} of {OUT} columns");
+        }
+        Ok(Dense { w, b })
+    }
+
+    /// From a weight of exactly `[IN, OUT]` and an optional bias (`None`: zero).
+    pub(crate) fn new(w: &Tensor, b: Option<&Tensor>) -> candle_core::Result<Self> {
+        let (i, o) = w.dims2()?;
+        if i != IN || o != OUT {
+            candle_core::bail!("dense layer: weight of shape [{i}, {o}], expected [{IN}, {OUT}]");
+        }
+        Self::from_blocks(&[(w, b, OUT)])
+    }
+
+    pub(crate) fn lin(l: &Linear) -> candle_core::Result<Self> {
+        Self::new(&l.w, Some(&l.b))
+    }
+
+    /// `x W + b` for `B` inputs at once (with `FMA` as fused multiply-adds, only where
+    /// the CPU has them: elsewhere `mul_add` is a slow library call): the `B` accumulators are independent, so the
+    /// multiply-adds of different inputs overlap instead of waiting on each other
+    /// (one input alone is a chain of `IN` dependent multiply-adds), and each weight
+    /// row is loaded once for all `B`. Without `FMA` every output is summed in input
+    /// order, so the result does not depend on the CPU's vector width.
+    #[inline(always)]
+    pub(crate) fn apply_b<const FMA: bool, const B: usize>(&self, x: &[[f32; IN]; B]) -> [[f32; OUT]; B] {
+        let mut y = [self.b; B];
+        for (k, row) in self.w.iter().enumerate() {
+            for b in 0..B {
+                let xk = x[b][k];
+                for (yj, wj) in y[b].iter_mut().zip(row) {
+                    *yj = if FMA { xk.mul_add(*wj, *yj) } else { *yj + xk * wj };
+                }
+            }
+        }
+        y
+    }
+
+    /// `x W + b` for one input, without fused multiply-adds.
+    #[inline(always)]
+    pub(crate) fn fwd(&self, x: &[f32; IN]) -> [f32; OUT] {
+        let [y] = self.apply_b::<false, 1>(&[*x]);
+        y
+    }
+
+    /// `W^T`, `[OUT, IN]` row-major: the backward pass's `dy W^T` then runs along rows.
+    pub(crate) fn transposed(&self) -> Box<[[f32; IN]; OUT]> {
+        let mut wt = Box::new([[0f32; IN]; OUT]);
+        for (k, row) in self.w.iter().enumerate() {
+            for (j, wj) in row.iter().enumerate() {
+                wt[j][k] = *wj;
+            }
+        }
+        wt
+    }
+}
 
 /// One GRU step of one row: `gi` the input's projection and `gh` the hidden state's
 /// (biases included) for `h_prev`. Returns the gates (`r | u | c`, after their

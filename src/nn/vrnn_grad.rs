@@ -19,6 +19,7 @@
 //! is `>= 0`, as candle's does.
 use super::frontend::FEAT_DIM;
 use super::losses::HALF_LN_2PI;
+use super::kernels::Dense;
 use super::params::Linear;
 use super::vrnn::{Vrnn, H_DIM, MIN_STD, Z_DIM};
 use crate::sample::{N_FEATURES, WINDOW_STEPS};
@@ -33,39 +34,17 @@ const T: usize = WINDOW_STEPS;
 
 type CResult<T> = candle_core::Result<T>;
 
-fn tensor_vec(t: &Tensor) -> CResult<Vec<f32>> {
-    t.flatten_all()?.to_vec1::<f32>()
-}
-
-/// A dense layer `y = x W + b`, `W: [I, O]` row-major, with a transposed copy for the
-/// backward pass.
+/// A [`Dense`] layer with its transposed weight, for the backward pass.
 pub(crate) struct Layer<const I: usize, const O: usize> {
-    w: Box<[[f32; O]; I]>,
+    d: Dense<I, O>,
     wt: Box<[[f32; I]; O]>,
-    b: [f32; O],
 }
 
 impl<const I: usize, const O: usize> Layer<I, O> {
     /// From a weight `[I, O]` and an optional bias `[O]` (`None`: zero).
     pub(crate) fn new(w: &Tensor, b: Option<&Tensor>) -> CResult<Self> {
-        let (i, o) = w.dims2()?;
-        if i != I || o != O {
-            candle_core::bail!("vrnn grad: layer of shape [{i}, {o}], expected [{I}, {O}]");
-        }
-        let wv = tensor_vec(w)?;
-        let mut lw = Box::new([[0f32; O]; I]);
-        let mut wt = Box::new([[0f32; I]; O]);
-        for k in 0..I {
-            for j in 0..O {
-                lw[k][j] = wv[k * O + j];
-                wt[j][k] = wv[k * O + j];
-            }
-        }
-        let mut lb = [0f32; O];
-        if let Some(b) = b {
-            lb.copy_from_slice(&tensor_vec(b)?);
-        }
-        Ok(Layer { w: lw, wt, b: lb })
+        let d = Dense::new(w, b)?;
+        Ok(Layer { wt: d.transposed(), d })
     }
 
     pub(crate) fn lin(l: &Linear) -> CResult<Self> {
@@ -75,13 +54,7 @@ impl<const I: usize, const O: usize> Layer<I, O> {
     /// `x W + b`.
     #[inline(always)]
     pub(crate) fn fwd(&self, x: &[f32; I]) -> [f32; O] {
-        let mut y = self.b;
-        for (xk, row) in x.iter().zip(self.w.iter()) {
-            for (yj, wj) in y.iter_mut().zip(row) {
-                *yj += xk * wj;
-            }
-        }
-        y
+        self.d.fwd(x)
     }
 
     /// `dy W^T` (the gradient of the input).
