@@ -33,6 +33,8 @@
 //! | `gnn` | two-node A/B interaction graph, NRI node->edge->node->edge messages, edge readout | `gnn.rs` |
 //! | `cv-tta` | reference: A passes iff its constant-velocity time to arrival `-s_A / v_A` (v from the last two steps) is below B's; ties yield | `physics.rs` |
 //! | `gap-tta` | reference: A passes iff `TTA_B - TTA_A` exceeds a critical gap grid-searched on the source training split | `physics.rs` |
+//! | `logistic-tta` | learned reference: logistic regression on the time-to-arrival features (`nn::features`) | `tta_refs.rs` |
+//! | `forest-tta` | learned reference: random forest on the time-to-arrival features | `tta_refs.rs` |
 //!
 //! References (`reference: true`) are rules, not learned networks: the training loop
 //! runs no epoch for them (`Algorithm::trains_by_epochs`), and they read physical units
@@ -50,6 +52,7 @@ pub mod gnn;
 pub mod irm;
 pub mod mixup;
 pub mod physics;
+pub mod tta_refs;
 pub mod vrada;
 
 use crate::sample::{N_FEATURES, WINDOW_STEPS};
@@ -350,6 +353,22 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         reference: true,
         default_hparams: || to_json(&physics::PhysicsHparams::default()),
         build: |s, _n, h, _seed| physics::build("gap-tta", physics::Rule::GapAcceptance, s, h),
+    },
+    AlgorithmEntry {
+        name: "logistic-tta",
+        description: "Learned reference: logistic regression on the time-to-arrival features (both TTAs, their difference, accelerations, lateral offsets)",
+        version: "1",
+        reference: true,
+        default_hparams: || to_json(&tta_refs::LogisticHparams::default()),
+        build: |s, _n, h, seed| tta_refs::build("logistic-tta", tta_refs::Learner::Logistic, s, h, seed),
+    },
+    AlgorithmEntry {
+        name: "forest-tta",
+        description: "Learned reference: random forest on the time-to-arrival features, seeded",
+        version: "1",
+        reference: true,
+        default_hparams: || to_json(&tta_refs::ForestHparams::default()),
+        build: |s, _n, h, seed| tta_refs::build("forest-tta", tta_refs::Learner::Forest, s, h, seed),
     },
 ];
 

@@ -39,13 +39,12 @@ use crate::algorithms::common::require_default_spec;
 use crate::sample::WINDOW_STEPS;
 use crate::nn::data::{Split, TrainData};
 use crate::nn::normalizer::Window;
+pub use crate::nn::features::{cv_tta_s, tta_difference_s, unnormalize, STEP_S};
 use crate::nn::{Normalizer, DEVICE};
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-/// Time between two window steps, seconds (the datasets' 10 Hz).
-pub const STEP_S: f64 = 0.1;
 /// Probability floor of the output (so cross-entropy is at most ln 1000 nats).
 pub const P_FLOOR: f64 = 1e-3;
 /// Smallest distance of a decided output from 0.5.
@@ -99,39 +98,6 @@ pub struct Physics {
 pub fn build(name: &'static str, rule: Rule, spec: &InputSpec, hp: &serde_json::Value) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     require_default_spec(name, spec)?;
     Ok(Box::new(Physics { name, rule, hp: typed_hparams(name, hp)?, normalizer: None, gap_s: 0.0 }))
-}
-
-/// Constant-velocity time to arrival (seconds) from the last two positions `s_prev`,
-/// `s_last` (metres, negative before the conflict point); see the module doc.
-pub fn cv_tta_s(s_prev: f64, s_last: f64) -> f64 {
-    if s_last >= 0.0 {
-        return 0.0;
-    }
-    let v = (s_last - s_prev) / STEP_S;
-    if v > 0.0 {
-        -s_last / v
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The raw window (metres) of a normalised one: `x = x' std + mean` per feature.
-pub fn unnormalize(n: &Normalizer, w: &Window) -> Window {
-    let mut out = *w;
-    for step in &mut out {
-        for (f, v) in step.iter_mut().enumerate() {
-            *v = *v * n.std[f] + n.mean[f];
-        }
-    }
-    out
-}
-
-/// `TTA_B - TTA_A` of a raw window, seconds (`NaN` when both are infinite).
-pub fn tta_difference_s(w: &Window) -> f64 {
-    let (p, l) = (&w[WINDOW_STEPS - 2], &w[WINDOW_STEPS - 1]);
-    let a = cv_tta_s(p[0] as f64, l[0] as f64);
-    let b = cv_tta_s(p[2] as f64, l[2] as f64);
-    b - a
 }
 
 impl Physics {

@@ -18,6 +18,7 @@ pub mod approx;
 pub(crate) mod kernels;
 pub mod data;
 pub mod fast;
+pub mod features;
 pub mod frontend;
 pub mod losses;
 pub mod matching;

@@ -137,11 +137,16 @@ fn algorithm_registry_every_entry_is_bit_for_bit_deterministic_for_a_seed() {
 fn algorithm_registry_every_entry_rejects_a_bad_learning_rate_and_unknown_keys() {
     for e in ALGORITHMS {
         if e.reference {
-            // No learning rate: its one hyperparameter is checked instead.
+            // No learning rate: one of its own hyperparameters is checked instead.
+            let (key, bad, range) = match e.name {
+                "logistic-tta" => ("alpha", -1.0, "[0, 1e6]"),
+                "forest-tta" => ("bootstrap_proportion", 0.0, "(0, 1]"),
+                _ => ("tta_scale_s", 0.0, "(0, 100]"),
+            };
             let mut o = serde_json::Map::new();
-            o.insert("tta_scale_s".into(), 0.0.into());
+            o.insert(key.into(), bad.into());
             let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
-            assert!(err.contains("tta_scale_s") && err.contains("(0, 100]"), "{}: {err}", e.name);
+            assert!(err.contains(key) && err.contains(range), "{}: {err}", e.name);
             let mut o = serde_json::Map::new();
             o.insert("lr".into(), 0.1.into());
             let err = (e.build)(&InputSpec::default(), 2, &e.resolve_hparams(&o), 0).err().map(|x| x.to_string()).unwrap_or_default();
