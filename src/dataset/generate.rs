@@ -1,8 +1,9 @@
 //! Dataset runs: one domain simulated in-process with extraction ([`run_domain`]),
 //! and several domains at once in `sim-worker` processes of the shared pool
 //! ([`run_pool`], [`crate::worker`]; libsumo holds one simulation per process). Each
-//! run writes `<out>/<domain>/` with `interactions.csv`, `windows.csv`, `domain.json`
-//! and a self-contained replay (`sim.sumocfg`, `net.net.xml`, `routes.rou.xml`):
+//! run writes `<out>/<domain>/` with `interactions.csv`, `windows.csv`, `domain.json`,
+//! `rejections.csv` (every rejected candidate pair and why) and a self-contained
+//! replay (`sim.sumocfg`, `net.net.xml`, `routes.rou.xml`):
 //! `sumo -c sim.sumocfg` replays the same vehicles.
 use crate::dataset::{self, DatasetRecord};
 use crate::extract::{ExtractConfig, Extractor};
@@ -170,7 +171,8 @@ pub fn run_domain(
     let tmp = crate::util::temp_dir_in(out_root, &format!(".{}.", d.name)).map_err(|e| io(out_root, e))?;
     let dir = tmp.path();
     let rd = prepare_run_dir(net_dir, dir, preset, preset.time_limit_s)?.for_extraction();
-    let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir"));
+    let mut ex = Extractor::new(rd.conflict(), rd.extraction.clone(), &d.name, want).with_seed(crate::util::derive_seed(d.seed, "reservoir")).with_rejections();
+    let mut rejections = dataset::RejectionsWriter::create(dir, false)?;
     let mut sim = rd.start(&[])?;
     let RunDir { rec, cfg, seed, extraction, .. } = rd;
     let mut obs: Vec<Observation> = Vec::new();
@@ -183,6 +185,9 @@ pub fn run_domain(
         obs.clear();
         sim.observe(&mut obs)?;
         ex.step(t, &obs);
+        for r in ex.drain_rejections() {
+            rejections.write(None, &r)?;
+        }
         if t >= next_report {
             progress(&Progress { domain: d.name.clone(), t_s: t, limit_s: preset.time_limit_s, kept: ex.counts.kept, wanted: want, steps, api_calls: sim.api_calls() });
             next_report = t + 10.0;
@@ -207,6 +212,7 @@ pub fn run_domain(
         std::fs::write(&cfg, netgen::xml_sumocfg(&rec.files.net, &rec.files.routes, (t * 10.0).round() / 10.0, seed)).map_err(|e| io(&cfg, e))?;
     }
     dataset::write_domain(dir, &samples)?;
+    rejections.finish()?;
     let lateral = crate::sample::LateralSpread::of(&samples);
     let out = DatasetRecord {
         suite: rec.suite.clone(),

@@ -144,6 +144,50 @@ pub fn write_domain(dir: &Path, samples: &[Sample]) -> Result<(), DatasetError> 
     Ok(())
 }
 
+/// `rejections.csv` of a domain directory: one row per rejected candidate pair.
+pub const REJECTIONS_CSV: &str = "rejections.csv";
+
+/// Writes a domain's `rejections.csv` row by row, as extraction rejects pairs. Columns:
+/// `veh_a, veh_b, t_s, filter, value, threshold, unit, detail` (see
+/// [`crate::extract::Filter`]); a recorded domain's file starts with `recording` (the
+/// track file) and names the vehicles by their `track_id` in it, `t_s` on its clock.
+pub struct RejectionsWriter {
+    path: PathBuf,
+    w: csv::Writer<std::fs::File>,
+    recorded: bool,
+    rows: u64,
+}
+
+impl RejectionsWriter {
+    /// Creates `dir/rejections.csv` (with the `recording` column when `recorded`).
+    pub fn create(dir: &Path, recorded: bool) -> Result<RejectionsWriter, DatasetError> {
+        let path = dir.join(REJECTIONS_CSV);
+        let mut w = csv::Writer::from_path(&path).map_err(|cause| DatasetError::Csv { path: path.clone(), cause })?;
+        let head = ["veh_a", "veh_b", "t_s", "filter", "value", "threshold", "unit", "detail"];
+        let r = if recorded { w.write_record(std::iter::once("recording").chain(head)) } else { w.write_record(head) };
+        r.map_err(|cause| DatasetError::Csv { path: path.clone(), cause })?;
+        Ok(RejectionsWriter { path, w, recorded, rows: 0 })
+    }
+
+    /// One row; `recording` is the track file of a recorded domain's pair (ids and time
+    /// already in its terms).
+    pub fn write(&mut self, recording: Option<&str>, r: &crate::extract::Rejection) -> Result<(), DatasetError> {
+        let num = |v: f64| format!("{}", (v * 1e3).round() / 1e3);
+        let detail = if r.others.is_empty() { r.detail.clone() } else { r.others.join(" ") };
+        let row = [r.a.clone(), r.b.clone(), num(r.t_s), r.filter.name().to_string(), num(r.value), num(r.threshold), r.filter.unit().to_string(), detail];
+        let res = if self.recorded { self.w.write_record(std::iter::once(recording.unwrap_or("").to_string()).chain(row)) } else { self.w.write_record(row) };
+        res.map_err(|cause| DatasetError::Csv { path: self.path.clone(), cause })?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Flushes the file; the number of rows written.
+    pub fn finish(mut self) -> Result<u64, DatasetError> {
+        self.w.flush().map_err(|cause| DatasetError::Io { path: self.path.clone(), cause })?;
+        Ok(self.rows)
+    }
+}
+
 /// Reads one domain directory.
 pub fn read_domain(dir: &Path) -> Result<Vec<Sample>, DatasetError> {
     let ip = dir.join(INTERACTIONS_CSV);

@@ -20,7 +20,9 @@
 //!   window, no third vehicle crossing the conflict point between the two (a vehicle
 //!   of either path, or a foe: a vehicle whose route crosses the conflict area on
 //!   neither path, such as turning traffic or another approach of a crossing),
-//!   resolved within `max_resolve_s`;
+//!   resolved within `max_resolve_s`. Each rejected candidate is counted by its
+//!   [`Filter`] and, when asked ([`Extractor::with_rejections`]), reported as a
+//!   [`Rejection`] (the pair, the filter, the value that failed it, the threshold);
 //! - **label**: `pass` if A crosses the conflict point (s reaches 0, interpolated
 //!   between steps) before B, else `yield`. A is always the vehicle on path A, the
 //!   lower-priority approach (minor road, roundabout entry, merging ramp); for rules
@@ -44,6 +46,8 @@ use crate::sim::{Observation, PathId, CONFLICT_RADIUS_M};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet, VecDeque};
+
+pub mod settings;
 
 /// A vehicle "slowed down" for a pair if its lowest speed before it reached the
 /// conflict point is at most this fraction of its speed at the window's first step.
@@ -99,6 +103,15 @@ pub fn check_trigger_tta_s(t: f64) -> Result<(), crate::validate::FieldError> {
 }
 
 impl ExtractConfig {
+    /// The settings' keys as a suite's `[extraction.NAME]` table and an `--extraction`
+    /// file write them (the field names: one definition).
+    pub fn keys() -> Vec<String> {
+        match serde_json::to_value(ExtractConfig::default()) {
+            Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
+            _ => unreachable!("ExtractConfig serialises to an object"),
+        }
+    }
+
     pub fn validate(&self) -> Result<(), crate::validate::FieldError> {
         use crate::validate::check_range;
         check_trigger_tta_s(self.trigger_tta_s)?;
@@ -134,6 +147,91 @@ pub struct Counts {
     /// `max_arrival_gap_s`: who slowed down.
     #[serde(default)]
     pub by_arrival_gap: Vec<GapBin>,
+}
+
+impl Counts {
+    /// Candidates rejected by `f`.
+    pub fn rejected(&self, f: Filter) -> u64 {
+        match f {
+            Filter::NotInteractive => self.rejected_not_interactive,
+            Filter::NotObserved => self.rejected_not_observed,
+            Filter::Late => self.rejected_late,
+            Filter::CrossedBetween => self.rejected_crossed_between,
+            Filter::Unresolved => self.rejected_unresolved,
+        }
+    }
+
+    fn rejected_mut(&mut self, f: Filter) -> &mut u64 {
+        match f {
+            Filter::NotInteractive => &mut self.rejected_not_interactive,
+            Filter::NotObserved => &mut self.rejected_not_observed,
+            Filter::Late => &mut self.rejected_late,
+            Filter::CrossedBetween => &mut self.rejected_crossed_between,
+            Filter::Unresolved => &mut self.rejected_unresolved,
+        }
+    }
+}
+
+/// The filter that rejected a candidate pair; its name is the `rejected_<name>` count
+/// of [`Counts`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Filter {
+    /// The two reached the conflict point more than `max_arrival_gap_s` apart (value:
+    /// the gap, or, while the second has not crossed yet, the time since the first did).
+    NotInteractive,
+    /// Not both observed on their paths over the whole window (value: the steps both
+    /// were, of [`WINDOW_STEPS`]).
+    NotObserved,
+    /// A candidate only when its TTA was already below `trigger_tta_s -
+    /// trigger_tolerance_s` (value: that TTA).
+    Late,
+    /// Other vehicles crossed the conflict point between the two (value: how many;
+    /// threshold 0).
+    CrossedBetween,
+    /// Not both crossed: one left the zone without crossing, or `max_resolve_s` passed
+    /// (value: the time since the window's end).
+    Unresolved,
+}
+
+impl Filter {
+    pub const ALL: [Filter; 5] = [Filter::NotInteractive, Filter::NotObserved, Filter::Late, Filter::CrossedBetween, Filter::Unresolved];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::NotInteractive => "not_interactive",
+            Filter::NotObserved => "not_observed",
+            Filter::Late => "late",
+            Filter::CrossedBetween => "crossed_between",
+            Filter::Unresolved => "unresolved",
+        }
+    }
+
+    /// The unit of its value and threshold.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Filter::NotInteractive | Filter::Late | Filter::Unresolved => "s",
+            Filter::NotObserved => "steps",
+            Filter::CrossedBetween => "vehicles",
+        }
+    }
+}
+
+/// One rejected candidate pair: A and B, the moment it became a candidate (its window's
+/// end, simulation time), the filter, the value that failed it and the threshold
+/// ([`Filter`] says what each means), and a short detail (which vehicle, the third
+/// vehicles' ids).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    pub a: String,
+    pub b: String,
+    pub t_s: f64,
+    pub filter: Filter,
+    pub value: f64,
+    pub threshold: f64,
+    pub detail: String,
+    /// Other vehicles involved (the third vehicles of [`Filter::CrossedBetween`]).
+    pub others: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -185,6 +283,8 @@ pub struct Extractor {
     /// Kept samples per class (reservoirs of at most `wanted_per_class`): [yield, pass].
     kept: [Vec<Sample>; 2],
     rng: rand::rngs::StdRng,
+    /// Rejections not yet taken ([`Extractor::drain_rejections`]); `None` unless asked for.
+    rejections: Option<Vec<Rejection>>,
 }
 
 impl Extractor {
@@ -206,6 +306,45 @@ impl Extractor {
             counts: Counts { by_arrival_gap, ..Default::default() },
             kept: [Vec::new(), Vec::new()],
             rng: rand::rngs::StdRng::seed_from_u64(crate::util::derive_seed(0, domain)),
+            rejections: None,
+        }
+    }
+
+    /// Reports every rejected candidate as a [`Rejection`]; the caller takes them with
+    /// [`Extractor::drain_rejections`] (after each step, so that memory stays bounded).
+    pub fn with_rejections(mut self) -> Extractor {
+        self.rejections = Some(Vec::new());
+        self
+    }
+
+    /// The rejections since the last call (none unless [`Extractor::with_rejections`]).
+    pub fn drain_rejections(&mut self) -> std::vec::Drain<'_, Rejection> {
+        self.rejections.get_or_insert_with(Vec::new).drain(..)
+    }
+
+    /// Counts a rejected candidate (and reports it when asked to).
+    #[allow(clippy::too_many_arguments)]
+    fn reject(&mut self, a: &str, b: &str, t_s: f64, filter: Filter, value: f64, threshold: f64, detail: String, others: Vec<String>) {
+        *self.counts.rejected_mut(filter) += 1;
+        if let Some(v) = &mut self.rejections {
+            v.push(Rejection { a: a.to_string(), b: b.to_string(), t_s, filter, value, threshold, detail, others });
+        }
+    }
+
+    /// Balancing after the run: each class's kept samples cut to at most `k`, a uniform
+    /// subset drawn with the reservoirs' generator (same seed, same subset), so that a
+    /// class keeps what reservoir sampling with `k` would have kept in distribution.
+    pub fn cap_per_class(&mut self, k: usize) {
+        for c in 0..2 {
+            let v = &mut self.kept[c];
+            if v.len() > k {
+                for i in 0..k {
+                    let j = self.rng.random_range(i..v.len());
+                    v.swap(i, j);
+                }
+                v.truncate(k);
+            }
+            self.counts.kept[c] = v.len() as u64;
         }
     }
 
@@ -395,12 +534,19 @@ impl Extractor {
         }
         self.decided.insert(key);
         self.counts.candidates += 1;
-        if tta < self.cfg.trigger_tta_s - self.cfg.trigger_tolerance_s {
-            self.counts.rejected_late += 1;
+        let min_tta = self.cfg.trigger_tta_s - self.cfg.trigger_tolerance_s;
+        if tta < min_tta {
+            let detail = format!("TTA {} at the candidate's first step", if tta_a <= tta_b { "A" } else { "B" });
+            let (a, b) = (a.clone(), b.clone());
+            self.reject(&a, &b, t, Filter::Late, r(tta, 1e3), min_tta, detail, Vec::new());
             return;
         }
         if ta.hist.len() < WINDOW_STEPS || tb.hist.len() < WINDOW_STEPS || ta.hist.iter().zip(&tb.hist).any(|(x, y)| x.t != y.t) {
-            self.counts.rejected_not_observed += 1;
+            // The steps, counted back from now, at which both were observed on their paths.
+            let both = ta.hist.iter().rev().zip(tb.hist.iter().rev()).take_while(|(x, y)| x.t == y.t).count();
+            let detail = format!("A {} steps, B {} steps on its path", ta.hist.len(), tb.hist.len());
+            let (a, b) = (a.clone(), b.clone());
+            self.reject(&a, &b, t, Filter::NotObserved, both as f64, WINDOW_STEPS as f64, detail, Vec::new());
             return;
         }
         let window_a: Vec<Obs> = ta.hist.iter().copied().collect();
@@ -421,39 +567,49 @@ impl Extractor {
     }
 
     fn resolve(&mut self, t: f64) {
+        enum Outcome {
+            Crossed(f64, f64),
+            Reject(Filter, f64, f64, String),
+        }
+        let (gap, max_resolve) = (self.cfg.max_arrival_gap_s, self.cfg.max_resolve_s);
+        let not_crossed = |pd: &Pending| match (pd.cross_a, pd.cross_b) {
+            (None, None) => "neither crossed",
+            (None, _) => "A not crossed",
+            _ => "B not crossed",
+        };
         let mut i = 0;
         while i < self.pending.len() {
             let pd = &self.pending[i];
             let alive = |v: &str| self.tracks.contains_key(v);
+            let since_end = t - pd.t_end;
             let outcome = match (pd.cross_a, pd.cross_b) {
-                (Some(ca), Some(cb)) => Some(Some((ca, cb))),
+                (Some(ca), Some(cb)) => Outcome::Crossed(ca, cb),
                 // One crossed and the other is already too late to be interactive.
-                (Some(c), None) | (None, Some(c)) if t - c > self.cfg.max_arrival_gap_s => {
-                    self.counts.rejected_not_interactive += 1;
-                    self.pending.swap_remove(i);
+                (Some(c), None) | (None, Some(c)) if t - c > gap => {
+                    Outcome::Reject(Filter::NotInteractive, r(t - c, 1e3), gap, format!("{} crossed first, the other not yet", if pd.cross_a.is_some() { "A" } else { "B" }))
+                }
+                _ if since_end > max_resolve => Outcome::Reject(Filter::Unresolved, r(since_end, 1e3), max_resolve, not_crossed(pd).to_string()),
+                (None, _) if !alive(&pd.a) => Outcome::Reject(Filter::Unresolved, r(since_end, 1e3), max_resolve, "A left without crossing".into()),
+                (_, None) if !alive(&pd.b) => Outcome::Reject(Filter::Unresolved, r(since_end, 1e3), max_resolve, "B left without crossing".into()),
+                _ => {
+                    i += 1;
                     continue;
                 }
-                _ if t - pd.t_end > self.cfg.max_resolve_s => Some(None),
-                (None, _) if !alive(&pd.a) => Some(None),
-                (_, None) if !alive(&pd.b) => Some(None),
-                _ => None,
-            };
-            let Some(outcome) = outcome else {
-                i += 1;
-                continue;
             };
             let pd = self.pending.swap_remove(i);
             match outcome {
-                None => self.counts.rejected_unresolved += 1,
-                Some((ca, cb)) => {
+                Outcome::Reject(f, value, threshold, detail) => self.reject(&pd.a, &pd.b, pd.t_end, f, value, threshold, detail, Vec::new()),
+                Outcome::Crossed(ca, cb) => {
                     let (lo, hi) = (ca.min(cb), ca.max(cb));
-                    let between = self.crossings.iter().any(|(tc, v)| *tc > lo && *tc < hi && *v != pd.a && *v != pd.b);
-                    if hi - lo > self.cfg.max_arrival_gap_s {
-                        self.counts.rejected_not_interactive += 1;
-                    } else if between {
-                        self.counts.rejected_crossed_between += 1;
-                    } else {
+                    if hi - lo > gap {
+                        self.reject(&pd.a, &pd.b, pd.t_end, Filter::NotInteractive, r(hi - lo, 1e3), gap, "arrival gap".into(), Vec::new());
+                        continue;
+                    }
+                    let third: Vec<String> = self.crossings.iter().filter(|(tc, v)| *tc > lo && *tc < hi && *v != pd.a && *v != pd.b).map(|(_, v)| v.clone()).collect();
+                    if third.is_empty() {
                         self.accept(pd, ca, cb);
+                    } else {
+                        self.reject(&pd.a, &pd.b, pd.t_end, Filter::CrossedBetween, third.len() as f64, 0.0, String::new(), third);
                     }
                 }
             }

@@ -160,6 +160,8 @@ pub struct Recorded {
     vehicles: Vec<Veh>,
     k: i64,
     k_end: i64,
+    /// Each recording's (track file stem's) start in the replay, steps.
+    offsets: HashMap<String, i64>,
 }
 
 impl Recorded {
@@ -178,6 +180,7 @@ impl Recorded {
         // Each recording (track file) starts at its own time 0: they are replayed one
         // after the other, RECORDING_GAP_S apart, so no pair mixes two recordings.
         let (mut file, mut offset_k, mut end_k) = ("", 0i64, 0i64);
+        let mut offsets = HashMap::new();
         for (t, m) in imp.tracks.iter().zip(&imp.matched) {
             let Some(first) = t.frames.first() else { continue };
             let stem = t.id.rsplit_once(':').map_or("", |x| x.0);
@@ -186,6 +189,7 @@ impl Recorded {
                     offset_k = end_k + (RECORDING_GAP_S / STEP_S).round() as i64;
                 }
                 file = stem;
+                offsets.insert(stem.to_string(), offset_k);
             }
             let route = if m.sequence.contains(&zone.lanelet_a) {
                 Some(PathId::A)
@@ -212,7 +216,15 @@ impl Recorded {
         }
         let k_start = vehicles.iter().map(|v| v.k0).min().unwrap_or(0) - 1;
         let k_end = vehicles.iter().map(|v| v.k0 + v.frames.len() as i64).max().unwrap_or(0);
-        Recorded { paths, sets, vehicles, k: k_start, k_end }
+        Recorded { paths, sets, vehicles, k: k_start, k_end, offsets }
+    }
+
+    /// A replayed vehicle in its recording's terms: (track file stem, track id, the
+    /// replay's time `t_s` on that recording's clock).
+    pub fn in_recording<'a>(&self, veh: &'a str, t_s: f64) -> (&'a str, &'a str, f64) {
+        let (stem, id) = veh.rsplit_once(':').unwrap_or(("", veh));
+        let off = self.offsets.get(stem).copied().unwrap_or(0);
+        (stem, id, t_s - off as f64 * STEP_S)
     }
 
     fn refuse(&self, what: &str) -> SimError {
@@ -291,9 +303,51 @@ pub struct RecordedRecord {
     pub reference_paths: RefPathConfig,
     pub extraction: ExtractConfig,
     pub samples_per_class: usize,
+    /// How the classes were balanced, with the kept counts before and after.
+    pub balance: BalanceRecord,
     pub vehicles: usize,
+    /// Rejections by filter (`rejected_*`, one row each in `rejections.csv`) and the
+    /// kept counts after balancing.
     pub counts: Counts,
     pub lateral: crate::sample::LateralSpread,
+}
+
+/// Balancing of a recorded domain's classes, after reservoir sampling kept at most
+/// `samples_per_class` of each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Balance {
+    /// The reservoirs as they are (each class up to `samples_per_class`).
+    None,
+    /// Each class cut to the smaller class's count of the zone (a uniform subset).
+    Min,
+}
+
+impl std::str::FromStr for Balance {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(Balance::None),
+            "min" => Ok(Balance::Min),
+            _ => Err(format!("expected none or min, got {s:?}")),
+        }
+    }
+}
+
+/// Samples kept per class of one zone, and the balancing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    pub per_class: usize,
+    pub balance: Balance,
+}
+
+/// `domain.json`'s `balance`: the mode, and the kept counts per class ([yield, pass])
+/// before balancing (the reservoirs) and after (as in `counts.kept`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BalanceRecord {
+    pub mode: Balance,
+    pub before: [u64; 2],
+    pub after: [u64; 2],
 }
 
 fn source(p: &Path) -> Result<SourceFile, ImportError> {
@@ -302,34 +356,64 @@ fn source(p: &Path) -> Result<SourceFile, ImportError> {
 }
 
 /// Replays `zone` through the extractor and writes `out_root/<domain>/`
-/// (`interactions.csv`, `windows.csv`, `domain.json`) in a temporary directory renamed
-/// into place, so nothing half-written is left.
+/// (`interactions.csv`, `windows.csv`, `rejections.csv`, `domain.json`) in a temporary
+/// directory renamed into place, so nothing half-written is left.
 pub fn write_domain(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cfg: &ExtractConfig, per_class: usize) -> Result<RecordedRecord, ImportError> {
-    write_domain_with(imp, zone, domain, out_root, cfg, per_class, &RefPathConfig::default())
+    write_domain_with(imp, zone, domain, out_root, cfg, &Sampling { per_class, balance: Balance::None }, &RefPathConfig::default())
 }
 
-/// [`write_domain`] with the reference paths chosen by `paths`.
-pub fn write_domain_with(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cfg: &ExtractConfig, per_class: usize, paths: &RefPathConfig) -> Result<RecordedRecord, ImportError> {
+/// [`write_domain`] with the reference paths chosen by `paths` and the classes balanced
+/// as `sampling` says. Every candidate is decided: after the last recording, one empty
+/// step lets the pairs still pending end as unresolved, as those of the earlier
+/// recordings do in the gap after theirs.
+pub fn write_domain_with(imp: &Import, zone: &Zone, domain: &str, out_root: &Path, cfg: &ExtractConfig, sampling: &Sampling, paths: &RefPathConfig) -> Result<RecordedRecord, ImportError> {
     let pt = Vec2::new(zone.point[0], zone.point[1]);
     let [path_a, path_b] = zone_paths(imp, zone, paths);
     let mut be = Recorded::with_paths(imp, zone, &[path_a.clone(), path_b.clone()]);
-    let mut ex = Extractor::new(pt, cfg.clone(), domain, per_class);
+    let mut ex = Extractor::new(pt, cfg.clone(), domain, sampling.per_class).with_rejections();
+    std::fs::create_dir_all(out_root).map_err(|e| ImportError::io(out_root, e))?;
+    let tmp = crate::util::temp_dir_in(out_root, &format!(".{domain}.")).map_err(|e| ImportError::io(out_root, e))?;
+    let mut rejections = crate::dataset::RejectionsWriter::create(tmp.path(), true).map_err(|e| ImportError::io(tmp.path(), e))?;
+    // The track file of each recording (its stem is in the vehicles' ids).
+    let files: HashMap<String, String> = imp
+        .track_files
+        .iter()
+        .filter_map(|p| Some((p.file_stem()?.to_string_lossy().to_string(), p.file_name()?.to_string_lossy().to_string())))
+        .collect();
+    let mut write_rejections = |ex: &mut Extractor, be: &Recorded| -> Result<(), ImportError> {
+        for r in ex.drain_rejections() {
+            let (stem, a, t_s) = be.in_recording(&r.a, r.t_s);
+            let (_, b, _) = be.in_recording(&r.b, r.t_s);
+            let others = r.others.iter().map(|o| be.in_recording(o, 0.0).1.to_string()).collect();
+            let row = crate::extract::Rejection { a: a.to_string(), b: b.to_string(), t_s, others, ..r.clone() };
+            rejections.write(Some(files.get(stem).map_or(stem, |f| f.as_str())), &row).map_err(|e| ImportError::io(tmp.path(), e))?;
+        }
+        Ok(())
+    };
     let mut obs = Vec::new();
     let mut seen: HashMap<String, ()> = HashMap::new();
     let sim = |e: SimError| ImportError::io(out_root, e);
+    let mut t = 0.0;
     while be.demand_left().map_err(sim)? {
-        let t = be.step().map_err(sim)?;
+        t = be.step().map_err(sim)?;
         obs.clear();
         be.observe(&mut obs).map_err(sim)?;
         for o in &obs {
             seen.insert(o.id.clone(), ());
         }
         ex.step(t, &obs);
+        write_rejections(&mut ex, &be)?;
     }
-    // Pairs still pending when the recording ends are left unresolved by the extractor.
+    ex.step(t + STEP_S, &[]);
+    write_rejections(&mut ex, &be)?;
+    drop(write_rejections);
+    rejections.finish().map_err(|e| ImportError::io(tmp.path(), e))?;
+    let before = ex.counts.kept;
+    if sampling.balance == Balance::Min {
+        ex.cap_per_class(before[0].min(before[1]) as usize);
+    }
+    let balance = BalanceRecord { mode: sampling.balance, before, after: ex.counts.kept };
     let (samples, counts) = ex.into_samples();
-    std::fs::create_dir_all(out_root).map_err(|e| ImportError::io(out_root, e))?;
-    let tmp = crate::util::temp_dir_in(out_root, &format!(".{domain}.")).map_err(|e| ImportError::io(out_root, e))?;
     crate::dataset::write_domain(tmp.path(), &samples).map_err(|e| ImportError::io(tmp.path(), e))?;
     let rec = RecordedRecord {
         domain: domain.to_string(),
@@ -341,7 +425,8 @@ pub fn write_domain_with(imp: &Import, zone: &Zone, domain: &str, out_root: &Pat
         path_b,
         reference_paths: paths.clone(),
         extraction: cfg.clone(),
-        samples_per_class: per_class,
+        samples_per_class: sampling.per_class,
+        balance,
         vehicles: seen.len(),
         lateral: crate::sample::LateralSpread::of(&samples),
         counts,

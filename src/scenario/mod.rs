@@ -252,7 +252,9 @@ struct SuiteHeader {
     description: Option<String>,
 }
 
-/// An extraction preset (`[extraction.quick]`, `[extraction.full]`, or any name).
+/// An extraction preset (`[extraction.quick]`, `[extraction.full]`, or any name): how
+/// much to simulate, and the extraction settings ([`crate::extract::ExtractConfig`],
+/// their keys written in the same table; what the file leaves out is the default).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Preset {
@@ -260,48 +262,15 @@ pub struct Preset {
     pub samples_per_class: usize,
     /// Simulated-time limit per domain, seconds: a run stops there with what it found.
     pub time_limit_s: f64,
-    #[serde(default = "d_trigger")]
-    pub trigger_tta_s: f64,
-    #[serde(default = "d_tol")]
-    pub trigger_tolerance_s: f64,
-    #[serde(default = "d_floor")]
-    pub tta_speed_floor_mps: f64,
-    #[serde(default = "d_gap")]
-    pub max_arrival_gap_s: f64,
-    #[serde(default = "d_resolve")]
-    pub max_resolve_s: f64,
-}
-
-fn d_trigger() -> f64 {
-    crate::extract::ExtractConfig::default().trigger_tta_s
-}
-fn d_tol() -> f64 {
-    crate::extract::ExtractConfig::default().trigger_tolerance_s
-}
-fn d_floor() -> f64 {
-    crate::extract::ExtractConfig::default().tta_speed_floor_mps
-}
-fn d_gap() -> f64 {
-    crate::extract::ExtractConfig::default().max_arrival_gap_s
-}
-fn d_resolve() -> f64 {
-    crate::extract::ExtractConfig::default().max_resolve_s
+    #[serde(flatten)]
+    pub extraction: crate::extract::ExtractConfig,
 }
 
 impl Preset {
     /// Built-in presets: `quick` (250 per class, at most 2 h simulated) and `full`
     /// (10 000 per class, at most 2 000 000 s simulated).
     pub fn builtin(name: &str) -> Option<Preset> {
-        let e = crate::extract::ExtractConfig::default();
-        let mk = |n: usize, t: f64| Preset {
-            samples_per_class: n,
-            time_limit_s: t,
-            trigger_tta_s: e.trigger_tta_s,
-            trigger_tolerance_s: e.trigger_tolerance_s,
-            tta_speed_floor_mps: e.tta_speed_floor_mps,
-            max_arrival_gap_s: e.max_arrival_gap_s,
-            max_resolve_s: e.max_resolve_s,
-        };
+        let mk = |n: usize, t: f64| Preset { samples_per_class: n, time_limit_s: t, extraction: Default::default() };
         match name {
             "quick" => Some(mk(250, 7200.0)),
             "full" => Some(mk(10_000, 2_000_000.0)),
@@ -310,13 +279,7 @@ impl Preset {
     }
 
     pub fn extract_config(&self) -> crate::extract::ExtractConfig {
-        crate::extract::ExtractConfig {
-            trigger_tta_s: self.trigger_tta_s,
-            trigger_tolerance_s: self.trigger_tolerance_s,
-            tta_speed_floor_mps: self.tta_speed_floor_mps,
-            max_arrival_gap_s: self.max_arrival_gap_s,
-            max_resolve_s: self.max_resolve_s,
-        }
+        self.extraction.clone()
     }
 
     fn validate(&self) -> Result<(), FieldError> {
@@ -463,9 +426,19 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
                 None => toml::Value::Table(Default::default()),
             };
             let pt = pv.as_table().ok_or_else(|| err(None, &format!("extraction.{name}"), "must be a table".into()))?;
+            let ext_keys = crate::extract::ExtractConfig::keys();
+            // Every key of a preset (the built-ins name them all).
+            let known: Vec<String> = toml::Value::try_from(Preset::builtin("quick").unwrap()).unwrap().as_table().unwrap().keys().cloned().collect();
             for (k, x) in pt {
+                if !known.contains(k) {
+                    return Err(err(None, &format!("extraction.{name}.{k}"), format!("unknown field `{k}`, expected one of {}", known.join(", "))));
+                }
                 merged.as_table_mut().unwrap().insert(k.clone(), x.clone());
             }
+            // The extraction settings on their own first, so that an error names its key
+            // (read through the flattened preset, serde would lose the path).
+            let ext: toml::Table = merged.as_table().unwrap().iter().filter(|(k, _)| ext_keys.contains(k)).map(|(k, v)| (k.clone(), v.clone())).collect();
+            de_value::<crate::extract::ExtractConfig>(toml::Value::Table(ext)).map_err(|(f, m)| err(None, &format!("extraction.{name}.{f}"), m))?;
             let p: Preset = de_value(merged).map_err(|(f, m)| err(None, &format!("extraction.{name}.{f}"), m))?;
             p.validate().map_err(|e| err(None, &format!("extraction.{name}.{}", e.field.trim_start_matches("extraction.")), e.msg))?;
             presets.insert(name.clone(), p);

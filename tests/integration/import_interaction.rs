@@ -14,12 +14,12 @@ use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn fixtures() -> PathBuf {
+pub(crate) fn fixtures() -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/interaction");
     if p.exists() { p } else { PathBuf::from("/work/shared/fixtures/interaction") }
 }
 
-fn bin() -> PathBuf {
+pub(crate) fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_ctsdg-sim"))
 }
 
@@ -119,7 +119,7 @@ fn fixture_tracks_parse_and_match_their_lanes() {
     assert!(imp.zones().is_empty());
 }
 
-fn frames_along(pts: &[(f64, f64)], v: f64) -> Vec<Frame> {
+pub(crate) fn frames_along(pts: &[(f64, f64)], v: f64) -> Vec<Frame> {
     let mut out = Vec::new();
     let mut t = 0.0;
     for w in pts.windows(2) {
@@ -212,7 +212,7 @@ fn osm_of(lanes: &[(i64, [(f64, f64); 2], [(f64, f64); 2])], regs: &[(i64, i64)]
 /// -50..50) crosses 101 at (0, 0); a ramp 300 from the south-east merges into 400. A
 /// right-of-way element with a stop sign makes 200 yield to 101; another makes the
 /// ramp yield to 101 at the merge.
-fn crossing_map() -> String {
+pub(crate) fn crossing_map() -> String {
     let lanes = [
         (100, [(-50.0, 1.5), (-2.0, 1.5)], [(-50.0, -1.5), (-2.0, -1.5)]),
         (101, [(-2.0, 1.5), (50.0, 1.5)], [(-2.0, -1.5), (50.0, -1.5)]),
@@ -344,7 +344,7 @@ fn crossing_pairs(offsets: &[f64]) -> Vec<(u64, Vec<Frame>)> {
     tracks
 }
 
-fn tracks_csv(tracks: &[(u64, Vec<Frame>)]) -> String {
+pub(crate) fn tracks_csv(tracks: &[(u64, Vec<Frame>)]) -> String {
     let mut s = String::from("track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width\n");
     for (id, frames) in tracks {
         for f in frames {

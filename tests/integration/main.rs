@@ -33,6 +33,7 @@ mod fuzz_model_dir;
 mod fuzz_scenario;
 mod highway_env;
 mod import_cycles;
+mod import_extraction;
 mod import_interaction;
 mod interaction_roundtrip;
 mod interrupt_resume;

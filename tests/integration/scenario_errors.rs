@@ -102,7 +102,7 @@ fn per_domain_horizon_is_checked() {
     let s = scenario::parse(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { trigger_tta_s = 4 }"), Path::new("good.toml")).unwrap();
     let quick = s.preset("quick").unwrap();
     assert_eq!(s.domains[1].extract_config(quick).trigger_tta_s, 4.0);
-    assert_eq!(s.domains[0].extract_config(quick).trigger_tta_s, quick.trigger_tta_s);
+    assert_eq!(s.domains[0].extract_config(quick).trigger_tta_s, quick.extraction.trigger_tta_s);
     let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { trigger_tta_s = 40 }"));
     assert_names(&m, "B", "extraction.trigger_tta_s");
     // Below the preset's trigger tolerance (0.5 s).
@@ -111,6 +111,29 @@ fn per_domain_horizon_is_checked() {
     assert!(m.contains("preset"), "{m}");
     let m = err_of(&GOOD.replace("drivers = { tau = 1.0 }", "drivers = { tau = 1.0 }\nextraction = { max_gap = 3 }"));
     assert_names(&m, "B", "extraction");
+}
+
+#[test]
+fn a_presets_extraction_settings_are_checked_by_key() {
+    // The preset nests the extraction settings: each error still names its key.
+    let preset = |body: &str| err_of(&format!("{GOOD}\n[extraction.quick]\n{body}\n"));
+    for (body, field, what) in [
+        ("trigger_tta_s = 50", "extraction.quick.trigger_tta_s", "[0.1, 30]"),
+        ("trigger_tta_s = \"2 s\"", "extraction.quick.trigger_tta_s", "invalid type"),
+        ("max_resolve_s = 0.5", "extraction.quick.max_resolve_s", "[1, 600]"),
+        ("max_gap = 3", "extraction.quick.max_gap", "unknown field"),
+        ("samples_per_class = 0", "extraction.quick.samples_per_class", "[1, 10000000]"),
+    ] {
+        let m = preset(body);
+        assert!(m.starts_with(&format!("bad.toml: {field}: ")) && m.contains(what), "{body}: {m}");
+        assert_eq!(m.lines().count(), 1, "not one line: {m}");
+    }
+    // A preset of its own: the preset's keys, the settings' defaults for the rest.
+    let s = scenario::parse(&format!("{GOOD}\n[extraction.mine]\nsamples_per_class = 5\ntime_limit_s = 100\ntrigger_tta_s = 3\n"), Path::new("good.toml")).unwrap();
+    let mine = s.preset("mine").unwrap();
+    assert_eq!(mine.extraction, ctsdg_sim::extract::ExtractConfig { trigger_tta_s: 3.0, ..Default::default() });
+    let m = err_of(&format!("{GOOD}\n[extraction.mine]\ntime_limit_s = 100\n"));
+    assert!(m.contains("extraction.mine") && m.contains("samples_per_class"), "{m}");
 }
 
 #[test]

@@ -15,7 +15,7 @@ fn horizon_sweep_builds_and_its_table_has_one_row_per_horizon() {
     for d in &suite.domains {
         let h: f64 = d.name.rsplit_once("-h").unwrap().1.trim_end_matches('s').parse().unwrap();
         assert_eq!(d.extract_config(quick).trigger_tta_s, h, "{}", d.name);
-        assert_eq!(d.extract_config(quick).max_arrival_gap_s, quick.max_arrival_gap_s);
+        assert_eq!(d.extract_config(quick).max_arrival_gap_s, quick.extraction.max_arrival_gap_s);
     }
     // One seed per entry over the horizons: the same traffic, cut at different moments.
     assert_eq!(suite.domain("FT3-h2s").unwrap().seed, suite.domain("FT3-h5s").unwrap().seed);
