@@ -536,7 +536,7 @@ impl Extractor {
         self.counts.candidates += 1;
         let min_tta = self.cfg.trigger_tta_s - self.cfg.trigger_tolerance_s;
         if tta < min_tta {
-            let detail = format!("TTA {} at the candidate's first step", if tta_a <= tta_b { "A" } else { "B" });
+            let detail = format!("{}'s TTA (the nearer in time)", if tta_a <= tta_b { "A" } else { "B" });
             let (a, b) = (a.clone(), b.clone());
             self.reject(&a, &b, t, Filter::Late, r(tta, 1e3), min_tta, detail, Vec::new());
             return;
