@@ -741,7 +741,7 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
         table::NOT_CONVERGED,
         table::DEGENERATE,
         crate::model::train::DEGENERATE_MARGIN * 100.0,
-        if cfg.references.is_empty() { String::new() } else { format!(" References (not learned): {}.", cfg.references.join(", ")) }
+        if cfg.references.is_empty() { String::new() } else { format!(" References (rules, or fitted in one pass without the epoch loop, shown beside the learned methods): {}.", cfg.references.join(", ")) }
     );
     let f = s.flag_counts();
     if f.runs > 0 {
