@@ -176,6 +176,26 @@ struct RawTsne {
     points_per_domain: Option<usize>,
 }
 
+/// Which `[[benchmark.split]]` form made a split: the report compares each target's
+/// in-domain ceiling with the splits of one kind at a time (a "gap" row per kind), so
+/// that a leave-one-domain-out gap never mixes in other splits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SplitKind {
+    /// `leave_one_out`: each listed domain in turn is the target, the others the sources.
+    LeaveOneOut,
+    /// `subsets_of` + `target`: every subset of at least `min_size` sources.
+    Subsets,
+    /// `source` + `each_target`: one split per target.
+    EachTarget,
+    /// `source` + `target`: one split as written.
+    Explicit,
+    /// A plan written before the kinds were recorded, whose splits
+    /// [`infer_split_kinds`] could not place.
+    #[default]
+    Unknown,
+}
+
 /// One source/target split of the grid.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SplitSpec {
@@ -185,11 +205,81 @@ pub struct SplitSpec {
     pub group: String,
     pub source: Vec<String>,
     pub target: Vec<String>,
+    /// The form that made the split (absent from plans written before it existed:
+    /// `Unknown` until [`infer_split_kinds`]).
+    #[serde(default)]
+    pub kind: SplitKind,
 }
 
 impl SplitSpec {
-    fn new(source: Vec<String>, target: Vec<String>, group: String) -> SplitSpec {
-        SplitSpec { name: format!("{} / {}", source.join(","), target.join(",")), group, source, target }
+    fn new(source: Vec<String>, target: Vec<String>, group: String, kind: SplitKind) -> SplitSpec {
+        SplitSpec { name: format!("{} / {}", source.join(","), target.join(",")), group, source, target, kind }
+    }
+}
+
+/// Gives the splits of a plan written before split kinds were recorded (kind
+/// `Unknown`) the kind of the form that makes exactly that group of splits: a group
+/// whose splits each leave one domain of the same domain set out, every domain once,
+/// is `LeaveOneOut`; a group of two or more splits with the same targets whose sources
+/// are every subset of at least the smallest source size of their union is `Subsets`.
+/// Other groups stay `Unknown`. Plans that record kinds are left as they are.
+pub fn infer_split_kinds(splits: &mut [SplitSpec]) {
+    let mut groups: Vec<String> = Vec::new();
+    for s in splits.iter() {
+        if !groups.contains(&s.group) {
+            groups.push(s.group.clone());
+        }
+    }
+    for g in groups {
+        let idx: Vec<usize> = (0..splits.len()).filter(|&i| splits[i].group == g).collect();
+        if idx.iter().any(|&i| splits[i].kind != SplitKind::Unknown) {
+            continue;
+        }
+        let sorted = |v: &[String]| {
+            let mut v = v.to_vec();
+            v.sort();
+            v
+        };
+        let of = |i: usize| &splits[i];
+        // Leave-one-domain-out: the same domain set, each domain the one target once.
+        let all = |i: usize| sorted(&[of(i).source.clone(), of(i).target.clone()].concat());
+        let mut targets: Vec<String> = idx.iter().filter_map(|&i| of(i).target.first().cloned()).collect();
+        targets.sort();
+        let lodo = idx.len() >= 2
+            && idx.iter().all(|&i| of(i).target.len() == 1 && all(i) == all(idx[0]))
+            && targets == all(idx[0])
+            && targets.windows(2).all(|w| w[0] != w[1]);
+        // Subsets: the same targets, sources = every subset of their union of at least
+        // the smallest size.
+        let union = {
+            let mut u: Vec<String> = idx.iter().flat_map(|&i| of(i).source.clone()).collect();
+            u.sort();
+            u.dedup();
+            u
+        };
+        let min = idx.iter().map(|&i| of(i).source.len()).min().unwrap_or(0);
+        let n = union.len();
+        let expected: usize = (min..=n).map(|k| n_choose_k(n, k)).sum();
+        let mut sources: Vec<Vec<String>> = idx.iter().map(|&i| sorted(&of(i).source)).collect();
+        sources.sort();
+        sources.dedup();
+        let subsets = !lodo
+            && idx.len() >= 2
+            && min >= 1
+            && n <= 12
+            && idx.iter().all(|&i| sorted(&of(i).target) == sorted(&of(idx[0]).target) && of(i).source.iter().all(|d| !of(i).target.contains(d)))
+            && sources.len() == idx.len()
+            && idx.len() == expected;
+        let kind = if lodo {
+            SplitKind::LeaveOneOut
+        } else if subsets {
+            SplitKind::Subsets
+        } else {
+            continue;
+        };
+        for &i in &idx {
+            splits[i].kind = kind;
+        }
     }
 }
 
@@ -339,7 +429,7 @@ impl BenchConfig {
                 let group = s.group.clone().unwrap_or_else(|| "leave-one-domain-out".into());
                 for t in ds {
                     let src: Vec<String> = ds.iter().filter(|d| *d != t).cloned().collect();
-                    splits.push(SplitSpec::new(src, vec![t.clone()], group.clone()));
+                    splits.push(SplitSpec::new(src, vec![t.clone()], group.clone(), SplitKind::LeaveOneOut));
                 }
             } else if let Some(ds) = &s.subsets_of {
                 check_domains(&f("subsets_of"), ds)?;
@@ -361,7 +451,7 @@ impl BenchConfig {
                     for mask in 0u32..(1 << ds.len()) {
                         if mask.count_ones() as usize == size {
                             let src: Vec<String> = ds.iter().enumerate().filter(|(j, _)| mask & (1 << j) != 0).map(|(_, d)| d.clone()).collect();
-                            splits.push(SplitSpec::new(src, target.clone(), group.clone()));
+                            splits.push(SplitSpec::new(src, target.clone(), group.clone(), SplitKind::Subsets));
                         }
                     }
                 }
@@ -389,7 +479,7 @@ impl BenchConfig {
                     if source.contains(&t) {
                         return Err(err(&f("each_target"), format!("'{t}' is also a source")));
                     }
-                    splits.push(SplitSpec::new(source.clone(), vec![t], group.clone()));
+                    splits.push(SplitSpec::new(source.clone(), vec![t], group.clone(), SplitKind::EachTarget));
                 }
             } else {
                 let source = s.source.clone().unwrap_or_default();
@@ -399,7 +489,7 @@ impl BenchConfig {
                 if let Some(t) = target.iter().find(|t| source.contains(t)) {
                     return Err(err(&f("target"), format!("'{t}' is also a source")));
                 }
-                splits.push(SplitSpec::new(source, target, s.group.clone().unwrap_or_else(|| "splits".into())));
+                splits.push(SplitSpec::new(source, target, s.group.clone().unwrap_or_else(|| "splits".into()), SplitKind::Explicit));
             }
         }
         for (i, a) in splits.iter().enumerate() {

@@ -22,7 +22,7 @@ pub mod plan;
 pub mod runner;
 pub mod slurm;
 
-pub use config::{BenchConfig, ConfigError, SplitSpec};
+pub use config::{BenchConfig, ConfigError, SplitKind, SplitSpec};
 pub use job::{JobResult, Status};
 pub use plan::{JobKind, JobSpec, Plan};
 
@@ -190,6 +190,7 @@ pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
     let bytes = std::fs::read(&p).map_err(io(&p))?;
     let mut plan: Plan = serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a benchmark plan: {e}") })?;
     plan.data_dir = out.join(&plan.data_dir);
+    config::infer_split_kinds(&mut plan.config.splits);
     for dir in plan.recorded.values_mut() {
         *dir = out.join(&*dir);
     }

@@ -185,13 +185,54 @@ pub fn accuracy_table(plan: &Plan, s: &Summary, methods: &[String], id: &str, ti
 }
 
 /// `method`'s runs on `target` (its accuracy on that domain) over every split whose
-/// targets include it: the leave-one-domain-out runs pooled over (split, seed).
-fn lodo_runs(plan: &Plan, s: &Summary, method: &str, target: &str) -> Vec<Run> {
+/// targets include it, pooled over (split, seed).
+fn target_runs(plan: &Plan, s: &Summary, method: &str, target: &str) -> Vec<Run> {
     plan.splits().iter().filter(|sp| sp.target.iter().any(|t| t == target)).flat_map(|sp| s.runs(&sp.name, method, Some(target))).collect()
 }
 
+/// Which splits a gap row compares the in-domain ceiling with: the splits of one
+/// kind. A leave-one-domain-out split is `Lodo` whatever its domains; a split of
+/// another form whose targets are all recorded and whose sources are all simulated is
+/// `SimToReal`; the others go by their form.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GapFamily {
+    Lodo,
+    SimToReal,
+    Subsets,
+    Listed,
+    Unknown,
+}
+
+impl GapFamily {
+    /// The family of a split.
+    pub fn of(plan: &Plan, sp: &bench::SplitSpec) -> GapFamily {
+        use bench::SplitKind as K;
+        match sp.kind {
+            K::LeaveOneOut => GapFamily::Lodo,
+            _ if sp.target.iter().all(|t| plan.is_recorded(t)) && !sp.source.iter().any(|d| plan.is_recorded(d)) => GapFamily::SimToReal,
+            K::Subsets => GapFamily::Subsets,
+            K::EachTarget | K::Explicit => GapFamily::Listed,
+            K::Unknown => GapFamily::Unknown,
+        }
+    }
+
+    /// The gap row's label for `target` (already marked if recorded):
+    /// `gap T (in-domain - LODO)`, `sim-to-real gap T (in-domain - sim-to-real)`, ...
+    pub fn gap_label(self, target: &str) -> String {
+        let (prefix, what) = match self {
+            GapFamily::Lodo => ("", "LODO"),
+            GapFamily::SimToReal => ("sim-to-real ", "sim-to-real"),
+            GapFamily::Subsets => ("subsets ", "source subsets"),
+            GapFamily::Listed => ("listed-splits ", "listed splits"),
+            GapFamily::Unknown => ("cross-domain ", "cross-domain"),
+        };
+        format!("{prefix}gap {target} (in-domain - {what})")
+    }
+}
+
 /// Per in-domain target: `in-domain T` (methods that cannot train on one domain say
-/// so) and `gap T` = in-domain minus the leave-one-domain-out mean on T.
+/// so) and one gap row per family of the splits with target T ([`GapFamily`], in order
+/// of first use): in-domain minus the mean over that family's (split, seed) runs on T.
 fn add_in_domain_rows(t: &mut Table, plan: &Plan, s: &Summary, methods: &[String]) {
     let Some(d) = &plan.config.in_domain else { return };
     let planned = plan.config.seeds.len();
@@ -202,16 +243,28 @@ fn add_in_domain_rows(t: &mut Table, plan: &Plan, s: &Summary, methods: &[String
         let notes = methods.iter().enumerate().filter_map(|(i, m)| d.needs_sources.get(m).map(|n| (i, format!("needs >= {n} sources")))).collect();
         let means: Vec<Option<f64>> = cells.iter().map(|c| c.map(|c| c.mean)).collect();
         let best = stats::significant_best(&means, &runs, &format!("{}/{label}", t.id));
-        let gaps = methods
-            .iter()
-            .zip(&cells)
-            .map(|(m, c)| {
-                let lodo = lodo_runs(plan, s, m, target);
-                c.filter(|_| !lodo.is_empty()).map(|c| c.mean - 100.0 * stats::mean(&lodo.iter().map(|r| r.value).collect::<Vec<_>>()))
-            })
-            .collect();
+        let with_target: Vec<&bench::SplitSpec> = plan.splits().iter().filter(|sp| sp.target.iter().any(|x| x == target)).collect();
+        let mut families: Vec<GapFamily> = Vec::new();
+        for sp in &with_target {
+            let f = GapFamily::of(plan, sp);
+            if !families.contains(&f) {
+                families.push(f);
+            }
+        }
+        let mut gap_rows = Vec::new();
+        for f in families {
+            let gaps = methods
+                .iter()
+                .zip(&cells)
+                .map(|(m, c)| {
+                    let other: Vec<Run> = with_target.iter().filter(|sp| GapFamily::of(plan, sp) == f).flat_map(|sp| s.runs(&sp.name, m, Some(target))).collect();
+                    c.filter(|_| !other.is_empty()).map(|c| c.mean - 100.0 * stats::mean(&other.iter().map(|r| r.value).collect::<Vec<_>>()))
+                })
+                .collect();
+            gap_rows.push(Row::Gap { label: f.gap_label(&domain_label(plan, target)), values: gaps });
+        }
         t.rows.push(Row::Data { label, cells, notes, best });
-        t.rows.push(Row::Gap { label: format!("gap {} (in-domain - LODO)", domain_label(plan, target)), values: gaps });
+        t.rows.extend(gap_rows);
     }
 }
 
@@ -404,12 +457,12 @@ pub fn reference_table(plan: &Plan, s: &Summary) -> Option<Table> {
         let cells = kinds
             .iter()
             .map(|(target, r)| {
-                let mine = lodo_runs(plan, s, m, target);
+                let mine = target_runs(plan, s, m, target);
                 let n_splits = plan.splits().iter().filter(|sp| sp.target.iter().any(|x| x == target)).count();
                 match r {
                     Some(r) if r == m => None,
                     Some(r) => {
-                        let d: Vec<f64> = stats::paired(&mine, &lodo_runs(plan, s, r, target)).into_iter().map(|x| x * 100.0).collect();
+                        let d: Vec<f64> = stats::paired(&mine, &target_runs(plan, s, r, target)).into_iter().map(|x| x * 100.0).collect();
                         Cell::from_values(&d, planned * n_splits).map(|c| Cell { ci: stats::bootstrap_ci(&d, stats::seed_for(&format!("{id}/{m}/{target}/{r}"))), ..c })
                     }
                     None => {

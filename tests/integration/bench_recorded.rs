@@ -179,7 +179,7 @@ fn a_split_grid_mixing_recorded_and_simulated_domains_runs_end_to_end() {
             "A,rec1 (recorded) / B",
             "Average",
             "in-domain rec2 (recorded)",
-            "gap rec2 (recorded) (in-domain - LODO)"
+            "listed-splits gap rec2 (recorded) (in-domain - listed splits)"
         ],
         "{readme}"
     );

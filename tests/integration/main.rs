@@ -44,6 +44,7 @@ mod model_store;
 mod netgen;
 mod newcomer_errors;
 mod perf_sim;
+mod report_gaps;
 mod report_paired;
 mod report_sweep;
 mod scenario_errors;
