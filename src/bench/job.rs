@@ -43,8 +43,13 @@ pub struct OfflineMetrics {
     /// above the validation split's majority-class share (`model::train`).
     #[serde(default)]
     pub degenerate: Option<bool>,
-    /// Wall time of training, seconds.
+    /// Wall time of training, seconds (of the job that trained the model).
     pub train_s: f64,
+    /// The key of the job whose training made the scored model, when that is another
+    /// job (the model is shared by every target of the same sources, method, seed and
+    /// hyperparameters); absent: trained by this job.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_from: Option<String>,
 }
 
 /// One line of `results.jsonl` (and a job's `result.json`).
@@ -99,7 +104,9 @@ pub struct ClosedLoopMetrics {
     /// summed over targets, against SUMO's default behaviour.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub react: Option<ReactMetrics>,
-    /// Whether the model came from the offline twin job (else it was trained here).
+    /// Whether the model came from a finished offline job (the offline twin, or the job
+    /// that trains the model for every target of the same sources); else it was
+    /// trained here.
     pub model_from_twin: bool,
 }
 
@@ -232,12 +239,51 @@ fn train_on(job: &JobFile, source: &[crate::sample::Sample]) -> Result<crate::mo
     Ok(crate::model::train(source, &train, &mut NoProgress)?)
 }
 
-/// Trains on the sources, saves the model to `model/`, scores the targets.
+/// Scores the targets with the model of the job that trains it for several targets
+/// (`model_from`, once that job is done; its model directory is copied to `model/`),
+/// else with a model trained here on the sources and saved to `model/`.
 fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let spec = &job.spec;
-    let source = job.read_domains(&spec.source)?;
     let target = job.read_domains(&spec.target)?;
+    if let Some((model, from, key)) = shared_model(dir, job)? {
+        copy_model_dir(&from, &dir.join(MODEL_DIR))?;
+        return Ok(OfflineMetrics { model_from: Some(key), ..metrics(model, &target)? });
+    }
+    let source = job.read_domains(&spec.source)?;
     score(dir, train_on(job, &source)?, &target)
+}
+
+/// The model trained by the job named in `model_from` when that job is done, with its
+/// directory and key; `None` when there is none yet (the job trains its own). A model
+/// that does not match the job's method, seed, sources or options is an error (the
+/// plan that named it is broken).
+fn shared_model(dir: &Path, job: &JobFile) -> Result<Option<(crate::model::TrainedModel, std::path::PathBuf, String)>, BenchError> {
+    let (Some(key), Some(jobs)) = (&job.model_from, dir.parent()) else { return Ok(None) };
+    let other = jobs.join(key);
+    if !is_done(&other) {
+        return Ok(None);
+    }
+    let from = other.join(MODEL_DIR);
+    let model = crate::model::TrainedModel::load(&from)?;
+    let (c, spec) = (&model.config, &job.spec);
+    if c.method != spec.method || c.seed != spec.seed || c.source_domains != spec.source || c.options != spec.options {
+        return Err(BenchError::Job(format!("{}: the model of job {key} is not this job's model (method, seed, sources or options differ)", from.display())));
+    }
+    Ok(Some((model, from, key.clone())))
+}
+
+/// Copies a model directory's files (each atomically) into `to`.
+fn copy_model_dir(from: &Path, to: &Path) -> Result<(), BenchError> {
+    std::fs::create_dir_all(to).map_err(io(to))?;
+    for e in std::fs::read_dir(from).map_err(io(from))? {
+        let p = e.map_err(io(from))?.path();
+        if p.is_file() {
+            let bytes = std::fs::read(&p).map_err(io(&p))?;
+            let q = to.join(p.file_name().expect("a file has a name"));
+            crate::util::write_atomic(&q, &bytes).map_err(io(&q))?;
+        }
+    }
+    Ok(())
 }
 
 /// `jobs/<key>/holdout.json` of an in-domain job: the sample ids trained on and scored.
@@ -276,6 +322,11 @@ fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
 /// `converged` and `degenerate` diagnoses).
 fn score(dir: &Path, model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
     model.save(&dir.join(MODEL_DIR))?;
+    metrics(model, target)
+}
+
+/// Scores `model` on `target`.
+fn metrics(model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
     let report = model.evaluate(target)?;
     if !report.accuracy.is_finite() {
         return Err(BenchError::Job(format!("target accuracy is not finite ({})", report.accuracy)));
@@ -293,11 +344,13 @@ fn score(dir: &Path, model: crate::model::TrainedModel, target: &[crate::sample:
         converged: c.converged,
         degenerate: c.degenerate,
         train_s: c.wall_time_s,
+        model_from: None,
     })
 }
 
 /// Streams the model on each target domain: the offline twin's saved model when that
 /// job is done (training is deterministic, so it is the model this job would train),
+/// else that of the job that trains it for several targets (`model_from`) when done,
 /// else one trained here.
 fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchError> {
     let spec = &job.spec;
@@ -308,8 +361,13 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
     let twin = dir.parent().map(|jobs| jobs.join(spec.offline_twin_key()));
     let from_twin = twin.as_ref().is_some_and(|t| is_done(t));
     let model = match (&twin, from_twin) {
-        (Some(t), true) => crate::model::TrainedModel::load(&t.join(MODEL_DIR))?,
-        _ => {
+        (Some(t), true) => Some(crate::model::TrainedModel::load(&t.join(MODEL_DIR))?),
+        _ => shared_model(dir, job)?.map(|(m, _, _)| m),
+    };
+    let from_twin = model.is_some();
+    let model = match model {
+        Some(m) => m,
+        None => {
             let m = train_model(job)?;
             m.save(&dir.join(MODEL_DIR))?;
             m

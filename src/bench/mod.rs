@@ -287,6 +287,7 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     let mut to_record = Vec::new();
     let mut skipped = 0;
     let mut failed_now = 0;
+    let model_sources = plan::model_sources(&jobs);
     for PlannedJob { key, spec } in &jobs {
         let dir = plan::job_dir(&opts.out, key);
         if job::is_done(&dir) {
@@ -322,10 +323,11 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
             scenario: Some(std::fs::canonicalize(&opts.scenario).unwrap_or(opts.scenario.clone())),
             nets_root: Some(std::fs::canonicalize(&opts.nets_root).unwrap_or(opts.nets_root.clone())),
             recorded: spec.source.iter().chain(&spec.target).filter_map(|d| rec_domains.get(d).map(|r| (d.clone(), r.dir.clone()))).collect(),
+            model_from: model_sources.get(key).cloned(),
         };
         let jp = dir.join(JOB_FILE);
         crate::util::write_atomic(&jp, &serde_json::to_vec_pretty(&jf).expect("job serialises")).map_err(io(&jp))?;
-        pending.push(runner::Pending { key: key.clone(), dir, label: format!("{} {} seed {}", spec.split, spec.method, spec.seed_index) });
+        pending.push(runner::Pending { key: key.clone(), dir, label: format!("{} {} seed {}", spec.split, spec.method, spec.seed_index), model_from: jf.model_from.clone() });
     }
     Ok(Prepared { jobs, pending, skipped, to_record, failed_now, plan_path })
 }

@@ -106,6 +106,66 @@ impl JobSpec {
     pub fn offline_twin_key(&self) -> String {
         JobSpec { kind: JobKind::Offline, closed_loop: None, ..self.clone() }.key()
     }
+
+    /// What the model this job trains depends on, hashed like a job key: the method,
+    /// its resolved hyperparameters and version, the training seed and loop options,
+    /// the source domains (in order) and their dataset hashes. Nothing of the target:
+    /// training reads the source windows only (`model::train`: the normaliser and the
+    /// validation split are the sources', every generator is derived from the seed), so
+    /// offline and closed-loop jobs with the same model key train the same model.
+    /// `None` for in-domain jobs (they train on a part of their target).
+    pub fn model_key(&self) -> Option<String> {
+        if self.kind == JobKind::InDomain {
+            return None;
+        }
+        let identity = ModelIdentity {
+            suite: &self.suite,
+            source: &self.source,
+            method: &self.method,
+            hparams: &self.hparams,
+            algorithm_version: &self.algorithm_version,
+            seed: self.seed,
+            options: &self.options,
+            preset: &self.preset,
+            data: self.source.iter().map(|d| (d.as_str(), self.data.get(d).map(String::as_str).unwrap_or_default())).collect(),
+        };
+        let json = serde_json::to_vec(&identity).expect("model identity serialises");
+        Some(crate::util::sha256_hex(&json)[..16].to_string())
+    }
+}
+
+/// The parameters a trained model depends on (see [`JobSpec::model_key`]).
+#[derive(Serialize)]
+struct ModelIdentity<'a> {
+    suite: &'a str,
+    source: &'a [String],
+    method: &'a str,
+    hparams: &'a serde_json::Map<String, serde_json::Value>,
+    algorithm_version: &'a str,
+    seed: u64,
+    options: &'a TrainOptions,
+    preset: &'a str,
+    data: BTreeMap<&'a str, &'a str>,
+}
+
+/// Jobs whose model another job trains: job key -> the key of the first offline job
+/// in plan order with the same model key ([`JobSpec::model_key`]), for every other
+/// offline job of that model and for every closed-loop job whose model an offline job
+/// trains. A model is thus trained once per (sources, method, seed, hyperparameters)
+/// and scored on every target that uses it.
+pub fn model_sources(jobs: &[PlannedJob]) -> BTreeMap<String, String> {
+    let mut first: BTreeMap<String, String> = BTreeMap::new();
+    for j in jobs.iter().filter(|j| j.spec.kind == JobKind::Offline) {
+        if let Some(m) = j.spec.model_key() {
+            first.entry(m).or_insert_with(|| j.key.clone());
+        }
+    }
+    jobs.iter()
+        .filter_map(|j| {
+            let trainer = first.get(&j.spec.model_key()?)?;
+            (trainer != &j.key).then(|| (j.key.clone(), trainer.clone()))
+        })
+        .collect()
 }
 
 /// `jobs/<key>/job.json`: the spec plus where to find the data (not hashed, so a
@@ -125,6 +185,11 @@ pub struct JobFile {
     /// domains are `data_dir/<name>`.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub recorded: BTreeMap<String, PathBuf>,
+    /// The job that trains this job's model when it is another one
+    /// ([`model_sources`]): its saved model is used once that job is done (not hashed:
+    /// the model is the same either way).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_from: Option<String>,
 }
 
 impl JobFile {

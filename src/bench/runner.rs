@@ -20,6 +20,9 @@ pub struct Pending {
     pub dir: PathBuf,
     /// For progress displays (`split method seed`).
     pub label: String,
+    /// The job that trains this job's model, when it is another one (its `job.json`'s
+    /// `model_from`): run after it when both are pending.
+    pub model_from: Option<String>,
 }
 
 /// What the pool reports.
@@ -94,23 +97,48 @@ pub fn failed_result(job: &Pending, attempts: u32, wall_s: f64, error: String) -
     }
 }
 
-/// Runs `jobs` with up to `workers` at once. `on_event` records finished jobs
-/// (appending to `results.jsonl`) and draws progress.
+/// Runs `jobs` with up to `workers` at once, in two rounds: first every job whose
+/// model no other pending job trains, then the jobs that reuse the model of a job of
+/// the first round (they load it once it is done, so a model shared by several
+/// targets is trained once). `on_event` records finished jobs (appending to
+/// `results.jsonl`) and draws progress.
 pub fn run(exe: &Path, jobs: &[Pending], workers: usize, mut on_event: impl FnMut(PoolEvent)) -> PoolSummary {
-    use crate::worker::{Event, Outcome, PoolOptions};
     debug_assert!(jobs.iter().all(|j| j.dir.join(JOB_FILE).is_file()));
-    let tasks: Vec<JobTask> = jobs.iter().map(|j| JobTask { dir: j.dir.clone() }).collect();
+    let pending: std::collections::HashSet<&str> = jobs.iter().map(|j| j.key.as_str()).collect();
+    let (first, second): (Vec<usize>, Vec<usize>) = (0..jobs.len()).partition(|&i| !jobs[i].model_from.as_deref().is_some_and(|k| pending.contains(k)));
+    let mut sum = PoolSummary::default();
+    for round in [first, second] {
+        if round.is_empty() {
+            continue;
+        }
+        let (ok0, failed0) = (sum.ok, sum.failed);
+        let r = run_round(exe, jobs, &round, workers, &mut |ev| match ev {
+            PoolEvent::Tick { running, finished, failed } => on_event(PoolEvent::Tick { running, finished: finished + ok0, failed: failed + failed0 }),
+            ev => on_event(ev),
+        });
+        sum.ok += r.ok;
+        sum.failed += r.failed;
+        sum.unfinished += r.unfinished;
+    }
+    sum
+}
+
+/// One round of [`run`]: the jobs `idx` of `jobs`.
+fn run_round(exe: &Path, jobs: &[Pending], idx: &[usize], workers: usize, on_event: &mut dyn FnMut(PoolEvent)) -> PoolSummary {
+    use crate::worker::{Event, Outcome, PoolOptions};
+    let tasks: Vec<JobTask> = idx.iter().map(|&i| JobTask { dir: jobs[i].dir.clone() }).collect();
+    let job = |t: usize| &jobs[idx[t]];
     let opts = PoolOptions { exe, workers, max_attempts: MAX_ATTEMPTS, stop: &super::stop_requested };
     let mut sum = PoolSummary::default();
     let outcomes = crate::worker::run(&opts, &tasks, |ev| match ev {
-        Event::Started { idx, attempt } => on_event(PoolEvent::Started { job: &jobs[idx], attempt }),
+        Event::Started { idx, attempt } => on_event(PoolEvent::Started { job: job(idx), attempt }),
         Event::Msg { .. } => {}
-        Event::Retrying { idx, error } => on_event(PoolEvent::Retrying { job: &jobs[idx], error }),
+        Event::Retrying { idx, error } => on_event(PoolEvent::Retrying { job: job(idx), error }),
         Event::Finished { idx, outcome } => match outcome {
-            Outcome::Ok(result) => on_event(PoolEvent::Finished { job: &jobs[idx], result }),
+            Outcome::Ok(result) => on_event(PoolEvent::Finished { job: job(idx), result }),
             Outcome::Failed { error, attempts, wall_s } => {
-                let result = failed_result(&jobs[idx], *attempts, *wall_s, error.clone());
-                on_event(PoolEvent::Finished { job: &jobs[idx], result: &result });
+                let result = failed_result(job(idx), *attempts, *wall_s, error.clone());
+                on_event(PoolEvent::Finished { job: job(idx), result: &result });
             }
             Outcome::Unfinished => {}
         },

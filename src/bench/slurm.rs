@@ -73,8 +73,9 @@ impl SlurmOptions {
     }
 }
 
-/// `slurm/<array>.tasks.json`: the keys an array's tasks run, `chunk` per task (task
-/// `i` runs `keys[i * chunk ..][.. chunk]`).
+/// `slurm/<array>.tasks.json`: the keys an array's tasks run, in units that stay in
+/// one task (a model's offline jobs: the one that trains it and those that reuse it),
+/// `chunk` units per task (task `i` runs units `i * chunk ..` up to `chunk` of them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskList {
     /// The benchmark output directory.
@@ -83,6 +84,44 @@ pub struct TaskList {
     pub exe: PathBuf,
     pub chunk: usize,
     pub keys: Vec<String>,
+    /// Sizes of the consecutive units of `keys` (empty: one key per unit).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub units: Vec<usize>,
+}
+
+impl TaskList {
+    /// Units of keys, in order.
+    fn unit_ranges(&self) -> Vec<std::ops::Range<usize>> {
+        if self.units.is_empty() {
+            return (0..self.keys.len()).map(|i| i..i + 1).collect();
+        }
+        let mut at = 0;
+        self.units
+            .iter()
+            .map(|&n| {
+                let r = at..(at + n).min(self.keys.len());
+                at += n;
+                r
+            })
+            .collect()
+    }
+
+    /// The keys task `index` runs.
+    pub fn task_keys(&self, index: usize) -> &[String] {
+        let units = self.unit_ranges();
+        let chunk = self.chunk.max(1);
+        let first = units.iter().skip(index * chunk).take(chunk).map(|r| r.start).min();
+        let end = units.iter().skip(index * chunk).take(chunk).map(|r| r.end).max();
+        match (first, end) {
+            (Some(a), Some(b)) => &self.keys[a..b],
+            _ => &[],
+        }
+    }
+
+    /// Tasks the list needs.
+    pub fn tasks(&self) -> usize {
+        self.unit_ranges().len().div_ceil(self.chunk.max(1))
+    }
 }
 
 /// The prepare job's argument (`slurm/prepare.json`).
@@ -195,29 +234,42 @@ fn is_train(kind: JobKind) -> bool {
     kind != JobKind::ClosedLoop
 }
 
-/// Writes the two task lists of a prepared grid (keys not done, in plan order).
-fn write_lists(out: &Path, exe: &Path, pending: &[runner::Pending], jobs: &[PlannedJob], train: &(PathBuf, usize), cl: &(PathBuf, usize)) -> Result<(usize, usize), BenchError> {
+/// Jobs and tasks of the two arrays of a prepared grid.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ListSizes {
+    pub train_jobs: usize,
+    pub train_tasks: usize,
+    pub closed_loop_jobs: usize,
+    pub closed_loop_tasks: usize,
+}
+
+/// Writes the two task lists of a prepared grid (keys not done, in plan order). In the
+/// train list an offline job that reuses another pending job's model is in that job's
+/// unit (one task runs both, the trainer first: see [`runner::run`]).
+fn write_lists(out: &Path, exe: &Path, pending: &[runner::Pending], jobs: &[PlannedJob], train: &(PathBuf, usize), cl: &(PathBuf, usize)) -> Result<ListSizes, BenchError> {
     let kind = |key: &str| jobs.iter().find(|j| j.key == key).map(|j| j.spec.kind).unwrap_or(JobKind::Offline);
-    let (tk, ck): (Vec<String>, Vec<String>) = {
-        let mut t = Vec::new();
-        let mut c = Vec::new();
-        for p in pending {
-            if is_train(kind(&p.key)) {
-                t.push(p.key.clone());
-            } else {
-                c.push(p.key.clone());
-            }
+    let mut units: Vec<Vec<String>> = Vec::new();
+    let mut ck = Vec::new();
+    for p in pending {
+        if !is_train(kind(&p.key)) {
+            ck.push(p.key.clone());
+            continue;
         }
-        (t, c)
-    };
-    let (nt, nc) = (tk.len(), ck.len());
-    write_json(&train.0, &TaskList { out: out.to_path_buf(), exe: exe.to_path_buf(), chunk: train.1, keys: tk })?;
-    write_json(&cl.0, &TaskList { out: out.to_path_buf(), exe: exe.to_path_buf(), chunk: cl.1, keys: ck })?;
-    Ok((nt, nc))
+        match p.model_from.as_ref().and_then(|k| units.iter().position(|u| &u[0] == k)) {
+            Some(u) => units[u].push(p.key.clone()),
+            None => units.push(vec![p.key.clone()]),
+        }
+    }
+    let tl = TaskList { out: out.to_path_buf(), exe: exe.to_path_buf(), chunk: train.1, units: units.iter().map(Vec::len).collect(), keys: units.concat() };
+    let cl_list = TaskList { out: out.to_path_buf(), exe: exe.to_path_buf(), chunk: cl.1, keys: ck, units: Vec::new() };
+    let sizes = ListSizes { train_jobs: tl.keys.len(), train_tasks: tl.tasks(), closed_loop_jobs: cl_list.keys.len(), closed_loop_tasks: cl_list.tasks() };
+    write_json(&train.0, &tl)?;
+    write_json(&cl.0, &cl_list)?;
+    Ok(sizes)
 }
 
 /// The prepare job's body: datasets, plan and job directories, then the task lists.
-pub fn run_prepare(args: &PrepareArgs, on_event: impl FnMut(super::BenchEvent)) -> Result<(usize, usize), BenchError> {
+pub fn run_prepare(args: &PrepareArgs, on_event: impl FnMut(super::BenchEvent)) -> Result<ListSizes, BenchError> {
     let p = super::prepare(&args.run, on_event)?;
     record_failures(&args.run.out, &p.to_record)?;
     write_lists(&args.run.out, &args.run.exe, &p.pending, &p.jobs, &args.train_list, &args.closed_loop_list)
@@ -239,9 +291,8 @@ fn record_failures(out: &Path, results: &[JobResult]) -> Result<(), BenchError> 
 pub fn run_task(list_path: &Path, index: usize, workers: usize, mut on_event: impl FnMut(runner::PoolEvent)) -> Result<(usize, usize), BenchError> {
     let bytes = std::fs::read(list_path).map_err(io(list_path))?;
     let list: TaskList = serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: list_path.to_path_buf(), msg: format!("not a task list: {e}") })?;
-    let keys: Vec<&String> = list.keys.iter().skip(index * list.chunk).take(list.chunk).collect();
     let mut pending = Vec::new();
-    for key in keys {
+    for key in list.task_keys(index) {
         let dir = plan::job_dir(&list.out, key);
         if job::is_done(&dir) {
             continue;
@@ -249,8 +300,9 @@ pub fn run_task(list_path: &Path, index: usize, workers: usize, mut on_event: im
         if !dir.join(JOB_FILE).is_file() {
             return Err(BenchError::Job(format!("{}: no {JOB_FILE} (was the grid prepared?)", dir.display())));
         }
-        let label = job::read_job(&dir).map(|j| format!("{} {} seed {}", j.spec.split, j.spec.method, j.spec.seed_index)).unwrap_or_else(|_| key.clone());
-        pending.push(runner::Pending { key: key.clone(), dir, label });
+        let jf = job::read_job(&dir).ok();
+        let label = jf.as_ref().map(|j| format!("{} {} seed {}", j.spec.split, j.spec.method, j.spec.seed_index)).unwrap_or_else(|| key.clone());
+        pending.push(runner::Pending { key: key.clone(), dir, label, model_from: jf.and_then(|j| j.model_from) });
     }
     let mut write_err = None;
     let sum = runner::run(&list.exe, &pending, workers, |ev| {
@@ -333,7 +385,7 @@ pub fn job_states(out: &Path) -> Result<(Vec<(PlannedJob, JobState)>, Option<Vec
             let Ok(list) = serde_json::from_slice::<TaskList>(&bytes) else { continue };
             for (qid, state) in q.iter().filter(|(qid, _)| qid.split('_').next() == Some(s.id.as_str())) {
                 for i in task_indices(qid).unwrap_or_default() {
-                    for k in list.keys.iter().skip(i * list.chunk).take(list.chunk) {
+                    for k in list.task_keys(i) {
                         queued.insert(k.clone(), state.clone());
                     }
                 }
@@ -501,7 +553,7 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
     let cwd = std::env::current_dir().map_err(|e| BenchError::Slurm(format!("current directory: {e}")))?;
     let exe = shell_quote(&opts.exe.display().to_string());
     let mut summary = SubmitSummary { total: all.len(), prepare: !stale.is_empty(), ..Default::default() };
-    let (n_train, n_cl) = if stale.is_empty() {
+    let sizes = if stale.is_empty() {
         let p = super::prepare(opts, &mut on_event)?;
         record_failures(out, &p.to_record)?;
         summary.done = p.skipped;
@@ -510,7 +562,8 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
         // Cores for the prepare job's simulations: --cpus-per-task.
         let args = PrepareArgs { run: RunOptions { workers: s.cpus_per_task, ..opts.clone() }, train_list: train_list.clone(), closed_loop_list: cl_list.clone() };
         write_json(&sd.join("prepare.json"), &args)?;
-        (n_train_all, n_cl_all)
+        // Upper bounds: the prepare job decides (tasks without a key end at once).
+        ListSizes { train_jobs: n_train_all, train_tasks: n_train_all.div_ceil(train_list.1), closed_loop_jobs: n_cl_all, closed_loop_tasks: n_cl_all.div_ceil(cl_list.1) }
     };
     // Rewritten after every sbatch (so that an interrupted submission is on record);
     // a submission of nothing keeps the last record, for `status`.
@@ -528,7 +581,8 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
     }
     let throttle = s.max_parallel.map(|m| format!("%{m}")).unwrap_or_default();
     let mut train_id = None;
-    for (name, n, list, dep) in [("train", n_train, &train_list, prepare_id.clone().map(|id| format!("afterok:{id}"))), ("closed-loop", n_cl, &cl_list, None)] {
+    let arrays = [("train", sizes.train_jobs, sizes.train_tasks, &train_list, prepare_id.clone().map(|id| format!("afterok:{id}"))), ("closed-loop", sizes.closed_loop_jobs, sizes.closed_loop_tasks, &cl_list, None)];
+    for (name, n, tasks, list, dep) in arrays {
         if n == 0 || super::stop_requested() {
             continue;
         }
@@ -536,7 +590,6 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
             "closed-loop" => train_id.clone().map(|id| format!("afterany:{id}")).or(prepare_id.clone().map(|id| format!("afterok:{id}"))),
             _ => dep,
         };
-        let tasks = n.div_ceil(list.1);
         let path = sd.join(format!("{name}.sbatch"));
         let cmd = format!("{exe} bench-slurm task {} \"$SLURM_ARRAY_TASK_ID\"", shell_quote(&list.0.display().to_string()));
         crate::util::write_atomic(&path, script(out, name, &suite.name, s, true, &cwd, &cmd).as_bytes()).map_err(io(&path))?;
@@ -589,6 +642,22 @@ mod tests {
             assert!(t.lines().any(|l| l.starts_with(line)), "{line} missing in\n{t}");
         }
         assert!(t.contains("--qos=x") && !t.contains("#SBATCH --qos"), "extra sbatch args go on the command line");
+    }
+
+    /// A unit (a model's trainer and the jobs that reuse its model) is never split
+    /// between two tasks; a list without units runs one key per unit.
+    #[test]
+    fn task_lists_keep_units_in_one_task() {
+        let keys: Vec<String> = ["a", "b", "c", "d", "e"].map(String::from).to_vec();
+        let l = TaskList { out: "/o".into(), exe: "/x".into(), chunk: 2, keys: keys.clone(), units: vec![2, 1, 2] };
+        assert_eq!(l.tasks(), 2);
+        assert_eq!(l.task_keys(0), ["a", "b", "c"]);
+        assert_eq!(l.task_keys(1), ["d", "e"]);
+        assert!(l.task_keys(2).is_empty());
+        let flat = TaskList { chunk: 2, units: Vec::new(), ..l };
+        assert_eq!(flat.tasks(), 3);
+        assert_eq!(flat.task_keys(1), ["c", "d"]);
+        assert_eq!(flat.task_keys(2), ["e"]);
     }
 
     #[test]

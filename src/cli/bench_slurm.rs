@@ -82,13 +82,16 @@ pub fn worker(c: SlurmWorkerCmd) -> anyhow::Result<()> {
                 None => args,
             };
             let a: slurm::PrepareArgs = serde_json::from_str(&text).context("not valid prepare arguments")?;
-            let (nt, nc) = slurm::run_prepare(&a, |ev| match ev {
+            let sizes = slurm::run_prepare(&a, |ev| match ev {
                 BenchEvent::Simulating { domains, .. } => eprintln!("simulating {} domain(s): {}", domains.len(), domains.join(", ")),
                 BenchEvent::Sim { domain, msg: WorkerMsg::Done(_) } => eprintln!("{domain}: done"),
                 BenchEvent::Sim { domain, msg: WorkerMsg::Failed(e) } => eprintln!("{domain}: FAILED: {e}"),
                 _ => {}
             })?;
-            eprintln!("prepared: {nt} training job(s), {nc} closed-loop job(s) to run");
+            eprintln!(
+                "prepared: {} training job(s) in {} task(s), {} closed-loop job(s) to run",
+                sizes.train_jobs, sizes.train_tasks, sizes.closed_loop_jobs
+            );
             Ok(())
         }
         SlurmWorkerCmd::Task { list, index } => {

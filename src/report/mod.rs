@@ -854,6 +854,7 @@ mod tests {
             converged: converged_flag,
             degenerate: None,
             train_s: 0.0,
+            model_from: None,
         }
     }
 

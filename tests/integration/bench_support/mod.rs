@@ -157,6 +157,7 @@ pub fn synthetic_results(plan: &ctsdg_sim::bench::Plan, f: impl Fn(&ctsdg_sim::b
                     best_epoch: Some(5),
                     stopped_early: converged.unwrap_or(false),
                     train_s: 1.0,
+                    model_from: None,
                     converged,
                     degenerate,
                 }),
