@@ -336,12 +336,17 @@ pub fn split_table(plan: &Plan, methods: &[String], id: &str, title: &str, scale
     t
 }
 
-/// Every method against ERM on the same (split, seed) pairs: mean difference of target
-/// accuracy in points with a 95% bootstrap interval (seeded by
-/// `paired-erm/<row>/<method>`), per split and pooled per group (`None` without ERM in
-/// the grid).
-pub fn paired_table(plan: &Plan, s: &Summary) -> Option<Table> {
-    let base = "erm";
+/// The methods every paired table compares the others with, in this order, with the
+/// table ids and the names in their titles: ERM (the learned baseline) and `cv-tta`
+/// (the constant-velocity rule: "better than the physics rule?").
+pub const PAIRED_BASES: [(&str, &str, &str); 2] = [("erm", "paired-erm", "ERM"), ("cv-tta", "paired-cv-tta", "cv-tta")];
+
+/// Every method against `base` (one of [`PAIRED_BASES`]) on the same (split, seed)
+/// pairs: mean difference of target accuracy in points with a 95% bootstrap interval
+/// (seeded by `<table id>/<row>/<method>`), per split and pooled per group (`None`
+/// without `base` in the grid).
+pub fn paired_table(plan: &Plan, s: &Summary, base: &str) -> Option<Table> {
+    let (_, id, name) = PAIRED_BASES.iter().copied().find(|(b, _, _)| *b == base)?;
     if !plan.config.methods.iter().any(|m| m == base) {
         return None;
     }
@@ -349,10 +354,9 @@ pub fn paired_table(plan: &Plan, s: &Summary) -> Option<Table> {
     if others.is_empty() {
         return None;
     }
-    let id = "paired-erm";
     let mut t = Table {
         id: id.into(),
-        title: "Paired difference to ERM: target accuracy minus ERM's on the same (split, seed) pairs (points), mean [95% bootstrap interval] n".into(),
+        title: format!("Paired difference to {name}: target accuracy minus {name}'s on the same (split, seed) pairs (points), mean [95% bootstrap interval] n"),
         corner: "Source / Target".into(),
         columns: others.iter().map(|m| column_label(plan, m)).collect(),
         rows: Vec::new(),
@@ -530,7 +534,9 @@ pub fn targets_repeat(plan: &Plan) -> bool {
 /// Every table of a benchmark: main, ablations, sweep.
 pub fn tables(plan: &Plan, s: &Summary) -> Vec<Table> {
     let mut out = vec![accuracy_table(plan, s, &main_methods(plan), "accuracy", "Target accuracy (%), mean (std) n over seeds")];
-    out.extend(paired_table(plan, s));
+    for (base, _, _) in PAIRED_BASES {
+        out.extend(paired_table(plan, s, base));
+    }
     out.extend(reference_table(plan, s));
     for a in &plan.config.ablations {
         let mut cols = a.variants.clone();

@@ -149,3 +149,59 @@ fn report_paired_table_best_marks_and_flags_equal_a_recomputation_from_results_j
     let after: Vec<String> = ["accuracy.csv", "paired-erm.csv", "references.md"].iter().map(|f| std::fs::read_to_string(out.join("tables").join(f)).unwrap()).collect();
     assert_eq!(before, after);
 }
+
+/// The paired table against the constant-velocity rule: every other method (ERM
+/// included) minus `cv-tta` on the same (split, seed) pairs, with its own seeded
+/// interval; the table against ERM is unchanged by it.
+#[test]
+fn report_pairs_every_method_with_cv_tta_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = r#"
+[benchmark]
+seeds = 3
+methods = ["erm", "irm", "cv-tta"]
+preset = "tiny"
+[[benchmark.split]]
+leave_one_out = ["A", "B", "C"]
+group = "lodo"
+"#;
+    let plan = plan_of(&tiny_suite(tmp.path(), grid));
+    // cv-tta: 0.95 everywhere; ERM 0.6 + 0.02 seed; IRM ERM + 0.1.
+    let lines = synthetic_results(&plan, |spec| {
+        let erm = 0.6 + 0.02 * spec.seed_index as f64;
+        let a = match spec.method.as_str() {
+            "cv-tta" => 0.95,
+            "irm" => erm + 0.1,
+            _ => erm,
+        };
+        (a, Some(true), Some(false))
+    });
+    let out = tmp.path().join("out");
+    write_bench_dir(&out, &plan, &lines);
+    ctsdg_sim::report::collect(&out).unwrap();
+    let (header, rows) = csv_table(&out, "paired-cv-tta");
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    for (m, name, base) in [("erm", "erm", 0.0), ("irm", "irm", 10.0)] {
+        let d: Vec<f64> = (0..3).map(|i| (0.6 + 0.02 * i as f64 + base / 100.0 - 0.95) * 100.0).collect();
+        let mean = d.iter().sum::<f64>() / 3.0;
+        for sp in ["B,C / A", "A,C / B", "A,B / C"] {
+            let row = rows.iter().find(|r| r[0] == sp).unwrap();
+            assert_eq!(row[col(&format!("{name} mean"))], format!("{mean:.4}"), "{sp} {m}");
+            assert_eq!(row[col(&format!("{name} n"))], "3");
+            let (lo, hi) = stats::bootstrap_ci(&d, stats::seed_for(&format!("paired-cv-tta/{sp}/{m}"))).unwrap();
+            assert_eq!(row[col(&format!("{name} ci low"))], format!("{lo:.4}"));
+            assert_eq!(row[col(&format!("{name} ci high"))], format!("{hi:.4}"));
+        }
+        let pooled = rows.iter().find(|r| r[0] == "pooled (lodo)").unwrap();
+        assert_eq!(pooled[col(&format!("{name} n"))], "9");
+    }
+    assert!(!header.iter().any(|h| h.starts_with("cv-tta")), "no column of the base itself: {header:?}");
+    // Against ERM: cv-tta is a column there, 0.95 - ERM.
+    let (h, r) = csv_table(&out, "paired-erm");
+    let c = h.iter().position(|x| x == "cv-tta (reference) mean").unwrap();
+    let row = r.iter().find(|x| x[0] == "B,C / A").unwrap();
+    assert_eq!(row[c], format!("{:.4}", (0.95 - 0.62) * 100.0));
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    let (erm_at, cv_at) = (readme.find("## Paired difference to ERM").unwrap(), readme.find("## Paired difference to cv-tta").unwrap());
+    assert!(erm_at < cv_at, "ERM's table first");
+}
