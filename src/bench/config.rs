@@ -819,10 +819,10 @@ pub fn sweep_info(suite: &Suite) -> Result<Option<SweepInfo>, ConfigError> {
     };
     let (pre, post) = pattern.split_once("{value}").unwrap_or((pattern, ""));
     let mut members = BTreeMap::new();
-    for d in &suite.domains {
-        if let Some(label) = d.name.strip_prefix(pre).and_then(|r| r.strip_suffix(post)) {
+    for d in suite.all_domain_names() {
+        if let Some(label) = d.strip_prefix(pre).and_then(|r| r.strip_suffix(post)) {
             let num = label.trim_end_matches(|c: char| c.is_alphabetic() || c == '/').parse::<f64>().ok();
-            members.insert(d.name.clone(), (label.to_string(), num));
+            members.insert(d.to_string(), (label.to_string(), num));
         }
     }
     Ok(Some(SweepInfo { vary: vary.to_string(), members }))

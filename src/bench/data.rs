@@ -127,23 +127,94 @@ pub struct RecordedStatus {
     pub counts: [usize; 2],
 }
 
+/// `<data>/<name>/import.json` of a `[[recorded]]` entry with raw inputs: what `bench`
+/// imported it from ([`ImportStamp`]); an import whose stamp differs is made again.
+pub const IMPORT_STAMP: &str = "import.json";
+
+/// What an imported entry depends on: the SHA-256 of every track file (in the order
+/// the importer reads them) and of the map, the zone as written, the extraction
+/// settings and the samples kept per class. Its bytes go into the domain's fingerprint,
+/// and so into the job keys.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ImportStamp {
+    pub tracks_sha256: Vec<String>,
+    pub map_sha256: String,
+    pub zone: String,
+    pub extraction: crate::extract::ExtractConfig,
+    pub samples_per_class: usize,
+}
+
+/// Imports every entry of `recorded` that names raw inputs into `data_dir/<name>/` at
+/// its extraction settings under `preset` (the preset's, with the entry's overrides),
+/// unless that directory already holds an import with the same [`ImportStamp`]. Returns
+/// the entries imported now. Errors name the suite file, the entry and its field.
+pub fn import_recorded(suite: &Suite, recorded: &[&RecordedDomain], preset: &Preset, data_dir: &Path) -> Result<Vec<String>, ScenarioError> {
+    let mut imported = Vec::new();
+    for r in recorded {
+        let Some(inputs) = &r.raw else { continue };
+        let err = |field: &str, msg: String| ScenarioError { file: suite.file.clone(), domain: Some(recorded_item(&r.name)), field: field.into(), msg };
+        let files = crate::recorded::tracks::track_files(&inputs.tracks).map_err(|e| err("tracks", e.to_string()))?;
+        let sha = |p: &Path, field: &str| std::fs::read(p).map(|b| crate::util::sha256_hex(&b)).map_err(|e| err(field, format!("{}: {e}", p.display())));
+        let stamp = ImportStamp {
+            tracks_sha256: files.iter().map(|f| sha(f, "tracks")).collect::<Result<_, _>>()?,
+            map_sha256: sha(&inputs.map, "map")?,
+            zone: inputs.zone.clone(),
+            extraction: r.extract_config(preset),
+            samples_per_class: inputs.samples_per_class.unwrap_or(preset.samples_per_class),
+        };
+        let dir = data_dir.join(&r.name);
+        let current = std::fs::read(dir.join(IMPORT_STAMP)).ok().and_then(|b| serde_json::from_slice::<ImportStamp>(&b).ok()).is_some_and(|s| s == stamp)
+            && [crate::dataset::INTERACTIONS_CSV, crate::dataset::WINDOWS_CSV].iter().all(|f| dir.join(f).is_file());
+        if current {
+            continue;
+        }
+        import_one(inputs, &r.name, data_dir, &stamp.extraction, stamp.samples_per_class).map_err(|(field, msg)| err(field, msg))?;
+        let p = dir.join(IMPORT_STAMP);
+        crate::util::write_atomic(&p, &serde_json::to_vec_pretty(&stamp).expect("stamp serialises")).map_err(|e| err("dataset", format!("{}: {e}", p.display())))?;
+        imported.push(r.name.clone());
+    }
+    Ok(imported)
+}
+
+/// The one call into the importer: loads the tracks on the map, selects the one zone
+/// named, and writes the domain `out_root/<name>/` (in a temporary directory renamed
+/// into place). Errors: (the entry's field, message).
+fn import_one(inputs: &crate::scenario::RecordedInputs, name: &str, out_root: &Path, cfg: &crate::extract::ExtractConfig, per_class: usize) -> Result<(), (&'static str, String)> {
+    use crate::recorded::{refpath::RefPathConfig, replay, zones, Import};
+    let imp = Import::load(&inputs.tracks, &inputs.map).map_err(|e| ("tracks", e.to_string()))?;
+    let zs = imp.zones();
+    let chosen = zones::select(&zs, std::slice::from_ref(&inputs.zone), &inputs.map.display().to_string()).map_err(|e| ("zone", e.to_string()))?;
+    let [z] = chosen.as_slice() else {
+        return Err(("zone", format!("'{}' names {} zones; an entry is one domain, so name one zone", inputs.zone, chosen.len())));
+    };
+    std::fs::create_dir_all(out_root).map_err(|e| ("dataset", format!("{}: {e}", out_root.display())))?;
+    replay::write_domain_with(&imp, z, name, out_root, cfg, per_class, &RefPathConfig::default()).map_err(|e| ("tracks", e.to_string()))?;
+    Ok(())
+}
+
 /// Checks every recorded domain of `recorded` (read as it is, never simulated): the
 /// directory exists and holds a readable dataset domain with at least one window.
+/// An entry with raw inputs is read from `data_dir/<name>/`, where
+/// [`import_recorded`] put it; its fingerprint also covers its [`ImportStamp`].
 /// Errors name the suite file, the `[[recorded]]` entry and its `dataset` field.
-pub fn check_recorded(suite: &Suite, recorded: &[&RecordedDomain]) -> Result<BTreeMap<String, RecordedStatus>, ScenarioError> {
+pub fn check_recorded(suite: &Suite, recorded: &[&RecordedDomain], data_dir: &Path) -> Result<BTreeMap<String, RecordedStatus>, ScenarioError> {
     let mut out = BTreeMap::new();
     for r in recorded {
         let err = |msg: String| ScenarioError { file: suite.file.clone(), domain: Some(recorded_item(&r.name)), field: "dataset".into(), msg };
-        let shown = format!("'{}' ({})", r.dataset_as_written, r.dataset.display());
-        if !r.dataset.is_dir() {
+        let imported = data_dir.join(&r.name);
+        let (dataset, shown) = match &r.raw {
+            Some(_) => (&imported, format!("the import of its raw inputs ({})", imported.display())),
+            None => (&r.dataset, format!("'{}' ({})", r.dataset_as_written, r.dataset.display())),
+        };
+        if !dataset.is_dir() {
             return Err(err(format!("{shown} is not a directory (give a dataset domain directory, relative to the suite file)")));
         }
         for f in [crate::dataset::INTERACTIONS_CSV, crate::dataset::WINDOWS_CSV] {
-            if !r.dataset.join(f).is_file() {
+            if !dataset.join(f).is_file() {
                 return Err(err(format!("{shown} is not a dataset domain: it has no {f} (make one with `ctsdg-sim import interaction`)")));
             }
         }
-        let samples = crate::dataset::read_domain(&r.dataset).map_err(|e| err(format!("{shown} is not a readable dataset domain: {e}")))?;
+        let samples = crate::dataset::read_domain(dataset).map_err(|e| err(format!("{shown} is not a readable dataset domain: {e}")))?;
         if samples.is_empty() {
             return Err(err(format!("{shown} holds no windows")));
         }
@@ -151,8 +222,13 @@ pub fn check_recorded(suite: &Suite, recorded: &[&RecordedDomain]) -> Result<BTr
         for s in &samples {
             counts[s.label.class()] += 1;
         }
-        let fingerprint = fingerprint(&r.dataset).map_err(|e| err(e.to_string()))?;
-        let dir = std::fs::canonicalize(&r.dataset).unwrap_or(r.dataset.clone());
+        let mut fingerprint = fingerprint(dataset).map_err(|e| err(e.to_string()))?;
+        if r.raw.is_some() {
+            let p = dataset.join(IMPORT_STAMP);
+            let stamp = std::fs::read(&p).map_err(|e| err(format!("{}: {e}", p.display())))?;
+            fingerprint = crate::util::sha256_hex(&[stamp, fingerprint.into_bytes()].concat());
+        }
+        let dir = std::fs::canonicalize(dataset).unwrap_or(dataset.clone());
         out.insert(r.name.clone(), RecordedStatus { dir, fingerprint, counts });
     }
     Ok(out)

@@ -228,7 +228,9 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     // 1. Datasets: recorded ones read where they are (checked first, before any
     // simulation), simulated ones made when stale (simulation workers get all the
     // cores; training waits for them).
-    let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
+    // Recorded entries with raw inputs are imported first, like a domain is simulated.
+    data::import_recorded(&suite, &cfg.recorded_used(&suite), &preset, &data_dir)?;
+    let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite), &data_dir)?;
     let domains = cfg.domains_used(&suite);
     let stale: Vec<String> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
     if !stale.is_empty() {

@@ -519,7 +519,9 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
     // once it ran).
     let suite = crate::scenario::load(&opts.scenario)?;
     let cfg = super::BenchConfig::load_presets(&suite, opts.preset.as_deref(), opts.train_preset.as_deref())?;
-    super::data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
+    let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
+    super::data::import_recorded(&suite, &cfg.recorded_used(&suite), suite.preset(&cfg.preset)?, &data_dir)?;
+    super::data::check_recorded(&suite, &cfg.recorded_used(&suite), &data_dir)?;
     if slurm_cmd("sbatch", &["--version".to_string()])?.is_none() {
         return Err(BenchError::Slurm("sbatch is not installed (is this a Slurm login node?)".into()));
     }
@@ -538,7 +540,6 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
         }
     }
     let preset = suite.preset(&cfg.preset)?.clone();
-    let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
     let domains = cfg.domains_used(&suite);
     let stale: Vec<&str> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.as_str()).collect();
     if !stale.is_empty() {

@@ -49,23 +49,62 @@ pub fn recorded_item(name: &str) -> String {
 
 /// A recorded dataset domain named in a suite (`[[recorded]]`): a directory in the
 /// dataset layout (`interactions.csv`, `windows.csv`, e.g. made by `ctsdg-sim import
-/// interaction`), read as it is and never simulated.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+/// interaction`), read as it is and never simulated; or raw INTERACTION inputs
+/// ([`RecordedInputs`]) that `bench` imports itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecordedDomain {
     pub name: String,
-    /// The domain directory, resolved against the suite file's directory.
+    /// The domain directory, resolved against the suite file's directory (empty for an
+    /// entry with raw inputs: `bench` imports those into its data directory).
     pub dataset: PathBuf,
     /// `dataset` as written in the suite file.
     pub dataset_as_written: String,
     pub description: Option<String>,
+    /// Raw INTERACTION inputs to import instead of a dataset directory.
+    #[serde(default)]
+    pub raw: Option<RecordedInputs>,
+}
+
+/// The raw inputs of a `[[recorded]]` entry: `tracks` (files or directories), `map`
+/// (a lanelet2 file) and `zone` (as `import interaction --zone` takes one: an id such
+/// as `Z04`, or `auto:1`), imported by `bench` at the suite's extraction settings with
+/// the entry's overrides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecordedInputs {
+    /// Resolved against the suite file's directory.
+    pub tracks: Vec<PathBuf>,
+    pub map: PathBuf,
+    pub zone: String,
+    /// Extraction settings overriding the preset's (a sweep can vary them).
+    pub extraction: ExtractionOverride,
+    /// Samples kept per class (default: the preset's `samples_per_class`).
+    pub samples_per_class: Option<usize>,
+}
+
+impl RecordedDomain {
+    /// The extraction settings of a raw entry under `preset`: the preset's, with the
+    /// entry's overrides applied.
+    pub fn extract_config(&self, preset: &Preset) -> crate::extract::ExtractConfig {
+        let mut c = preset.extract_config();
+        if let Some(t) = self.raw.as_ref().and_then(|r| r.extraction.trigger_tta_s) {
+            c.trigger_tta_s = t;
+        }
+        c
+    }
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RecordedSpec {
     name: String,
-    dataset: String,
+    dataset: Option<String>,
     description: Option<String>,
+    tracks: Option<toml::Value>,
+    map: Option<String>,
+    zone: Option<String>,
+    #[serde(default)]
+    extraction: ExtractionOverride,
+    samples_per_class: Option<usize>,
 }
 
 /// Speed with an explicit unit, written `"25 mph"`, `"40 km/h"` or `"11 m/s"`.
@@ -426,14 +465,33 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
             raws.push((name, d.clone()));
         }
     }
+    // A sweep whose base is a recorded entry (it has `tracks` or `dataset`) makes
+    // recorded entries.
+    let mut recorded_raws: Vec<(String, toml::Value)> = Vec::new();
+    if let Some(v) = table.get("recorded") {
+        let arr = v.as_array().ok_or_else(|| err(Some(RECORDED_ENTRY), "recorded", "must be an array of tables ([[recorded]])".into()))?;
+        for (i, r) in arr.iter().enumerate() {
+            let item = match r.get("name").and_then(|n| n.as_str()) {
+                Some(n) => recorded_item(n),
+                None => format!("{RECORDED_ENTRY} #{}", i + 1),
+            };
+            recorded_raws.push((item, r.clone()));
+        }
+    }
     if let Some(v) = table.get("sweep") {
         let arr = v.as_array().ok_or_else(|| err(None, "sweep", "must be an array of tables ([[sweep]])".into()))?;
         for (i, s) in arr.iter().enumerate() {
             let expanded = sweep::expand(s).map_err(|(f, m)| err(Some(&format!("sweep #{}", i + 1)), &f, m))?;
-            raws.extend(expanded);
+            for (name, member) in expanded {
+                if member.get("tracks").is_some() || member.get("dataset").is_some() {
+                    recorded_raws.push((recorded_item(&name), member));
+                } else {
+                    raws.push((name, member));
+                }
+            }
         }
     }
-    let recorded = parse_recorded(&table, file)?;
+    let recorded = parse_recorded(&recorded_raws, file)?;
     if raws.is_empty() && recorded.is_empty() {
         return Err(err(None, "domain", "the suite has no domains".into()));
     }
@@ -480,35 +538,86 @@ pub fn parse(text: &str, file: &Path) -> Result<Suite, ScenarioError> {
                 .map_err(|e| err(Some(&d.name), &e.field, format!("{} (with preset '{pname}')", e.msg)))?;
         }
     }
+    for r in recorded.iter().filter(|r| r.raw.is_some()) {
+        for (pname, p) in &presets {
+            r.extract_config(p)
+                .validate()
+                .map_err(|e| err(Some(&recorded_item(&r.name)), &e.field, format!("{} (with preset '{pname}')", e.msg)))?;
+        }
+    }
     let benchmark = table.get("benchmark").cloned();
     let sweep = table.get("sweep").and_then(|v| v.as_array()).and_then(|a| a.first()).cloned();
     Ok(Suite { name: header.name, seed: header.seed, description: header.description, file: file.to_path_buf(), domains, recorded, presets, benchmark, sweep })
 }
 
-/// The `[[recorded]]` tables: name and dataset directory (relative to the suite file's
-/// directory). Only their form is checked here; `bench` reads the directories.
-fn parse_recorded(table: &toml::Table, file: &Path) -> Result<Vec<RecordedDomain>, ScenarioError> {
-    let err = |item: String, field: &str, msg: String| ScenarioError { file: file.to_path_buf(), domain: Some(item), field: field.to_string(), msg };
-    let Some(v) = table.get("recorded") else { return Ok(Vec::new()) };
-    let arr = v.as_array().ok_or_else(|| err(RECORDED_ENTRY.into(), "recorded", "must be an array of tables ([[recorded]])".into()))?;
+/// The `[[recorded]]` tables (and the members of sweeps over a recorded base), each
+/// with the item its errors name: name and either a dataset directory or raw inputs
+/// (`tracks`, `map`, `zone`; paths relative to the suite file's directory). Only their
+/// form is checked here; `bench` reads the directories and imports the raw inputs.
+fn parse_recorded(raws: &[(String, toml::Value)], file: &Path) -> Result<Vec<RecordedDomain>, ScenarioError> {
+    let err = |item: &str, field: &str, msg: String| ScenarioError { file: file.to_path_buf(), domain: Some(item.to_string()), field: field.to_string(), msg };
     let base = file.parent().unwrap_or(Path::new(""));
     let mut out: Vec<RecordedDomain> = Vec::new();
-    for (i, r) in arr.iter().enumerate() {
-        let item = match r.get("name").and_then(|n| n.as_str()) {
-            Some(n) => recorded_item(n),
-            None => format!("{RECORDED_ENTRY} #{}", i + 1),
-        };
-        let spec: RecordedSpec = de_value(r.clone()).map_err(|(f, m)| err(item.clone(), &f, m))?;
+    for (item, r) in raws {
+        let spec: RecordedSpec = de_value(r.clone()).map_err(|(f, m)| err(item, &f, m))?;
         if spec.name.is_empty() || spec.name.contains(['/', '\\', ',']) || spec.name.starts_with('.') {
             return Err(err(item, "name", format!("'{}' is not usable as a domain name", spec.name)));
-        }
-        if spec.dataset.trim().is_empty() {
-            return Err(err(item, "dataset", "is empty (give the domain directory, relative to the suite file)".into()));
         }
         if out.iter().any(|o| o.name == spec.name) {
             return Err(err(item, "name", "duplicate recorded domain name".into()));
         }
-        out.push(RecordedDomain { name: spec.name, dataset: base.join(&spec.dataset), dataset_as_written: spec.dataset, description: spec.description });
+        let raw_given: Vec<&str> = [("tracks", spec.tracks.is_some()), ("map", spec.map.is_some()), ("zone", spec.zone.is_some())].into_iter().filter(|x| x.1).map(|x| x.0).collect();
+        let settings_given = !spec.extraction.is_empty() || spec.samples_per_class.is_some();
+        let (dataset, dataset_as_written, raw) = match (&spec.dataset, raw_given.is_empty()) {
+            (Some(_), false) => {
+                return Err(err(
+                    item,
+                    "dataset",
+                    format!("give either `dataset` (an imported dataset directory) or the raw inputs `tracks`, `map` and `zone`, not both (this entry also gives {})", raw_given.join(", ")),
+                ))
+            }
+            (Some(d), true) => {
+                if d.trim().is_empty() {
+                    return Err(err(item, "dataset", "is empty (give the domain directory, relative to the suite file)".into()));
+                }
+                if settings_given {
+                    return Err(err(item, "extraction", "extraction settings and samples_per_class apply to raw inputs (`tracks`, `map`, `zone`) only; a dataset directory is read as it was imported".into()));
+                }
+                (base.join(d), d.clone(), None)
+            }
+            (None, true) => return Err(err(item, "dataset", "missing: give `dataset` (an imported dataset directory, relative to the suite file) or the raw inputs `tracks`, `map` and `zone`".into())),
+            (None, false) => {
+                let missing: Vec<&str> = ["tracks", "map", "zone"].into_iter().filter(|k| !raw_given.contains(k)).collect();
+                if let Some(k) = missing.first() {
+                    return Err(err(item, k, format!("missing: raw inputs need `tracks`, `map` and `zone` (missing: {})", missing.join(", "))));
+                }
+                let tracks: Vec<String> = match spec.tracks.as_ref().expect("given") {
+                    toml::Value::String(t) => vec![t.clone()],
+                    toml::Value::Array(a) => a.iter().map(|v| v.as_str().map(str::to_string)).collect::<Option<Vec<_>>>().ok_or_else(|| err(item, "tracks", "must be a path or a list of paths".into()))?,
+                    _ => return Err(err(item, "tracks", "must be a path or a list of paths".into())),
+                };
+                if tracks.is_empty() || tracks.iter().any(|t| t.trim().is_empty()) {
+                    return Err(err(item, "tracks", "give track files or directories of them, relative to the suite file".into()));
+                }
+                let map = spec.map.clone().expect("given");
+                if map.trim().is_empty() {
+                    return Err(err(item, "map", "is empty (give the lanelet2 map file, relative to the suite file)".into()));
+                }
+                let zone = spec.zone.clone().expect("given");
+                if zone.trim().is_empty() {
+                    return Err(err(item, "zone", format!("'{zone}' names no zone (give one zone, e.g. \"Z04\", as `import interaction --list-zones` lists them)")));
+                }
+                if let Some(t) = spec.extraction.trigger_tta_s {
+                    crate::extract::check_trigger_tta_s(t).map_err(|e| err(item, "extraction.trigger_tta_s", e.msg))?;
+                }
+                if spec.samples_per_class == Some(0) {
+                    return Err(err(item, "samples_per_class", "must be at least 1".into()));
+                }
+                let raw = RecordedInputs { tracks: tracks.iter().map(|t| base.join(t)).collect(), map: base.join(&map), zone: zone.trim().to_string(), extraction: spec.extraction.clone(), samples_per_class: spec.samples_per_class };
+                (PathBuf::new(), String::new(), Some(raw))
+            }
+        };
+        out.push(RecordedDomain { name: spec.name, dataset, dataset_as_written, description: spec.description, raw });
     }
     Ok(out)
 }

@@ -203,7 +203,7 @@ fn keys_of(suite: &Path) -> Vec<(String, ctsdg_sim::bench::JobSpec)> {
     use ctsdg_sim::bench::{data, plan, BenchConfig};
     let s = ctsdg_sim::scenario::load(suite).unwrap();
     let cfg = BenchConfig::load(&s, None).unwrap();
-    let rec = data::check_recorded(&s, &cfg.recorded_used(&s)).unwrap();
+    let rec = data::check_recorded(&s, &cfg.recorded_used(&s), std::path::Path::new("/nonexistent")).unwrap();
     let mut fp: std::collections::BTreeMap<String, String> = s.domains.iter().map(|d| (d.name.clone(), format!("hash-{}", d.name))).collect();
     fp.extend(rec.into_iter().map(|(d, r)| (d, r.fingerprint)));
     plan::jobs(&s.name, s.seed, &cfg, &fp).into_iter().map(|j| (j.key, j.spec)).collect()
@@ -293,4 +293,145 @@ fn bad_recorded_entries_get_one_error_naming_the_file_the_entry_and_the_field() 
     let suite = mixed_suite(tmp.path(), &[], bench);
     let e = fails(&suite);
     assert!(e.contains("benchmark.split[0].target") && e.contains("no domain 'rec'"), "{e}");
+}
+
+/// The raw inputs of [`SOURCE`]'s domain m1 as recorded traffic: simulated, written as
+/// INTERACTION tracks and a lanelet2 map by `export interaction`. Returns (tracks
+/// directory, map file, zone id).
+fn exported_scene(work: &Path) -> (PathBuf, PathBuf, String) {
+    let scen = work.join("recorded-src.toml");
+    std::fs::write(&scen, SOURCE).unwrap();
+    let (ds, nets, ex) = (work.join("sim-src"), work.join("nets-src"), work.join("export-m1"));
+    let os = |s: &str| std::ffi::OsString::from(s);
+    run_bin(&[&os("simulate"), scen.as_os_str(), &os("--preset"), &os("all"), &os("--out"), ds.as_os_str(), &os("--nets"), nets.as_os_str()]);
+    run_bin(&[&os("export"), &os("interaction"), &os("--dataset"), ds.as_os_str(), &os("--domain"), &os("m1"), &os("--out"), ex.as_os_str()]);
+    let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
+    (ex.clone(), ex.join(&rec.map_file), rec.zone)
+}
+
+/// A `[[sweep]]` over the horizon whose base is a recorded entry with raw inputs.
+fn raw_sweep_suite(dir: &Path, tracks: &Path, map: &Path, zone: &str, extra: &str) -> PathBuf {
+    let bench = format!(
+        r#"
+[[sweep]]
+name = "raw-{{value}}"
+vary = "extraction.trigger_tta_s"
+values = [2.0, 3.0]
+[sweep.base]
+tracks = "{}"
+map = "{}"
+zone = "{zone}"
+extraction = {{ trigger_tta_s = 2.0 }}
+{extra}
+[benchmark]
+seeds = 1
+methods = ["erm", "cv-tta"]
+preset = "tiny"
+[[benchmark.split]]
+source = ["A"]
+each_target = ["raw-2", "raw-3"]
+[benchmark.training.tiny]
+max_epochs = 2
+"#,
+        tracks.display(),
+        map.display()
+    );
+    mixed_suite(dir, &[], &bench)
+}
+
+fn plan_keys(out: &Path) -> Vec<(String, String)> {
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    plan["jobs"].as_array().unwrap().iter().map(|j| (j["spec"]["split"].as_str().unwrap().to_string() + " " + j["spec"]["method"].as_str().unwrap(), j["key"].as_str().unwrap().to_string())).collect()
+}
+
+#[test]
+fn a_recorded_entry_with_raw_inputs_is_imported_by_bench_at_each_swept_horizon() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (tracks, map, zone) = exported_scene(tmp.path());
+    let (out, data, nets) = (tmp.path().join("out"), tmp.path().join("data"), tmp.path().join("nets"));
+    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "");
+    run_ok(bench_cmd(&suite, &out, &data, &nets));
+
+    // Each member imported into the data directory at its own horizon, as the
+    // importer writes a domain, with what it was made from.
+    let mut windows = Vec::new();
+    for (name, t) in [("raw-2", 2.0), ("raw-3", 3.0)] {
+        let dir = data.join(name);
+        let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("domain.json")).unwrap()).unwrap();
+        assert_eq!(rec["extraction"]["trigger_tta_s"], t, "{name}");
+        assert_eq!(rec["zone"]["id"], zone.as_str());
+        assert_eq!(rec["samples_per_class"], 12, "the preset's samples per class");
+        let stamp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("import.json")).unwrap()).unwrap();
+        assert_eq!(stamp["extraction"]["trigger_tta_s"], t);
+        let s = ctsdg_sim::dataset::read_domain(&dir).unwrap();
+        assert!(!s.is_empty(), "{name}: windows");
+        assert!(s.iter().all(|x| (x.window_end_tta_s - t).abs() <= 0.5 + 1e-9), "{name}: cut at its horizon (within the trigger tolerance)");
+        windows.push(std::fs::read(dir.join("windows.csv")).unwrap());
+    }
+    assert_ne!(windows[0], windows[1], "another horizon, other windows");
+    let lines = result_lines(&out);
+    assert_eq!(lines.len(), 4);
+    assert!(lines.iter().all(|l| l["status"] == "ok"), "{lines:?}");
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    let (_, rows) = markdown_table(&readme, "Target accuracy (%) by extraction.trigger_tta_s");
+    assert_eq!(rows.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(), ["2", "3", "Average"], "{readme}");
+
+    // A rerun imports nothing and runs nothing.
+    let stamp_time = std::fs::metadata(data.join("raw-2").join("import.json")).unwrap().modified().unwrap();
+    let keys = plan_keys(&out);
+    let o = run_ok(bench_cmd(&suite, &out, &data, &nets));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("4 jobs: 0 run now, 4 already done"), "{}", String::from_utf8_lossy(&o.stdout));
+    assert_eq!(std::fs::metadata(data.join("raw-2").join("import.json")).unwrap().modified().unwrap(), stamp_time);
+
+    // The job keys follow the settings and the raw files: fewer samples per class, then
+    // a changed map file, re-import the entries and give their jobs new keys.
+    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "samples_per_class = 5");
+    run_ok(bench_cmd(&suite, &out, &data, &nets));
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data.join("raw-3").join("domain.json")).unwrap()).unwrap();
+    assert_eq!(rec["samples_per_class"], 5);
+    let keys5 = plan_keys(&out);
+    assert!(keys.iter().zip(&keys5).all(|(a, b)| a.0 == b.0 && a.1 != b.1), "{keys:?} {keys5:?}");
+    let mut m = std::fs::read_to_string(&map).unwrap();
+    m.push_str("\n<!-- a changed map -->\n");
+    std::fs::write(&map, m).unwrap();
+    run_ok(bench_cmd(&suite, &out, &data, &nets));
+    let keys_map = plan_keys(&out);
+    assert!(keys5.iter().zip(&keys_map).all(|(a, b)| a.1 != b.1), "a changed map changes every key");
+}
+
+#[test]
+fn a_recorded_entry_with_both_a_dataset_and_raw_inputs_or_a_zone_the_map_lacks_is_one_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fixtures = crate::common::root().join("../shared/fixtures/interaction");
+    let fixtures = if fixtures.exists() { fixtures } else { PathBuf::from("/work/shared/fixtures/interaction") };
+    let (out, data, nets) = (tmp.path().join("out"), tmp.path().join("data"), tmp.path().join("nets"));
+    let bench = "[benchmark]\nmethods = [\"cv-tta\"]\nseeds = 1\npreset = \"tiny\"\n[[benchmark.split]]\nsource = [\"A\"]\ntarget = [\"fx\"]\n";
+    let entry = |extra: &str| {
+        let s = mixed_suite(tmp.path(), &[], bench);
+        let text = std::fs::read_to_string(&s).unwrap();
+        let e = format!(
+            "\n[[recorded]]\nname = \"fx\"\ntracks = \"{}\"\nmap = \"{}\"\nzone = \"Z01\"\n{extra}\n",
+            fixtures.join("vehicle_tracks_000.csv").display(),
+            fixtures.join("TestScenarioForScripts.osm").display()
+        );
+        let at = text.find("[benchmark]").unwrap();
+        std::fs::write(&s, format!("{}{e}{}", &text[..at], &text[at..])).unwrap();
+        s
+    };
+    let fails = |suite: &Path| -> String {
+        let o = bench_cmd(suite, &out, &data, &nets).output().unwrap();
+        assert!(!o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let e = fails(&entry("dataset = \"somewhere\""));
+    assert!(e.contains("mixed.toml") && e.contains("[[recorded]] fx: dataset:") && e.contains("not both") && e.contains("tracks, map, zone"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
+    // The fixture scene has no crossing or merge: the zone is named in the error,
+    // before anything is simulated.
+    let e = fails(&entry(""));
+    assert!(e.contains("[[recorded]] fx: zone:") && e.contains("Z01") && e.contains("TestScenarioForScripts.osm"), "{e}");
+    assert!(!data.join("A").exists(), "nothing simulated");
+    // A horizon outside the range, on the entry.
+    let e = fails(&entry("extraction = { trigger_tta_s = 99 }"));
+    assert!(e.contains("[[recorded]] fx: extraction.trigger_tta_s:"), "{e}");
 }
