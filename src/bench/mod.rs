@@ -22,7 +22,7 @@ pub mod plan;
 pub mod runner;
 pub mod slurm;
 
-pub use config::{BenchConfig, ConfigError, SplitSpec};
+pub use config::{BenchConfig, ConfigError, SplitKind, SplitSpec};
 pub use job::{JobResult, Status};
 pub use plan::{JobKind, JobSpec, Plan};
 
@@ -190,6 +190,7 @@ pub fn read_plan(out: &Path) -> Result<Plan, BenchError> {
     let bytes = std::fs::read(&p).map_err(io(&p))?;
     let mut plan: Plan = serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a benchmark plan: {e}") })?;
     plan.data_dir = out.join(&plan.data_dir);
+    config::infer_split_kinds(&mut plan.config.splits);
     for dir in plan.recorded.values_mut() {
         *dir = out.join(&*dir);
     }
@@ -227,7 +228,9 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     // 1. Datasets: recorded ones read where they are (checked first, before any
     // simulation), simulated ones made when stale (simulation workers get all the
     // cores; training waits for them).
-    let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite))?;
+    // Recorded entries with raw inputs are imported first, like a domain is simulated.
+    data::import_recorded(&suite, &cfg.recorded_used(&suite), &preset, &data_dir)?;
+    let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite), &data_dir)?;
     let domains = cfg.domains_used(&suite);
     let stale: Vec<String> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();
     if !stale.is_empty() {
@@ -286,6 +289,7 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     let mut to_record = Vec::new();
     let mut skipped = 0;
     let mut failed_now = 0;
+    let model_sources = plan::model_sources(&jobs);
     for PlannedJob { key, spec } in &jobs {
         let dir = plan::job_dir(&opts.out, key);
         if job::is_done(&dir) {
@@ -321,10 +325,11 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
             scenario: Some(std::fs::canonicalize(&opts.scenario).unwrap_or(opts.scenario.clone())),
             nets_root: Some(std::fs::canonicalize(&opts.nets_root).unwrap_or(opts.nets_root.clone())),
             recorded: spec.source.iter().chain(&spec.target).filter_map(|d| rec_domains.get(d).map(|r| (d.clone(), r.dir.clone()))).collect(),
+            model_from: model_sources.get(key).cloned(),
         };
         let jp = dir.join(JOB_FILE);
         crate::util::write_atomic(&jp, &serde_json::to_vec_pretty(&jf).expect("job serialises")).map_err(io(&jp))?;
-        pending.push(runner::Pending { key: key.clone(), dir, label: format!("{} {} seed {}", spec.split, spec.method, spec.seed_index) });
+        pending.push(runner::Pending { key: key.clone(), dir, label: format!("{} {} seed {}", spec.split, spec.method, spec.seed_index), model_from: jf.model_from.clone() });
     }
     Ok(Prepared { jobs, pending, skipped, to_record, failed_now, plan_path })
 }
