@@ -1,7 +1,10 @@
 //! Lanelet2 OSM maps: nodes (lat/lon, projected with [`UtmProjector`]), ways, lanelet
-//! relations (left and right bound) and regulatory elements (`right_of_way` with its
-//! `right_of_way` and `yield` lanelets, `traffic_sign` with its sign type); lanelet
-//! centerlines and the successor graph.
+//! relations (left and right bound) and regulatory elements: `right_of_way` (its
+//! `right_of_way` and `yield` lanelets and the signs it `refers` to), and the sign rules
+//! `traffic_sign` (on the lanelets that reference it) and `all_way_stop` (its `yield`
+//! lanelets and those that reference it), each with the subtypes of its `refers` ways
+//! (`type=traffic_sign`); [`sign_kind`] reads German, US and Chinese sign types.
+//! Lanelet centerlines and the successor graph.
 //!
 //! **Direction.** A lanelet is driven along its bounds; where the bounds disagree with
 //! their roles (the left bound lies to the right of the bounds' direction, as in some
@@ -63,8 +66,52 @@ pub struct RightOfWay {
     pub id: i64,
     pub right_of_way: Vec<i64>,
     pub yield_to: Vec<i64>,
-    /// Traffic sign types its `refers` members carry (`de206` stop, `de205` yield, ...).
+    /// Traffic sign types its `refers` members carry (`de206` stop, `de205` yield,
+    /// `usR1-1` stop, `usR1-2` yield, ...; see [`sign_kind`]).
     pub signs: Vec<String>,
+}
+
+/// A sign rule without right-of-way roles: a `traffic_sign` element (stop or yield
+/// signs on the lanelets that reference it) or an `all_way_stop` element.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignRule {
+    pub id: i64,
+    /// `traffic_sign` or `all_way_stop`.
+    pub subtype: String,
+    /// The lanelets it applies to: those that reference it (`regulatory_element`
+    /// members), and for `all_way_stop` also its `yield` lanelets.
+    pub lanelets: Vec<i64>,
+    /// Sign types of its `refers` ways (and its own `sign_type` tag, if any).
+    pub signs: Vec<String>,
+}
+
+/// What a sign type means for priority.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SignKind {
+    Yield,
+    Stop,
+    /// An all-way stop plaque (`usR1-3P`, "ALL WAY"), or a sign type naming one.
+    AllWay,
+}
+
+/// The meaning of a traffic sign type, case-insensitive: stop = `de206`, `usR1-1`,
+/// Chinese 停车让行, or any type containing `stop`; yield = `de205`, `usR1-2`, Chinese
+/// 减速让行, or any type containing `yield` or `give_way`; all-way plaque = `usR1-3`,
+/// `usR1-3P`, or a type containing `all_way`, `allway`, `all-way` or `4-way` (checked
+/// first, so `all_way_stop` is one). Other types (speed limits, `usR4-7` keep right,
+/// ...) are `None`.
+pub fn sign_kind(sign: &str) -> Option<SignKind> {
+    let s = sign.trim().to_ascii_lowercase();
+    let code = s.strip_prefix("us").unwrap_or(&s);
+    if code == "r1-3" || code == "r1-3p" || ["all_way", "allway", "all-way", "4-way", "4way"].iter().any(|k| s.contains(k)) {
+        Some(SignKind::AllWay)
+    } else if s == "de206" || code == "r1-1" || s.contains("stop") || sign.contains("停车让行") {
+        Some(SignKind::Stop)
+    } else if s == "de205" || code == "r1-2" || s.contains("yield") || s.contains("give_way") || s.contains("giveway") || sign.contains("减速让行") {
+        Some(SignKind::Yield)
+    } else {
+        None
+    }
 }
 
 /// A parsed map.
@@ -73,6 +120,8 @@ pub struct LaneletMap {
     /// By id.
     pub lanelets: BTreeMap<i64, Lanelet>,
     pub right_of_way: Vec<RightOfWay>,
+    /// `traffic_sign` and `all_way_stop` elements with their signs.
+    pub sign_rules: Vec<SignRule>,
     /// Lanelet id -> the lanelets that follow it, sorted.
     pub successors: BTreeMap<i64, Vec<i64>>,
     /// Bounding box of all lanelet bounds: (min, max), metres.
@@ -144,6 +193,7 @@ pub fn parse_map(path: &Path, text: &str, proj: &UtmProjector) -> Result<Lanelet
     };
     let mut lanelets = BTreeMap::new();
     let mut right_of_way = Vec::new();
+    let mut sign_rules = Vec::new();
     for r in root.children().filter(|n| n.has_tag_name("relation")) {
         let id = id_of(path, r)?;
         let t = tags(r);
@@ -174,18 +224,33 @@ pub fn parse_map(path: &Path, text: &str, proj: &UtmProjector) -> Result<Lanelet
                 l.path_role = role;
                 lanelets.insert(id, l);
             }
-            Some("regulatory_element") if t.get("subtype") == Some(&"right_of_way") => {
+            Some("regulatory_element") => {
                 let role = |name: &str| members.iter().filter(|m| m.1 == name && m.0 == "relation").map(|m| m.2).collect::<Vec<_>>();
-                let signs = members
+                let mut signs: Vec<String> = members
                     .iter()
                     .filter(|m| m.1 == "refers" && m.0 == "way")
                     .filter_map(|m| ways.get(&m.2))
                     .filter_map(|(_, wt)| wt.get("subtype").map(|s| s.to_string()))
                     .collect();
-                right_of_way.push(RightOfWay { id, right_of_way: role("right_of_way"), yield_to: role("yield"), signs });
+                match t.get("subtype").copied() {
+                    Some("right_of_way") => right_of_way.push(RightOfWay { id, right_of_way: role("right_of_way"), yield_to: role("yield"), signs }),
+                    Some(sub @ ("traffic_sign" | "all_way_stop")) => {
+                        if let Some(st) = t.get("sign_type") {
+                            signs.push(st.to_string());
+                        }
+                        sign_rules.push(SignRule { id, subtype: sub.to_string(), lanelets: if sub == "all_way_stop" { role("yield") } else { Vec::new() }, signs });
+                    }
+                    _ => {}
+                }
             }
             _ => {}
         }
+    }
+    // Sign rules apply to the lanelets that reference them.
+    for r in &mut sign_rules {
+        r.lanelets.extend(lanelets.values().filter(|l| l.regulatory.contains(&r.id)).map(|l| l.id));
+        r.lanelets.sort();
+        r.lanelets.dedup();
     }
     lanelets.retain(|_, l| l.subtype != "crosswalk" && l.subtype != "walkway");
     if lanelets.is_empty() {
@@ -198,7 +263,7 @@ pub fn parse_map(path: &Path, text: &str, proj: &UtmProjector) -> Result<Lanelet
         hi = hi.sup(p);
     }
     let successors = successor_graph(&lanelets);
-    Ok(LaneletMap { lanelets, right_of_way, successors, bbox: (lo, hi) })
+    Ok(LaneletMap { lanelets, right_of_way, sign_rules, successors, bbox: (lo, hi) })
 }
 
 /// The polyline with points inserted so that no segment is longer than `step`; its

@@ -49,6 +49,8 @@ pub struct Import {
     pub map: lanelet::LaneletMap,
     pub tracks: Vec<tracks::Track>,
     pub matched: Vec<matching::Matched>,
+    /// The recording (index into `track_files`) of each track: pairs never mix two.
+    pub recording: Vec<usize>,
 }
 
 impl Import {
@@ -57,9 +59,23 @@ impl Import {
     pub fn load(track_inputs: &[PathBuf], map_file: &Path) -> Result<Import, ImportError> {
         let track_files = tracks::track_files(track_inputs)?;
         let map = lanelet::read_map(map_file)?;
-        let mut all = Vec::new();
-        for f in &track_files {
-            all.extend(tracks::read_tracks(f)?);
+        let (mut all, mut recording) = (Vec::new(), Vec::new());
+        let mut stems: Vec<String> = Vec::new();
+        for (i, f) in track_files.iter().enumerate() {
+            let mut t = tracks::read_tracks(f)?;
+            // Two recordings of one name (the same file name in two directories): the
+            // later one's ids get `@<its position>` after the stem, so ids stay unique.
+            let stem = f.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+            if stems.contains(&stem) {
+                for tr in &mut t {
+                    if let Some((s, id)) = tr.id.rsplit_once(':') {
+                        tr.id = format!("{s}@{}:{id}", i + 1);
+                    }
+                }
+            }
+            stems.push(stem);
+            recording.extend(std::iter::repeat_n(i, t.len()));
+            all.extend(t);
         }
         let names = || track_files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
         if all.iter().all(|t| t.frames.is_empty()) {
@@ -85,11 +101,12 @@ impl Import {
         }
         let m = matching::Matcher::new(&map, matching::MatchConfig::default());
         let matched = all.iter().map(|t| m.match_track(t)).collect();
-        Ok(Import { track_files, map_file: map_file.to_path_buf(), map, tracks: all, matched })
+        Ok(Import { track_files, map_file: map_file.to_path_buf(), map, tracks: all, matched, recording })
     }
 
-    /// The candidate conflict zones with their counts.
+    /// The candidate conflict zones at every movement pair, with their counts (pairs
+    /// within each recording).
     pub fn zones(&self) -> Vec<zones::Zone> {
-        zones::find_zones(&self.map, &self.tracks, &self.matched)
+        zones::find_zones_in(&self.map, &self.tracks, &self.matched, &self.recording)
     }
 }

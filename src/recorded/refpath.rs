@@ -1,10 +1,10 @@
 //! Reference paths from the vehicles that drive them. A zone's path is first the chain
-//! of its lanelets' centerlines (the mean of the bounds, [`super::replay::zone_path`]);
+//! of its lanelets' centerlines (the mean of the bounds, [`super::replay::zone_paths`]);
 //! where drivers do not follow the centerline (roundabout rings often lie metres off)
 //! the path is replaced by the **mean path** of the vehicles that drive it:
 //!
-//! 1. every vehicle whose lanelet sequence contains the path's zone lanelet (the
-//!    vehicles the replay puts on that path) is projected, frame by frame (front
+//! 1. every vehicle that drives the path's movement (the vehicles whose route the
+//!    replay puts on that path, [`super::zones::movements`]) is projected, frame by frame (front
 //!    bumper, as the replay reports it), onto the centerline, each frame only onto the
 //!    part of the path that is its matched lanelet (so a ring that comes back near
 //!    itself is not confused);
@@ -230,9 +230,9 @@ pub fn offset_polyline(centerline: &[Vec2], stations_m: &[f64], offset_m: &[f64]
         .collect()
 }
 
-/// Decides the reference of one path: (polyline to use, report). `lane` is the zone's
-/// lanelet on the path; its vehicles are those whose sequence contains it.
-pub fn reference_path(imp: &Import, lane: i64, chain: &BTreeSet<i64>, centerline: &[Vec2], ranges: &[(i64, f64, f64)], cfg: &RefPathConfig) -> (Vec<Vec2>, PathReference) {
+/// Decides the reference of one path: (polyline to use, report). Its vehicles are the
+/// tracks `vehicles` (indices into `imp.tracks`: those that drive the path's movement).
+pub fn reference_path(imp: &Import, vehicles: &BTreeSet<usize>, chain: &BTreeSet<i64>, centerline: &[Vec2], ranges: &[(i64, f64, f64)], cfg: &RefPathConfig) -> (Vec<Vec2>, PathReference) {
     if cfg.mode == MeanPathMode::Centerline {
         return (centerline.to_vec(), PathReference::centerline("--reference-path centerline"));
     }
@@ -240,8 +240,9 @@ pub fn reference_path(imp: &Import, lane: i64, chain: &BTreeSet<i64>, centerline
         .tracks
         .iter()
         .zip(&imp.matched)
-        .filter(|(_, m)| m.sequence.contains(&lane))
-        .map(|(t, m)| {
+        .enumerate()
+        .filter(|(i, _)| vehicles.contains(i))
+        .map(|(_, (t, m))| {
             t.frames
                 .iter()
                 .zip(&m.per_frame)

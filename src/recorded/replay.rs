@@ -5,12 +5,14 @@
 //!
 //! Positions are front bumpers (centre + half the length along the yaw), as in SUMO. A
 //! vehicle is on a path while its matched lanelet is one of the path's lanelets; its
-//! route follows path A (B) when its lanelet sequence contains the zone's lanelet A
-//! (B). Vehicles on neither whose track passes within [`CONFLICT_RADIUS_M`] of the
-//! conflict point are foes, `s` measured along their own track.
+//! route follows path A (B) when it drives the zone's movement A (B) (its run through
+//! the zone's lanelet is the tail of the movement's route, [`super::zones`]); vehicles
+//! of other movements are on the path only where they share its lanelets. Vehicles on
+//! neither whose track passes within [`CONFLICT_RADIUS_M`] of the conflict point are
+//! foes, `s` measured along their own track.
 use super::lanelet::LaneletMap;
 use super::refpath::{reference_path, PathReference, RefPathConfig};
-use super::zones::{Zone, ZoneKind};
+use super::zones::{bridge, tracks_on_route, Zone, ZoneKind};
 use super::{Import, ImportError};
 use crate::extract::{Counts, ExtractConfig, Extractor};
 use crate::math::frenet::FrenetPath;
@@ -33,6 +35,15 @@ pub const RECORDING_GAP_S: f64 = 120.0;
 /// One reference path of a zone.
 #[derive(Debug, Clone, Serialize)]
 pub struct ZonePath {
+    /// The movement (`A1`, `B2`, see [`Zone::movement`]; `A-`: no vehicle drives it).
+    pub movement: String,
+    /// The movement's route: the lanelets its vehicles drive from their entry to past
+    /// the conflict point ([`super::zones::movements`]).
+    pub route: Vec<i64>,
+    /// Matched tracks that drive the route.
+    pub route_vehicles: usize,
+    /// The path's lanelets: the route, then the lanelets most of its vehicles drive on
+    /// until [`DOWNSTREAM_M`] lies past the zone's lanelet.
     pub lanelets: Vec<i64>,
     pub polyline: Vec<[f64; 2]>,
     /// Arc length of the conflict point from the path's start, metres.
@@ -41,9 +52,61 @@ pub struct ZonePath {
     pub reference: PathReference,
 }
 
-/// The chain through `lane` and its centerline: (chain, points, (lanelet, from, to)
-/// arc-length ranges, arc length of `lane`'s start).
-fn chain_through(map: &LaneletMap, lane: i64) -> (Vec<i64>, Vec<Vec2>, Vec<(i64, f64, f64)>, f64) {
+/// The centerline of `chain`: (points, (lanelet, from, to) arc-length ranges, arc
+/// length of `lane`'s start).
+fn chain_polyline(map: &LaneletMap, chain: &[i64], lane: i64) -> (Vec<Vec2>, Vec<(i64, f64, f64)>, f64) {
+    let mut pts: Vec<Vec2> = Vec::new();
+    let mut ranges = Vec::new();
+    let mut lane_from = 0.0;
+    for l in chain {
+        let from = crate::math::polyline_length(&pts);
+        if *l == lane {
+            lane_from = from;
+        }
+        for p in &map.lanelets[l].centerline {
+            if pts.last().is_none_or(|q| (q - p).norm() > 1e-6) {
+                pts.push(*p);
+            }
+        }
+        ranges.push((*l, from, crate::math::polyline_length(&pts)));
+    }
+    (pts, ranges, lane_from)
+}
+
+/// The path of a movement through `lane`: its `route`, then, until [`DOWNSTREAM_M`]
+/// of lanelets lies after `lane`, the successor that most of `tracks` drive next (ties:
+/// the lower id); it ends where none of them drives on.
+pub fn movement_chain(map: &LaneletMap, matched: &[super::matching::Matched], tracks: &[usize], lane: i64, route: &[i64]) -> Vec<i64> {
+    let mut chain = route.to_vec();
+    let at = chain.iter().position(|l| *l == lane).unwrap_or(0);
+    let mut down: f64 = chain[at + 1..].iter().map(|l| map.lanelets[l].length_m()).sum();
+    while down < DOWNSTREAM_M {
+        let last = *chain.last().unwrap();
+        let mut next: std::collections::BTreeMap<i64, usize> = std::collections::BTreeMap::new();
+        // The next lanelet each track drives after `last` (or after the lanelet it
+        // skipped to, bridged over the skipped ones).
+        for &t in tracks {
+            let seq = &matched[t].sequence;
+            let Some(j) = seq.iter().position(|l| *l == lane) else { continue };
+            let k = seq[j..].iter().position(|l| *l == last).map(|k| j + k + 1).or_else(|| (j + 1..seq.len()).find(|&i| bridge(map, last, seq[i]).is_some()));
+            let n = k.and_then(|k| seq.get(k).copied());
+            if let Some(n) = n.filter(|n| !chain.contains(n)) {
+                if let Some(mid) = bridge(map, last, n) {
+                    *next.entry(mid.first().copied().unwrap_or(n)).or_default() += 1;
+                }
+            }
+        }
+        let Some((&n, _)) = next.iter().max_by(|x, y| x.1.cmp(y.1).then(y.0.cmp(x.0))) else { break };
+        down += map.lanelets[&n].length_m();
+        chain.push(n);
+    }
+    chain
+}
+
+/// The chain through `lane` on the map alone (no vehicle consulted: for a lanelet no
+/// vehicle drives, where nothing is replayed): first predecessors (lowest id) until
+/// `UPSTREAM_M` of length lies before it, first successors until `DOWNSTREAM_M` after.
+fn map_chain(map: &LaneletMap, lane: i64) -> Vec<i64> {
     let mut chain = vec![lane];
     let mut up = 0.0;
     while up < UPSTREAM_M {
@@ -65,47 +128,51 @@ fn chain_through(map: &LaneletMap, lane: i64) -> (Vec<i64>, Vec<Vec2>, Vec<(i64,
             None => break,
         }
     }
-    let mut pts: Vec<Vec2> = Vec::new();
-    let mut ranges = Vec::new();
-    let mut lane_from = 0.0;
-    for l in &chain {
-        let from = crate::math::polyline_length(&pts);
-        if *l == lane {
-            lane_from = from;
-        }
-        for p in &map.lanelets[l].centerline {
-            if pts.last().is_none_or(|q| (q - p).norm() > 1e-6) {
-                pts.push(*p);
-            }
-        }
-        ranges.push((*l, from, crate::math::polyline_length(&pts)));
-    }
-    (chain, pts, ranges, lane_from)
+    chain
 }
 
-/// The chain through `lane` on the map's centerlines: first predecessors (lowest id)
-/// until `UPSTREAM_M` of length lies before it, first successors until `DOWNSTREAM_M`
-/// after it.
+/// The map-only chain through `lane` on its centerlines ([`map_chain`]: no vehicle
+/// consulted, for lanelets no vehicle drives; [`zone_paths`] follows the vehicles).
 pub fn zone_path(map: &LaneletMap, lane: i64, point: Vec2) -> ZonePath {
-    let (chain, pts, _, lane_from) = chain_through(map, lane);
+    let chain = map_chain(map, lane);
+    let (pts, _, lane_from) = chain_polyline(map, &chain, lane);
     let fp = FrenetPath::new(pts.clone(), 0.0);
     let (s, _) = fp.project_in(point, lane_from, lane_from + map.lanelets[&lane].length_m() + 1e-6);
-    ZonePath { lanelets: chain, polyline: pts.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s, reference: PathReference::centerline("the map's centerline (vehicles not consulted)") }
+    ZonePath {
+        movement: String::new(),
+        route: Vec::new(),
+        route_vehicles: 0,
+        lanelets: chain,
+        polyline: pts.iter().map(|p| [p.x, p.y]).collect(),
+        conflict_s_m: s,
+        reference: PathReference::centerline("the map's centerline (vehicles not consulted)"),
+    }
 }
 
-/// A zone's two reference paths (A, B): the lanelet chains of [`zone_path`], each on its
-/// centerline or on the mean path of its vehicles as `cfg` decides
-/// ([`super::refpath`]). Where a path moved, the conflict point's arc length is taken
-/// where the two final paths cross nearest the zone's point (crossings), else at the
-/// same station of the centerline (merges, or no crossing within 10 m).
+/// The tracks on the zone's two movements (A, B) ([`super::zones::tracks_on_route`]).
+pub fn movement_tracks(imp: &Import, zone: &Zone) -> [Vec<usize>; 2] {
+    [(zone.lanelet_a, &zone.route_a), (zone.lanelet_b, &zone.route_b)].map(|(lane, route)| tracks_on_route(&imp.map, &imp.matched, lane, zone.lanelet_after, route))
+}
+
+/// A zone's two reference paths (A, B) along its two movements: each movement's route
+/// and the lanelets its vehicles drive on ([`movement_chain`]; a lanelet no vehicle
+/// drives gets the map's chain, [`zone_path`]), on its centerline or on the mean path
+/// of the movement's vehicles as `cfg` decides ([`super::refpath`]). Where a path
+/// moved, the conflict point's arc length is taken where the two final paths cross
+/// nearest the zone's point (crossings), else at the same station of the centerline
+/// (merges, or no crossing within 10 m).
 pub fn zone_paths(imp: &Import, zone: &Zone, cfg: &RefPathConfig) -> [ZonePath; 2] {
     let pt = Vec2::new(zone.point[0], zone.point[1]);
-    let built = [zone.lanelet_a, zone.lanelet_b].map(|lane| {
-        let (chain, pts, ranges, lane_from) = chain_through(&imp.map, lane);
+    let on = movement_tracks(imp, zone);
+    let sides = [(zone.lanelet_a, &zone.route_a, &on[0], 'A'), (zone.lanelet_b, &zone.route_b, &on[1], 'B')];
+    let built = sides.map(|(lane, route, tracks, tag)| {
+        let chain = if route.is_empty() { map_chain(&imp.map, lane) } else { movement_chain(&imp.map, &imp.matched, tracks, lane, route) };
+        let (pts, ranges, lane_from) = chain_polyline(&imp.map, &chain, lane);
         let fp = FrenetPath::new(pts.clone(), 0.0);
         let (cs, _) = fp.project_in(pt, lane_from, lane_from + imp.map.lanelets[&lane].length_m() + 1e-6);
         let set: BTreeSet<i64> = chain.iter().copied().collect();
-        let (poly, rep) = reference_path(imp, lane, &set, &pts, &ranges, cfg);
+        let vehicles: BTreeSet<usize> = tracks.iter().copied().collect();
+        let (poly, rep) = reference_path(imp, &vehicles, &set, &pts, &ranges, cfg);
         // The same station on the moved path (its points are the stations).
         let new_s = if rep.source == "vehicles" {
             let cum = cumulative_lengths(&poly);
@@ -115,7 +182,8 @@ pub fn zone_paths(imp: &Import, zone: &Zone, cfg: &RefPathConfig) -> [ZonePath; 
         } else {
             cs
         };
-        (chain, poly, new_s, rep)
+        let mv = zone.movement.find('B').map_or(String::new(), |b| if tag == 'A' { zone.movement[..b].to_string() } else { zone.movement[b..].to_string() });
+        (chain, poly, new_s, rep, (mv, route.clone(), tracks.len()))
     });
     let mut s = [built[0].2, built[1].2];
     if zone.kind == ZoneKind::Crossing && (built[0].3.source == "vehicles" || built[1].3.source == "vehicles") {
@@ -138,7 +206,8 @@ pub fn zone_paths(imp: &Import, zone: &Zone, cfg: &RefPathConfig) -> [ZonePath; 
         }
     }
     let [a, b] = built;
-    let mk = |(chain, poly, _, rep): (Vec<i64>, Vec<Vec2>, f64, PathReference), s: f64| ZonePath { lanelets: chain, polyline: poly.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s, reference: rep };
+    type Built = (Vec<i64>, Vec<Vec2>, f64, PathReference, (String, Vec<i64>, usize));
+    let mk = |(chain, poly, _, rep, (movement, route, n)): Built, s: f64| ZonePath { movement, route, route_vehicles: n, lanelets: chain, polyline: poly.iter().map(|p| [p.x, p.y]).collect(), conflict_s_m: s, reference: rep };
     [mk(a, s[0]), mk(b, s[1])]
 }
 
@@ -175,21 +244,23 @@ impl Recorded {
         let paths = [0, 1].map(|i| FrenetPath::new(zp[i].polyline.iter().map(|p| Vec2::new(p[0], p[1])).collect(), zp[i].conflict_s_m));
         let sets = [0, 1].map(|i| zp[i].lanelets.iter().copied().collect::<BTreeSet<i64>>());
         let mut vehicles: Vec<Veh> = Vec::new();
+        // A vehicle's route follows a path when it drives that path's movement.
+        let [on_a, on_b] = movement_tracks(imp, zone).map(|v| v.into_iter().collect::<BTreeSet<usize>>());
         // Each recording (track file) starts at its own time 0: they are replayed one
         // after the other, RECORDING_GAP_S apart, so no pair mixes two recordings.
-        let (mut file, mut offset_k, mut end_k) = ("", 0i64, 0i64);
-        for (t, m) in imp.tracks.iter().zip(&imp.matched) {
+        let (mut file, mut offset_k, mut end_k) = (None, 0i64, 0i64);
+        for (i, (t, m)) in imp.tracks.iter().zip(&imp.matched).enumerate() {
             let Some(first) = t.frames.first() else { continue };
-            let stem = t.id.rsplit_once(':').map_or("", |x| x.0);
-            if stem != file {
-                if !file.is_empty() {
+            let rec = imp.recording.get(i).copied();
+            if rec != file {
+                if file.is_some() {
                     offset_k = end_k + (RECORDING_GAP_S / STEP_S).round() as i64;
                 }
-                file = stem;
+                file = rec;
             }
-            let route = if m.sequence.contains(&zone.lanelet_a) {
+            let route = if on_a.contains(&i) {
                 Some(PathId::A)
-            } else if m.sequence.contains(&zone.lanelet_b) {
+            } else if on_b.contains(&i) {
                 Some(PathId::B)
             } else {
                 None

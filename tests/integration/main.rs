@@ -34,6 +34,7 @@ mod fuzz_scenario;
 mod highway_env;
 mod import_cycles;
 mod import_interaction;
+mod import_movements;
 mod interaction_roundtrip;
 mod interrupt_resume;
 mod model_algorithms;
