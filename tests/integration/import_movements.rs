@@ -190,7 +190,7 @@ fn the_chosen_movement_decides_which_vehicles_are_observed() {
     // Lanelet 40: nobody drives it; the zone is listed with no movement on B.
     assert_eq!(rows(&zones, "Z02").iter().map(|z| z.movement.as_str()).collect::<Vec<_>>(), vec!["A1B-", "A2B-"]);
     let out = dir.path().join("data");
-    let run = |zone: &str, name: &str| import(&[tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out.as_os_str(), "--zone".as_ref(), zone.as_ref(), "--name".as_ref(), name.as_ref()]);
+    let run = |zone: &str, name: &str| import(&["--tracks".as_ref(), tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out.as_os_str(), "--zone".as_ref(), zone.as_ref(), "--name".as_ref(), name.as_ref()]);
     let west: Vec<String> = [101, 103, 105, 107].iter().map(|i| format!("vehicle_tracks_001:{i}")).collect();
     let south_west: Vec<String> = [102, 104, 106, 108].iter().map(|i| format!("vehicle_tracks_001:{i}")).collect();
     let mut got = Vec::new();
@@ -225,7 +225,7 @@ fn the_chosen_movement_decides_which_vehicles_are_observed() {
     // An unknown movement pair, and a movement no vehicle drives: one error, nothing written.
     for (zone, want) in [("Z01:A1B3", "zone Z01 has no movement pair A1B3 (its movement pairs: A1B1, A1B2)"), ("Z02", "zone Z02 A1B-: no vehicle drives lanelet 40 (path B)"), ("12/99", "no zone of lanelets 12 and 99")] {
         let out2 = dir.path().join("bad");
-        let o = import(&[tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out2.as_os_str(), "--zone".as_ref(), zone.as_ref()]);
+        let o = import(&["--tracks".as_ref(), tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out2.as_os_str(), "--zone".as_ref(), zone.as_ref()]);
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && stderr.contains(want) && stderr.contains("branches.osm"), "{zone}: {stderr}");
         assert!(!out2.exists());
@@ -307,11 +307,11 @@ fn zone_at_picks_the_nearest_zone_and_errors_when_far() {
     assert!(matches!(at("1;2").unwrap_err(), ZoneSelectError::Malformed { .. }));
     // On the command line, a negative coordinate; and the far point: nothing written.
     let out = dir.path().join("data");
-    let o = import(&[tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out.as_os_str(), "--zone-at".as_ref(), "-45,0.5".as_ref(), "--name".as_ref(), "at".as_ref()]);
+    let o = import(&["--tracks".as_ref(), tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out.as_os_str(), "--zone-at".as_ref(), "-45,0.5".as_ref(), "--name".as_ref(), "at".as_ref()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("at-Z03").join("domain.json").exists());
     let out2 = dir.path().join("far");
-    let o = import(&[tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out2.as_os_str(), "--zone-at".as_ref(), "-300,0".as_ref()]);
+    let o = import(&["--tracks".as_ref(), tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out2.as_os_str(), "--zone-at".as_ref(), "-300,0".as_ref()]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && stderr.contains("m away, more than 10 m"), "{stderr}");
     assert!(!out2.exists());
