@@ -81,9 +81,7 @@ pub struct ExportRecord {
     pub right_of_way_elements: usize,
     /// The domain's conflict point (SUMO geometry), metres.
     pub conflict_point: [f64; 2],
-    /// The importer's zone of that conflict and the movement pair on the simulated
-    /// paths (`Z01:A1B2`, a `--zone` item; the zone id alone when no track drives one of
-    /// them), kind, point, lanelets of A and B.
+    /// The importer's zone of that conflict (id, kind, point, lanelets of A and B).
     pub zone: String,
     pub zone_kind: String,
     pub zone_point: [f64; 2],
@@ -282,22 +280,6 @@ pub fn export_domain(env: &crate::pyenv::SumoEnv, domain_dir: &Path, out: &Path)
     let write = |p: &Path, b: &[u8]| crate::util::write_atomic(p, b).map_err(|e| err(p, e));
     write(&out.join(TRACKS_FILE), csv.as_bytes())?;
     write(&map_path, map.osm.as_bytes())?;
-    // The zone's movement pair whose routes lie on the simulated paths, found by
-    // importing what was written: `zone` names it (`Z01:A2B1`), so that the import
-    // replays the simulated paths' movements, not the busiest ones.
-    let mut record = record;
-    let imp = super::Import::load(&[out.join(TRACKS_FILE)], &map_path).map_err(|e| err(out, format!("the written tracks do not import: {e}")))?;
-    let on_path = |lanes: &[String]| -> std::collections::BTreeSet<i64> { map.lanelets.iter().filter(|l| lanes.contains(&l.lane)).map(|l| l.lanelet).collect() };
-    let (pa, pb) = (on_path(&rec.geometry.path_a.lanes), on_path(&rec.geometry.path_b.lanes));
-    let share = |route: &[i64], set: &std::collections::BTreeSet<i64>| if route.is_empty() { 0.0 } else { route.iter().filter(|l| set.contains(l)).count() as f64 / route.len() as f64 };
-    let rows = imp.zones();
-    let best = rows
-        .iter()
-        .filter(|z| z.id == zone.id && !z.route_a.is_empty() && !z.route_b.is_empty())
-        .max_by(|x, y| (share(&x.route_a, &pa) + share(&x.route_b, &pb)).total_cmp(&(share(&y.route_a, &pa) + share(&y.route_b, &pb))).then(y.movement.cmp(&x.movement)));
-    if let Some(b) = best {
-        record.zone = format!("{}:{}", zone.id, b.movement);
-    }
     write(&out.join(EXPORT_JSON), (serde_json::to_string_pretty(&record).unwrap() + "\n").as_bytes())?;
     Ok(record)
 }

@@ -62,7 +62,7 @@ fn recorded_domains(work: &Path) -> [(PathBuf, String); 2] {
         run_bin(&[&os("export"), &os("interaction"), &os("--dataset"), ds.as_os_str(), &os("--domain"), &os(domain), &os("--out"), ex.as_os_str()]);
         let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
         run_bin(&[&os("import"), &os("interaction"), &os("--tracks"), ex.as_os_str(), &os("--map"), ex.join(&rec.map_file).as_os_str(), &os("--out"), dataset.as_os_str(), &os("--zone"), &os(&rec.zone), &os("--name"), &os(name)]);
-        let rel = format!("recorded/{name}-{}", rec.zone.replace(':', "-"));
+        let rel = format!("recorded/{name}-{}", rec.zone);
         let dir = work.join(&rel);
         let s = ctsdg_sim::dataset::read_domain(&dir).unwrap();
         let pass = s.iter().filter(|x| x.label == ctsdg_sim::sample::Label::Pass).count();

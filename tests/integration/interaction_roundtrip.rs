@@ -146,7 +146,7 @@ fn round_trip(tmp: &Path, ds: &Path, domain: &str, expect_kind: &str, labels: &[
     let im = tmp.join("im");
     let map = ex.join(&rec.map_file);
     common::run_bin(&["import", "interaction", "--tracks", ex.to_str().unwrap(), "--map", map.to_str().unwrap(), "--out", im.to_str().unwrap(), "--zone", &rec.zone, "--name", "rt", "--samples-per-class", "100000"]);
-    let imported = im.join(format!("rt-{}", rec.zone.replace(':', "-")));
+    let imported = im.join(format!("rt-{}", rec.zone));
     let sim_dir = ds.join(domain);
     let stem = ctsdg_sim::recorded::export::TRACKS_FILE.trim_end_matches(".csv");
     let sumo_id: BTreeMap<String, String> = rec.vehicles.iter().map(|v| (format!("{stem}:{}", v.track_id), v.sumo_id.clone())).collect();
