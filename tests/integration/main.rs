@@ -36,6 +36,7 @@ mod highway_env;
 mod import_cycles;
 mod import_extraction;
 mod import_interaction;
+mod import_movements;
 mod interaction_roundtrip;
 mod interrupt_resume;
 mod model_algorithms;
