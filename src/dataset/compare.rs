@@ -83,6 +83,41 @@ pub struct Comparison {
     pub values: Vec<ValueMeasure>,
 }
 
+/// One distribution measure of a sample: its name, unit and value.
+pub struct Measure {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub of: fn(&Sample) -> f64,
+}
+
+impl Measure {
+    /// The measure's finite values over `s`, sorted.
+    pub fn values(&self, s: &[Sample]) -> Vec<f64> {
+        sorted(s.iter().map(self.of))
+    }
+}
+
+fn v_a_end(s: &Sample) -> f64 {
+    s.window.last().map_or(f64::NAN, |w| w.v_a_mps)
+}
+fn v_b_end(s: &Sample) -> f64 {
+    s.window.last().map_or(f64::NAN, |w| w.v_b_mps)
+}
+fn arrival_gap(s: &Sample) -> f64 {
+    s.t_cross_b_s - s.t_cross_a_s
+}
+fn window_end_tta(s: &Sample) -> f64 {
+    s.window_end_tta_s
+}
+
+/// The distribution measures, in the order of [`Comparison::distributions`].
+pub const MEASURES: [Measure; 4] = [
+    Measure { name: "speed of A at the window's end", unit: "m/s", of: v_a_end },
+    Measure { name: "speed of B at the window's end", unit: "m/s", of: v_b_end },
+    Measure { name: "arrival gap t_cross_B - t_cross_A", unit: "s", of: arrival_gap },
+    Measure { name: "window-end TTA", unit: "s", of: window_end_tta },
+];
+
 /// Sorted finite values.
 fn sorted(xs: impl Iterator<Item = f64>) -> Vec<f64> {
     let mut v: Vec<f64> = xs.filter(|x| x.is_finite()).collect();
@@ -209,18 +244,11 @@ pub fn compare(dir_a: &Path, dir_b: &Path) -> Result<Comparison, CompareError> {
 
 /// [`compare`] on samples already read (`dir_*` name them in errors and output).
 pub fn compare_samples(dir_a: &Path, a: &[Sample], dir_b: &Path, b: &[Sample]) -> Result<Comparison, CompareError> {
-    type F = fn(&Sample) -> f64;
-    let specs: [(&str, &str, F); 4] = [
-        ("speed of A at the window's end", "m/s", |s| s.window.last().map_or(f64::NAN, |w| w.v_a_mps)),
-        ("speed of B at the window's end", "m/s", |s| s.window.last().map_or(f64::NAN, |w| w.v_b_mps)),
-        ("arrival gap t_cross_B - t_cross_A", "s", |s| s.t_cross_b_s - s.t_cross_a_s),
-        ("window-end TTA", "s", |s| s.window_end_tta_s),
-    ];
-    let distributions = specs
+    let distributions = MEASURES
         .iter()
-        .map(|(name, unit, f)| {
-            let (va, vb) = (sorted(a.iter().map(f)), sorted(b.iter().map(f)));
-            DistMeasure { name: name.to_string(), unit: unit.to_string(), a: dist(&va), b: dist(&vb), wasserstein1: wasserstein1(&va, &vb), ks: ks_statistic(&va, &vb) }
+        .map(|m| {
+            let (va, vb) = (m.values(a), m.values(b));
+            DistMeasure { name: m.name.to_string(), unit: m.unit.to_string(), a: dist(&va), b: dist(&vb), wasserstein1: wasserstein1(&va, &vb), ks: ks_statistic(&va, &vb) }
         })
         .collect();
     let (la, lb) = (LateralSpread::of(a), LateralSpread::of(b));

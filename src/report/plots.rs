@@ -269,3 +269,153 @@ pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String
     both(stem, (900, 560), |r| paint_lines(r, &l), |r| paint_lines(r, &l))?;
     Ok(true)
 }
+
+/// Writes a PNG drawn by `paint` to `path` through a temporary file in the same
+/// directory and a rename, so that a failed or killed run leaves no half-drawn figure.
+pub fn png_atomic(path: &Path, size: (u32, u32), paint: impl Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<(), DynErr>) -> Result<(), String> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    // The temporary name ends in .png: the backend picks the format from it.
+    let tmp = tempfile::Builder::new().prefix(".plot-").suffix(".png").tempfile_in(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    {
+        let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
+        paint(&root).map_err(|e| format!("{}: {e}", path.display()))?;
+        root.present().map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    tmp.persist(path).map_err(|e| format!("{}: {}", path.display(), e.error))?;
+    Ok(())
+}
+
+/// One panel of [`distribution_overlay`]: a measure's values on each side (sorted).
+pub struct Overlay {
+    /// The measure and its unit, e.g. `speed of B at the window's end (m/s)`.
+    pub title: String,
+    /// A line under the title (e.g. the distances).
+    pub note: String,
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+}
+
+/// Bins of both sides of a panel: `BINS` equal bins from the smaller 0.5% quantile to
+/// the larger 99.5% one (values beyond go into the edge bins), as densities (each
+/// side's bars have area 1). Returns (lo, width, density a, density b).
+fn overlay_bins(o: &Overlay) -> (f64, f64, Vec<f64>, Vec<f64>) {
+    const BINS: usize = 30;
+    let q = |v: &[f64], p: f64| if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * p).round() as usize] };
+    let lo = q(&o.a, 0.005).min(q(&o.b, 0.005));
+    let hi = q(&o.a, 0.995).max(q(&o.b, 0.995));
+    let (lo, hi) = if !(lo.is_finite() && hi.is_finite()) { (0.0, 1.0) } else if hi - lo < 1e-9 { (lo - 0.5, hi + 0.5) } else { (lo, hi) };
+    let w = (hi - lo) / BINS as f64;
+    let dens = |v: &[f64]| {
+        let mut c = vec![0.0; BINS];
+        for x in v {
+            c[(((x - lo) / w).floor().max(0.0) as usize).min(BINS - 1)] += 1.0;
+        }
+        let n = v.len().max(1) as f64;
+        c.iter().map(|k| k / (n * w)).collect::<Vec<f64>>()
+    };
+    (lo, w, dens(&o.a), dens(&o.b))
+}
+
+fn paint_overlay<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, label_a: &str, label_b: &str, panels: &[Overlay]) -> Result<(), DynErr>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 22))?;
+    let cols = 2usize;
+    let rows = panels.len().div_ceil(cols).max(1);
+    for (o, area) in panels.iter().zip(root.split_evenly((rows, cols))) {
+        let (lo, w, da, db) = overlay_bins(o);
+        let top = da.iter().chain(&db).cloned().fold(0.0f64, f64::max).max(1e-9) * 1.15;
+        let hi = lo + w * da.len() as f64;
+        let (head, body) = area.split_vertically(44);
+        head.draw(&Text::new(o.title.clone(), (60, 6), ("sans-serif", 16).into_font()))?;
+        head.draw(&Text::new(o.note.clone(), (60, 26), ("sans-serif", 13).into_font().color(&RGBColor(80, 80, 80))))?;
+        let mut chart = ChartBuilder::on(&body)
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(lo..hi, 0.0..top)?;
+        chart.configure_mesh().disable_x_mesh().y_desc("density").x_labels(8).draw()?;
+        for (j, (dens, label, n)) in [(&da, label_a, o.a.len()), (&db, label_b, o.b.len())].into_iter().enumerate() {
+            let col = colour(j);
+            chart.draw_series(dens.iter().enumerate().map(|(i, &y)| {
+                let x = lo + w * i as f64;
+                Rectangle::new([(x, 0.0), (x + w, y)], col.mix(0.3).filled())
+            }))?;
+            // The outline as a step line, so overlapping bars stay readable.
+            let mut step = vec![(lo, 0.0)];
+            for (i, &y) in dens.iter().enumerate() {
+                step.push((lo + w * i as f64, y));
+                step.push((lo + w * (i + 1) as f64, y));
+            }
+            step.push((hi, 0.0));
+            chart
+                .draw_series(std::iter::once(PathElement::new(step, col.stroke_width(2))))?
+                .label(format!("{label} (n = {n})"))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.mix(0.6).filled()));
+        }
+        chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    }
+    Ok(())
+}
+
+/// The distributions of two domains overlaid, one panel per measure (histograms as
+/// densities, side A and side B in two colours), as a PNG at `path`.
+pub fn distribution_overlay(path: &Path, title: &str, label_a: &str, label_b: &str, panels: &[Overlay]) -> Result<(), String> {
+    let rows = panels.len().div_ceil(2).max(1) as u32;
+    png_atomic(path, (1200, 60 + 380 * rows), |r| paint_overlay(r, title, label_a, label_b, panels))
+}
+
+/// The panels of a comparison's distribution measures: the values of `a` and `b`
+/// (the samples `c` was computed on), with its W1 and KS under each title.
+pub fn comparison_panels(c: &crate::dataset::compare::Comparison, a: &[crate::sample::Sample], b: &[crate::sample::Sample]) -> Vec<Overlay> {
+    crate::dataset::compare::MEASURES
+        .iter()
+        .zip(&c.distributions)
+        .map(|(m, d)| Overlay {
+            title: format!("{} ({})", m.name, m.unit),
+            note: format!("W1 {:.3} {}, KS {:.3}; medians {:.2} / {:.2}", d.wasserstein1, d.unit, d.ks, d.a.median, d.b.median),
+            a: m.values(a),
+            b: m.values(b),
+        })
+        .collect()
+}
+
+fn paint_trace<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, objectives: &[f64], clip: f64) -> Result<(), DynErr>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let shown: Vec<f64> = objectives.iter().map(|&o| o.min(clip)).collect();
+    let top = shown.iter().cloned().fold(0.0f64, f64::max).max(1e-6) * 1.08;
+    let n = objectives.len().max(2) as f64;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(-0.5..(n - 0.5), 0.0..top)?;
+    chart.configure_mesh().x_desc("evaluation").y_desc("objective (weighted mean of normalised distances)").draw()?;
+    let (pts, best) = (colour(0), colour(3));
+    chart
+        .draw_series(shown.iter().enumerate().map(|(i, &o)| Circle::new((i as f64, o), 3, pts.filled())))?
+        .label("evaluation")
+        .legend(move |(x, y)| Circle::new((x + 7, y), 3, pts.filled()));
+    let mut low = f64::INFINITY;
+    let line: Vec<(f64, f64)> = shown.iter().enumerate().map(|(i, &o)| {
+        low = low.min(o);
+        (i as f64, low)
+    }).collect();
+    chart.draw_series(LineSeries::new(line, best.stroke_width(2)))?.label("best so far").legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], best.stroke_width(2)));
+    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
+    Ok(())
+}
+
+/// A calibration's objective over its evaluations (points) and the best so far (a
+/// line), as a PNG at `path`. Objectives above `clip` (failed evaluations) are drawn at
+/// `clip`.
+pub fn objective_trace(path: &Path, title: &str, objectives: &[f64], clip: f64) -> Result<(), String> {
+    png_atomic(path, (900, 520), |r| paint_trace(r, title, objectives, clip))
+}

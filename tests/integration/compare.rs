@@ -2,7 +2,7 @@
 //! SUMO): every measure side by side with its distance, the JSON output agreeing with
 //! the library and with values recomputed here from the windows; a domain against
 //! itself (every distance 0); bad input (a missing directory, a directory that is not
-//! a dataset domain).
+//! a dataset domain); `--plot` draws the overlaid distributions into a PNG.
 use crate::bench_support;
 use bench_support::*;
 use ctsdg_sim::dataset::read_domain;
@@ -64,6 +64,27 @@ fn compare_two_simulated_domains_and_a_domain_with_itself() {
     // The library gives the same result as the JSON, byte for byte (deterministic).
     let lib = ctsdg_sim::dataset::compare::compare(&a, &c).unwrap();
     assert_eq!(serde_json::to_vec_pretty(&lib).unwrap(), std::fs::read(&json).unwrap());
+
+    // --plot: the distributions overlaid, a PNG of 1200 x 820 (2 x 2 panels) that is
+    // not blank (an empty white PNG of that size compresses to about 5 kB).
+    let png = tmp.path().join("cmp.png");
+    let o = Command::new(bin()).arg("compare").arg(&a).arg(&c).arg("--plot").arg(&png).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("wrote {}", png.display())));
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let dim = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    assert_eq!((dim(16), dim(20)), (1200, 820));
+    assert!(bytes.len() > 30_000, "{} bytes: nothing drawn?", bytes.len());
+    // No temporary file is left beside it.
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().flatten().map(|e| e.file_name().to_string_lossy().to_string()).filter(|n| n.starts_with(".plot-")).collect();
+    assert!(left.is_empty(), "{left:?}");
+    // Another extension: one error naming the option, and nothing written.
+    let svg = tmp.path().join("cmp.svg");
+    let o = Command::new(bin()).arg("compare").arg(&a).arg(&c).arg("--plot").arg(&svg).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("--plot") && e.contains(".png"), "{e}");
+    assert!(!svg.exists());
 
     // A domain against itself: every distance 0.
     let o = compare(&a, &a, Some(&json));
