@@ -11,6 +11,7 @@
 
 pub mod algorithms;
 pub mod bench;
+pub mod calibrate;
 pub mod dataset;
 pub mod dirlock;
 pub mod extract;

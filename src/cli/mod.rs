@@ -27,6 +27,7 @@ macro_rules! out {
 mod bench;
 mod bench_collect;
 mod bench_slurm;
+mod calibrate;
 mod compare;
 mod evaluate;
 mod export;
@@ -62,6 +63,8 @@ enum Cmd {
     Import(import::ImportCmd),
     /// Compare two dataset domains (e.g. synthetic against recorded), each measure with a distance.
     Compare(compare::Args),
+    /// Fit a domain's driver population to a recorded domain: its calibrated twin.
+    Calibrate(calibrate::Args),
     /// Export a simulated domain as recorded traffic (INTERACTION tracks on a lanelet2 map).
     #[command(subcommand)]
     Export(export::ExportCmd),
@@ -102,6 +105,7 @@ pub fn main() -> ExitCode {
         Cmd::Train(a) => train::run(a),
         Cmd::Import(c) => import::run(c),
         Cmd::Compare(a) => compare::run(a),
+        Cmd::Calibrate(a) => calibrate::run(a),
         Cmd::Export(c) => export::run(c),
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::Perf(c) => perf::run(c),
