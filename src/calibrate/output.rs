@@ -86,7 +86,7 @@ pub fn twin_toml(cfg: &Config, p: &Prepared, best: &Evaluation, start_eval: &Eva
     }
     let _ = writeln!(s, "# Everything else is the start domain's (geometry, speed limit, rule, demand are not fitted).");
     let _ = writeln!(s, "# Simulate it as the evaluations did: ctsdg-sim simulate twin.toml --preset {PRESET}\n");
-    let _ = writeln!(s, "[suite]\nname = \"twin\"\nseed = {}\n", cfg.suite_seed);
+    let _ = writeln!(s, "[suite]\nname = \"twin\"\nseed = {}  # the start suite's\n", cfg.suite_seed);
     let _ = writeln!(s, "[[domain]]\nname = {}", inline(&d.name));
     let desc = format!("calibrated twin of {} (from {})", cfg.recorded.display(), cfg.start_place);
     let _ = writeln!(s, "description = {}", inline(&desc));
@@ -96,8 +96,14 @@ pub fn twin_toml(cfg: &Config, p: &Prepared, best: &Evaluation, start_eval: &Eva
     let _ = writeln!(s, "paths = {{ intersect_angle_deg = {}, length_m = {} }}", inline(&d.intersect_angle_deg), inline(&d.path_length_m));
     let _ = writeln!(s, "topology = {}", inline(&d.topology));
     let _ = writeln!(s, "demand = {}", inline(&d.demand));
-    let _ = writeln!(s, "# the start domain's seed: the twin draws the same drivers and vehicles as its evaluation");
-    let _ = writeln!(s, "seed = {}", d.seed);
+    // The start domain's seed, so the twin draws the same drivers and vehicles as its
+    // evaluation: written when the start file gave it, else derived again from the same
+    // suite seed and name (a derived seed may not fit a TOML integer).
+    if d.seed == crate::util::derive_seed(cfg.suite_seed, &d.name) {
+        let _ = writeln!(s, "# seed: derived from the suite seed and the name, as the start domain's");
+    } else {
+        let _ = writeln!(s, "seed = {}  # the start domain's", d.seed);
+    }
     if !d.backend.is_sumo() {
         let _ = writeln!(s, "backend = {}", inline(&d.backend));
     }
@@ -116,7 +122,8 @@ pub fn write(cfg: &Config, p: &Prepared, ev: &Evaluator) -> Result<Vec<PathBuf>,
     let io = |path: &std::path::Path, e: String| CalibrateError::Io { path: path.to_path_buf(), msg: e };
     let best = ev.best().expect("evaluated");
     let start_eval = &ev.evaluations[0];
-    let twin_name = format!("{}-twin", cfg.start.name);
+    // The start domain's name: with the start suite's seed, a derived seed stays the same.
+    let twin_name = cfg.start.name.clone();
     let cal = Calibration {
         recorded: RecordedInfo {
             dir: cfg.recorded.display().to_string(),

@@ -22,6 +22,7 @@ mod bench_job_keys;
 mod bench_kill_resume;
 mod bench_recorded;
 mod bench_report;
+mod calibrate;
 mod compare;
 mod complete_foes;
 mod environment;
