@@ -23,7 +23,7 @@ duration_s = 600
 seed = {seed}
 paths = {{ intersect_angle_deg = 45, length_m = 80 }}
 topology = {{ kind = "roundabout", radius_m = 22, legs_deg = [0, 90, 180, 270], approach_length_m = 80 }}
-demand = {{ veh_per_hour = 600 }}
+demand = {{ veh_per_hour = 400 }}
 [domain.drivers]
 types = 4
 sigma = {{ uniform = [0.3, 0.6] }}
@@ -39,7 +39,7 @@ fn suite(dir: &Path) -> PathBuf {
     let mut s = String::from("[suite]\nname = \"cal\"\nseed = 3\n");
     s += &domain("truth", 11, 0.7, 3.0);
     s += &domain("start", 7, 1.0, 1.0);
-    s += "\n[extraction.cal]\nsamples_per_class = 30\ntime_limit_s = 2000\n";
+    s += "\n[extraction.cal]\nsamples_per_class = 30\ntime_limit_s = 1500\n";
     let p = dir.join("cal.toml");
     std::fs::write(&p, s).unwrap();
     p
@@ -51,7 +51,7 @@ fn calibrate(suite: &Path, recorded: &Path, out: &Path) -> Command {
     let mut c = Command::new(bin());
     c.arg("calibrate").arg("--recorded").arg(recorded).arg("--start").arg(format!("{}:start", suite.display())).arg("--out").arg(out);
     c.args(["--budget", BUDGET, "--seed", "1", "--workers", "2", "--fit", "speedFactor,jmStopSignWait", "--range", "speedFactor=0.5:1.3"]);
-    c.args(["--samples-per-class", "30", "--time-limit", "2000"]);
+    c.args(["--samples-per-class", "30", "--time-limit", "1500"]);
     c
 }
 
