@@ -23,6 +23,7 @@ mod bench_kill_resume;
 mod bench_recorded;
 mod bench_report;
 mod bench_shared_model;
+mod calibrate;
 mod compare;
 mod complete_foes;
 mod environment;
