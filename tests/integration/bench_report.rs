@@ -77,7 +77,7 @@ fn report_markdown_table_numbers_equal_those_recomputed_from_json_lines() {
     let mut checked = 0;
     for row in &rows {
         let label = row[0].as_str();
-        if label.starts_with("Average") || label.starts_with("in-domain") || label.starts_with("gap") {
+        if label.starts_with("Average") || label.starts_with("in-domain") || label.contains("gap ") {
             continue;
         }
         for (c, method) in ["ctsdg", "erm"].iter().enumerate() {
