@@ -36,7 +36,6 @@
 //! | `tta_scale_s` | 0.5 | width of the logistic that turns the TTA difference into a probability, seconds | (0, 100] |
 use super::{check, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::algorithms::common::require_default_spec;
-use crate::sample::WINDOW_STEPS;
 use crate::nn::data::{Split, TrainData};
 use crate::nn::normalizer::Window;
 pub use crate::nn::features::{cv_tta_s, tta_difference_s, unnormalize, STEP_S};
@@ -182,18 +181,14 @@ impl Algorithm for Physics {
         Err(AlgorithmError::Unsupported { algorithm: self.name, msg: "a reference rule has no training step (it is fitted by fit_direct)".into() })
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
-        let norm = self.normalizer()?;
-        let rows = x.to_vec2::<f32>()?;
-        let mut out = Vec::with_capacity(2 * n);
-        for b in 0..n {
-            let mut w: Window = [[0.0; crate::sample::N_FEATURES]; WINDOW_STEPS];
-            for (t, step) in w.iter_mut().enumerate() {
-                step.copy_from_slice(&rows[t * n + b]);
-            }
-            let p = self.p_pass(tta_difference_s(&unnormalize(norm, &w))) as f32;
-            out.push(1.0 - p);
-            out.push(p);
-        }
+        let raw = crate::nn::features::raw_windows(self.normalizer()?, x, n)?;
+        let out: Vec<f32> = raw
+            .iter()
+            .flat_map(|w| {
+                let p = self.p_pass(tta_difference_s(w)) as f32;
+                [1.0 - p, p]
+            })
+            .collect();
         Ok(Tensor::from_vec(out, (n, 2), &DEVICE)?)
     }
     fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError> {

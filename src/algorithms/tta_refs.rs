@@ -41,7 +41,6 @@ use crate::nn::data::{Split, TrainData};
 use crate::nn::features::{tta_features, unnormalize, N_TTA};
 use crate::nn::normalizer::Window;
 use crate::nn::{Normalizer, DEVICE};
-use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use candle_core::Tensor;
 use linfa::prelude::{Fit, Predict};
 use linfa::Dataset;
@@ -296,17 +295,7 @@ impl Algorithm for TtaReference {
         Err(self.unsupported("a reference has no training step (it is fitted by fit_direct)"))
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
-        let norm = self.normalizer()?;
-        let rows = x.to_vec2::<f32>()?;
-        let raw: Vec<Window> = (0..n)
-            .map(|b| {
-                let mut w: Window = [[0.0; N_FEATURES]; WINDOW_STEPS];
-                for (t, step) in w.iter_mut().enumerate() {
-                    step.copy_from_slice(&rows[t * n + b]);
-                }
-                unnormalize(norm, &w)
-            })
-            .collect();
+        let raw = crate::nn::features::raw_windows(self.normalizer()?, x, n)?;
         let p = self.p_pass(&feature_matrix(&raw))?;
         let out: Vec<f32> = p.iter().flat_map(|&p| [(1.0 - p) as f32, p as f32]).collect();
         Ok(Tensor::from_vec(out, (n, 2), &DEVICE)?)
@@ -358,6 +347,7 @@ impl Algorithm for TtaReference {
 mod tests {
     use super::*;
     use crate::nn::features::STEP_S;
+    use crate::sample::{N_FEATURES, WINDOW_STEPS};
 
     /// A normaliser that changes nothing.
     fn identity() -> Normalizer {

@@ -56,6 +56,21 @@ pub fn unnormalize(n: &Normalizer, w: &Window) -> Window {
     out
 }
 
+/// The raw windows (metres) of a normalised time-major batch `x: [T * n, F]` (rows
+/// `t * n .. (t + 1) * n` hold step `t`).
+pub fn raw_windows(n_norm: &Normalizer, x: &candle_core::Tensor, n: usize) -> candle_core::Result<Vec<Window>> {
+    let rows = x.to_vec2::<f32>()?;
+    Ok((0..n)
+        .map(|b| {
+            let mut w: Window = [[0.0; crate::sample::N_FEATURES]; WINDOW_STEPS];
+            for (t, step) in w.iter_mut().enumerate() {
+                step.copy_from_slice(&rows[t * n + b]);
+            }
+            unnormalize(n_norm, &w)
+        })
+        .collect())
+}
+
 /// `TTA_B - TTA_A` of a raw window at its last step, seconds, uncapped (`NaN` when
 /// both are infinite).
 pub fn tta_difference_s(w: &Window) -> f64 {
