@@ -249,6 +249,17 @@ struct Track {
     foe_last: Option<Obs>,
     crossed_at: Option<f64>,
     seen_step: u64,
+    /// Time and `s` of its first observation on its route's path in the current
+    /// unbroken run of observations (what a late rejection reports, [`Extractor::late_cause`]).
+    on_since: Option<(f64, f64)>,
+}
+
+/// The latest change of a path's front vehicle: when, and the front before it (its id,
+/// whether its route follows the path, whether it had crossed the conflict point).
+#[derive(Clone, Debug, Default)]
+struct FrontChange {
+    t: f64,
+    before: Option<(String, bool, bool)>,
 }
 
 struct Pending {
@@ -285,6 +296,9 @@ pub struct Extractor {
     rng: rand::rngs::StdRng,
     /// Rejections not yet taken ([`Extractor::drain_rejections`]); `None` unless asked for.
     rejections: Option<Vec<Rejection>>,
+    /// Each path's front vehicle at the last step, and when it last changed.
+    front_prev: [Option<String>; 2],
+    front_change: [FrontChange; 2],
 }
 
 impl Extractor {
@@ -307,6 +321,8 @@ impl Extractor {
             kept: [Vec::new(), Vec::new()],
             rng: rand::rngs::StdRng::seed_from_u64(crate::util::derive_seed(0, domain)),
             rejections: None,
+            front_prev: [None, None],
+            front_change: [FrontChange::default(), FrontChange::default()],
         }
     }
 
@@ -431,7 +447,7 @@ impl Extractor {
         for st in obs {
             if !self.tracks.contains_key(&st.id) {
                 self.counts.vehicles_seen += 1;
-                self.tracks.insert(st.id.clone(), Track { path: st.route_path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), foe_last: None, crossed_at: None, seen_step: 0 });
+                self.tracks.insert(st.id.clone(), Track { path: st.route_path, hist: VecDeque::with_capacity(WINDOW_STEPS + 1), foe_last: None, crossed_at: None, seen_step: 0, on_since: None });
             }
             let tr = self.tracks.get_mut(&st.id).unwrap();
             let continuous = tr.seen_step + 1 == self.step_no;
@@ -467,6 +483,9 @@ impl Extractor {
                 if !continuous {
                     tr.hist.clear();
                 }
+                if tr.hist.is_empty() {
+                    tr.on_since = Some((t, s));
+                }
                 if let Some(prev) = tr.hist.back().copied() {
                     if in_band && prev.s < 0.0 && s >= 0.0 && tr.crossed_at.is_none() {
                         let tc = prev.t + (t - prev.t) * (-prev.s) / (s - prev.s);
@@ -495,6 +514,21 @@ impl Extractor {
                         *min_v = min_v.min(o.v);
                     }
                 }
+            }
+        }
+        // Front changes (before the vehicles that left are forgotten: the front before
+        // may be one of them).
+        for p in PathId::BOTH {
+            let now = front[p as usize].as_ref().map(|f| f.1.clone());
+            if now != self.front_prev[p as usize] {
+                let before = self.front_prev[p as usize].take().map(|o| {
+                    let tr = self.tracks.get(&o);
+                    let on_route = tr.is_some_and(|tr| tr.path == Some(p));
+                    let crossed = tr.is_some_and(|tr| tr.crossed_at.is_some());
+                    (o, on_route, crossed)
+                });
+                self.front_change[p as usize] = FrontChange { t, before };
+                self.front_prev[p as usize] = now;
             }
         }
         // Vehicles that left the zone.
@@ -536,7 +570,7 @@ impl Extractor {
         self.counts.candidates += 1;
         let min_tta = self.cfg.trigger_tta_s - self.cfg.trigger_tolerance_s;
         if tta < min_tta {
-            let detail = format!("{}'s TTA (the nearer in time)", if tta_a <= tta_b { "A" } else { "B" });
+            let detail = format!("{}'s TTA (the nearer in time); {}", if tta_a <= tta_b { "A" } else { "B" }, self.late_cause(a, b));
             let (a, b) = (a.clone(), b.clone());
             self.reject(&a, &b, t, Filter::Late, r(tta, 1e3), min_tta, detail, Vec::new());
             return;
@@ -564,6 +598,34 @@ impl Extractor {
             cross_a: None,
             cross_b: None,
         });
+    }
+
+    /// Why the pair (`a`, `b`) became a candidate only now: the latest of the events that
+    /// made it one, in words that start with a keyword (`appeared A`, `front A after a
+    /// path vehicle`, `front A after another route's vehicle`, `front A` (no front
+    /// before), the same for B), with how long ago and where (`s`, metres).
+    fn late_cause(&self, a: &str, b: &str) -> String {
+        let mut events: Vec<(f64, String)> = Vec::new();
+        for (side, id) in [(PathId::A, a), (PathId::B, b)] {
+            let tag = if side == PathId::A { 'A' } else { 'B' };
+            let tr = &self.tracks[id];
+            let now = tr.hist.back().map_or(0.0, |o| o.t);
+            if let Some((t0, s0)) = tr.on_since {
+                events.push((t0, format!("appeared {tag}: first on its path {:.1} s before, at s = {:.1} m", now - t0, s0)));
+            }
+            let fc = &self.front_change[side as usize];
+            let what = match &fc.before {
+                None => format!("front {tag}: no front vehicle before"),
+                Some((o, true, crossed)) => format!("front {tag} after a path vehicle: {o} {}", if *crossed { "crossed" } else { "left the band or the path" }),
+                Some((o, false, crossed)) => format!("front {tag} after another route's vehicle: {o} {}", if *crossed { "crossed" } else { "left the band or the path" }),
+            };
+            // A vehicle's first step on the path makes it the front at the same step:
+            // the appearance is the cause then.
+            if tr.on_since.is_none_or(|(t0, _)| fc.t > t0 + 1e-9) {
+                events.push((fc.t, format!("{what}, {:.1} s before", now - fc.t)));
+            }
+        }
+        events.into_iter().max_by(|x, y| x.0.total_cmp(&y.0)).map_or(String::new(), |e| e.1)
     }
 
     fn resolve(&mut self, t: f64) {

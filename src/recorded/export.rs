@@ -17,8 +17,10 @@
 //! - **Map** (`<domain>.osm`): the SUMO net as a lanelet2 map ([`super::export_map`]),
 //!   nodes at lat/lon through the inverse of INTERACTION's projection.
 //! - **`export.json`**: source files and their hashes, the vehicle ids, the lanelet of
-//!   each lane and the importer's zone id of the domain's conflict zone (found by
-//!   reading the written map back with the importer's own code).
+//!   each lane and the importer's zone of the domain's conflict (found by reading the
+//!   written map back with the importer's own code), as `--zone` takes it: `Z01:A*B*`,
+//!   every movement through each of its lanelets, as a simulated path takes every
+//!   route through its conflict edges.
 //!
 //! Only SUMO domains with 0.1 s steps are exported (INTERACTION is 10 Hz).
 use super::export_map::{self, LaneletOfLane};
@@ -81,7 +83,8 @@ pub struct ExportRecord {
     pub right_of_way_elements: usize,
     /// The domain's conflict point (SUMO geometry), metres.
     pub conflict_point: [f64; 2],
-    /// The importer's zone of that conflict (id, kind, point, lanelets of A and B).
+    /// The importer's zone of that conflict as `--zone` takes it (`Z01:A*B*`: every
+    /// movement on each side), then its kind, point, lanelets of A and B.
     pub zone: String,
     pub zone_kind: String,
     pub zone_point: [f64; 2],
@@ -269,7 +272,9 @@ pub fn export_domain(env: &crate::pyenv::SumoEnv, domain_dir: &Path, out: &Path)
         lanelets: map.lanelets.clone(),
         right_of_way_elements: map.right_of_way_elements,
         conflict_point: [conflict.x, conflict.y],
-        zone: zone.id.clone(),
+        // A simulated path takes every route through its conflict edges: on the import's
+        // side, every movement through each lanelet (a movement set, `A*`/`B*`).
+        zone: format!("{}:A*B*", zone.id),
         zone_kind: zone.kind.name().into(),
         zone_point: zone.point,
         zone_lanelet_a: zone.lanelet_a,

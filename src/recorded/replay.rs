@@ -4,7 +4,9 @@
 //! runs on SUMO labels recorded pairs; [`write_domain`] writes the dataset domain.
 //!
 //! Positions are front bumpers (centre + half the length along the yaw), as in SUMO. A
-//! vehicle is on a path while its matched lanelet is one of the path's lanelets; its
+//! vehicle is on a path while its matched lanelet is one of the path's lanelets, and
+//! through gaps of up to [`BRIDGE_FRAMES`] between two such frames (off the lanelets,
+//! or on one outside the path, where the matcher loses a driver cutting across); its
 //! route follows path A (B) when it drives the zone's movement A (B) (its run through
 //! the zone's lanelet is the tail of the movement's route, [`super::zones`]); vehicles
 //! of other movements are on the path only where they share its lanelets. Vehicles on
@@ -12,7 +14,7 @@
 //! foes, `s` measured along their own track.
 use super::lanelet::LaneletMap;
 use super::refpath::{reference_path, PathReference, RefPathConfig};
-use super::zones::{bridge, tracks_on_route, Zone, ZoneKind};
+use super::zones::{bridge, every_movement, tracks_on_route, tracks_through, Zone, ZoneKind};
 use super::{Import, ImportError};
 use crate::extract::{Counts, ExtractConfig, Extractor};
 use crate::math::frenet::FrenetPath;
@@ -28,6 +30,11 @@ pub const UPSTREAM_M: f64 = 120.0;
 pub const DOWNSTREAM_M: f64 = 30.0;
 /// Recorded frames are 10 Hz.
 pub const STEP_S: f64 = 0.1;
+/// A vehicle's frames off a path's lanelets between two frames on them at most this
+/// many frames apart are on the path: the matcher's gaps (off every lanelet, or on a
+/// lanelet outside the path, while a driver cuts across a ring's lanelets) do not
+/// break its observation, as a simulated vehicle never leaves its lanes (2 s).
+pub const BRIDGE_FRAMES: usize = 20;
 /// Time between the end of one recording and the start of the next in the replay,
 /// seconds (longer than the extractor's default `max_resolve_s`).
 pub const RECORDING_GAP_S: f64 = 120.0;
@@ -149,9 +156,17 @@ pub fn zone_path(map: &LaneletMap, lane: i64, point: Vec2) -> ZonePath {
     }
 }
 
-/// The tracks on the zone's two movements (A, B) ([`super::zones::tracks_on_route`]).
+/// The tracks on the zone's two movements (A, B) ([`super::zones::tracks_on_route`]; a
+/// movement set, `A*` or `B*`, has every track through the lanelet,
+/// [`super::zones::tracks_through`]).
 pub fn movement_tracks(imp: &Import, zone: &Zone) -> [Vec<usize>; 2] {
-    [(zone.lanelet_a, &zone.route_a), (zone.lanelet_b, &zone.route_b)].map(|(lane, route)| tracks_on_route(&imp.map, &imp.matched, lane, zone.lanelet_after, route))
+    [(zone.lanelet_a, &zone.route_a, 'A'), (zone.lanelet_b, &zone.route_b, 'B')].map(|(lane, route, tag)| {
+        if every_movement(&zone.movement, tag) {
+            tracks_through(&imp.map, &imp.matched, lane, zone.lanelet_after)
+        } else {
+            tracks_on_route(&imp.map, &imp.matched, lane, zone.lanelet_after, route)
+        }
+    })
 }
 
 /// A zone's two reference paths (A, B) along its two movements: each movement's route
@@ -220,12 +235,29 @@ struct Veh {
     frames: Vec<(Vec2, f64, f64, Option<i64>)>,
     /// Foe: arc length along the track of each frame, minus that of its closest approach.
     foe_s: Option<Vec<f64>>,
+    /// Per path, per frame: on the path (its lanelets, gaps bridged, [`BRIDGE_FRAMES`]).
+    on: [Vec<bool>; 2],
+}
+
+/// Per frame, whether `lanes` puts it on `set`, with runs of frames off it between two
+/// frames on it at most [`BRIDGE_FRAMES`] apart filled in.
+fn on_path_frames(lanes: &[Option<i64>], set: &BTreeSet<i64>) -> Vec<bool> {
+    let mut on: Vec<bool> = lanes.iter().map(|l| l.is_some_and(|l| set.contains(&l))).collect();
+    let mut last: Option<usize> = None;
+    for i in 0..on.len() {
+        if on[i] {
+            if let Some(j) = last.filter(|&j| i - j > 1 && i - j <= BRIDGE_FRAMES) {
+                on[j + 1..i].iter_mut().for_each(|x| *x = true);
+            }
+            last = Some(i);
+        }
+    }
+    on
 }
 
 /// The replaying backend of one zone.
 pub struct Recorded {
     paths: [FrenetPath; 2],
-    sets: [BTreeSet<i64>; 2],
     vehicles: Vec<Veh>,
     k: i64,
     k_end: i64,
@@ -281,13 +313,14 @@ impl Recorded {
                 None
             };
             let frames = t.frames.iter().zip(&fronts).zip(&m.per_frame).map(|((f, p), l)| (*p, f.vel.norm(), f.psi_rad.to_degrees(), *l)).collect();
+            let on = [0, 1].map(|p| on_path_frames(&m.per_frame, &sets[p]));
             let k0 = offset_k + (first.t_s / STEP_S).round() as i64;
             end_k = end_k.max(k0 + t.frames.len() as i64);
-            vehicles.push(Veh { id: t.id.clone(), route, length_m: t.length_m, k0, frames, foe_s });
+            vehicles.push(Veh { id: t.id.clone(), route, length_m: t.length_m, k0, frames, foe_s, on });
         }
         let k_start = vehicles.iter().map(|v| v.k0).min().unwrap_or(0) - 1;
         let k_end = vehicles.iter().map(|v| v.k0 + v.frames.len() as i64).max().unwrap_or(0);
-        Recorded { paths, sets, vehicles, k: k_start, k_end, offsets }
+        Recorded { paths, vehicles, k: k_start, k_end, offsets }
     }
 
     /// A replayed vehicle in its recording's terms: (track file stem, track id, the
@@ -317,10 +350,10 @@ impl Backend for Recorded {
             if i < 0 || i >= v.frames.len() as i64 {
                 continue;
             }
-            let (pos, speed, heading_deg, lane) = v.frames[i as usize];
+            let (pos, speed, heading_deg, _) = v.frames[i as usize];
             let mut on_path = [None, None];
             for p in PathId::BOTH {
-                if lane.is_some_and(|l| self.sets[p as usize].contains(&l)) {
+                if v.on[p as usize][i as usize] {
                     let (s, d) = self.paths[p as usize].project(pos);
                     on_path[p as usize] = Some(OnPath { s_m: s, d_m: d });
                 }
@@ -385,7 +418,7 @@ pub struct RecordedRecord {
 
 /// Balancing of a recorded domain's classes, after reservoir sampling kept at most
 /// `samples_per_class` of each.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Balance {
     /// The reservoirs as they are (each class up to `samples_per_class`).

@@ -16,6 +16,15 @@
 //! the runs that are not the tail of a longer run; a track drives every movement its
 //! run is the tail of (a track first seen after the routes split counts on each).
 //!
+//! **Movement sets.** A side with two or more movements also gets the set of all of
+//! them, `A*` / `B*` (e.g. `A1B*`: movement A1 against every vehicle through lanelet B,
+//! wherever it entered; on a roundabout ring, all circulating traffic): its path follows
+//! the busiest movement's route, and the vehicles of every movement are on it from
+//! where they join that route's lanelets. This is what a simulated domain's path is (a
+//! route follows a path when it drives the path's conflict edges), so the export names
+//! `A*B*`. A `*` row is listed but never ranked for `auto:N`; a `*` named for a side
+//! with one movement is that movement.
+//!
 //! **Duplicates.** Raw zones are merged into one (see [`MERGE_RULE`]) when they name
 //! the same lanelet pair, or when they are of one kind, lie within [`SAME_ZONE_M`] of
 //! each other and each approach of one is the same lanelet as an approach of the other,
@@ -287,6 +296,22 @@ pub fn movements(map: &LaneletMap, matched: &[Matched], lane: i64, after: Option
     (out, through)
 }
 
+/// Whether side `tag` (`'A'` or `'B'`) of the movement pair `movement` is the set of
+/// every movement through its lanelet (`A*`, `B*`).
+pub fn every_movement(movement: &str, tag: char) -> bool {
+    movement.contains(&format!("{tag}*"))
+}
+
+/// A domain label's form of a movement pair: `*` (every movement) written `all`.
+pub fn movement_label(movement: &str) -> String {
+    movement.replace('*', "all")
+}
+
+/// The tracks that drive any movement through `lane` (and into `after`).
+pub fn tracks_through(map: &LaneletMap, matched: &[Matched], lane: i64, after: Option<i64>) -> Vec<usize> {
+    matched.iter().enumerate().filter(|(_, m)| run_through(map, m, lane, after).is_some()).map(|(i, _)| i).collect()
+}
+
 /// The tracks that drive `route` through `lane` (their run is its tail).
 pub fn tracks_on_route(map: &LaneletMap, matched: &[Matched], lane: i64, after: Option<i64>, route: &[i64]) -> Vec<usize> {
     if route.is_empty() {
@@ -416,17 +441,29 @@ pub fn find_zones_in(map: &LaneletMap, tracks: &[Track], matched: &[Matched], re
         let id = format!("Z{:02}", i + 1);
         let (ma, na) = movements(map, matched, a, after);
         let (mb, nb) = movements(map, matched, b, after);
-        let sides = |ms: &[Movement], tag: char| -> Vec<(String, Option<Movement>)> {
-            if ms.is_empty() { vec![(format!("{tag}-"), None)] } else { ms.iter().enumerate().map(|(k, m)| (format!("{tag}{}", k + 1), Some(m.clone()))).collect() }
+        // Each movement, then (with two or more) the set of all: the busiest route
+        // (its path's geometry) and every movement's tracks; `stop_on` is the lanelets
+        // on which a stop counts (every route's).
+        let sides = |ms: &[Movement], tag: char| -> Vec<(String, Option<Movement>, Vec<i64>)> {
+            if ms.is_empty() {
+                return vec![(format!("{tag}-"), None, Vec::new())];
+            }
+            let mut v: Vec<(String, Option<Movement>, Vec<i64>)> = ms.iter().enumerate().map(|(k, m)| (format!("{tag}{}", k + 1), Some(m.clone()), m.route.clone())).collect();
+            if ms.len() >= 2 {
+                let tracks: BTreeSet<usize> = ms.iter().flat_map(|m| m.tracks.iter().copied()).collect();
+                let stop_on: BTreeSet<i64> = ms.iter().flat_map(|m| m.route.iter().copied()).collect();
+                v.push((format!("{tag}*"), Some(Movement { route: ms[0].route.clone(), tracks: tracks.into_iter().collect() }), stop_on.into_iter().collect()));
+            }
+            v
         };
         let times_a = approach_times(tracks, matched, recording, a, pt);
         let times_b = approach_times(tracks, matched, recording, b, pt);
-        for (la, mva) in sides(&ma, 'A') {
-            for (lb, mvb) in sides(&mb, 'B') {
+        for (la, mva, stop_on) in sides(&ma, 'A') {
+            for (lb, mvb, _) in sides(&mb, 'B') {
                 let va = mva.as_ref().map_or(&[][..], |m| &m.tracks[..]);
                 let vb = mvb.as_ref().map_or(&[][..], |m| &m.tracks[..]);
                 let pairs = count_pairs(va, vb, &times_a, &times_b);
-                let stopped = mva.as_ref().map_or(0, |m| m.tracks.iter().filter(|&&t| stops_before(&tracks[t], &matched[t], &m.route, a, pt)).count());
+                let stopped = mva.as_ref().map_or(0, |m| m.tracks.iter().filter(|&&t| stops_before(&tracks[t], &matched[t], &stop_on, a, pt)).count());
                 out.push(Zone {
                     id: id.clone(),
                     movement: format!("{la}{lb}"),
@@ -500,20 +537,21 @@ fn stops_before(t: &Track, m: &Matched, route: &[i64], lane: i64, pt: Vec2) -> b
 }
 
 /// What "busy" means for `--zone auto:N`, as printed under the zone table.
-pub const BUSY_RULE: &str = "busy = pairs_5s (pairs of one track on movement A and one on movement B, in the same recording, reaching the point at most 5 s apart: the candidate pairs); ties: more tracks_a + tracks_b, then lower id and movement; auto:N takes the N busiest zones, each at its busiest movement pair";
+pub const BUSY_RULE: &str = "busy = pairs_5s (pairs of one track on movement A and one on movement B, in the same recording, reaching the point at most 5 s apart: the candidate pairs); ties: more tracks_a + tracks_b, then lower id and movement; auto:N takes the N busiest zones, each at its busiest movement pair; movement sets (A*, B*: every movement through the lanelet) are not ranked";
 
-/// The zone rows in order of busyness (see [`BUSY_RULE`]): most pairs first; ties by
-/// more tracks on the two movements, then by id and movement. Deterministic.
+/// The zone rows of single movements in order of busyness (see [`BUSY_RULE`]): most
+/// pairs first; ties by more tracks on the two movements, then by id and movement.
+/// Movement sets (`A*`, `B*`) are left out. Deterministic.
 pub fn by_busyness(zones: &[Zone]) -> Vec<&Zone> {
-    let mut v: Vec<&Zone> = zones.iter().collect();
+    let mut v: Vec<&Zone> = zones.iter().filter(|z| !z.movement.contains('*')).collect();
     v.sort_by(|x, y| y.pairs_5s.cmp(&x.pairs_5s).then((y.tracks_a + y.tracks_b).cmp(&(x.tracks_a + x.tracks_b))).then(x.id.cmp(&y.id)).then(x.movement.cmp(&y.movement)));
     v
 }
 
-/// Busyness rank of each row (1 = busiest), in the order of `zones`.
-pub fn busy_ranks(zones: &[Zone]) -> Vec<usize> {
+/// Busyness rank of each row (1 = busiest; None for a movement set), in the order of `zones`.
+pub fn busy_ranks(zones: &[Zone]) -> Vec<Option<usize>> {
     let order = by_busyness(zones);
-    zones.iter().map(|z| 1 + order.iter().position(|o| o.id == z.id && o.movement == z.movement).unwrap()).collect()
+    zones.iter().map(|z| order.iter().position(|o| o.id == z.id && o.movement == z.movement).map(|p| p + 1)).collect()
 }
 
 /// A bad `--zone` or `--zone-at` value.
@@ -553,8 +591,19 @@ fn row_of<'z>(zones: &'z [Zone], id: &str, movement: Option<&str>, map: &str) ->
         let known = if zones.is_empty() { "the map has no crossing or merge".to_string() } else { format!("zones: {}", ids.join(", ")) };
         return Err(ZoneSelectError::Unknown { map: map.into(), id: id.into(), known });
     }
-    let row = match movement {
-        None => by_busyness(zones).into_iter().find(|z| z.id == id).unwrap(),
+    // `*` on a side with one movement is that movement.
+    let movement = movement.map(|mv| {
+        let mut mv = mv.to_ascii_uppercase();
+        for tag in ['A', 'B'] {
+            let set = format!("{tag}*");
+            if mv.contains(&set) && !rows.iter().any(|z| z.movement.contains(&set)) {
+                mv = mv.replace(&set, &format!("{tag}1"));
+            }
+        }
+        mv
+    });
+    let row = match movement.as_deref() {
+        None => by_busyness(zones).into_iter().find(|z| z.id == id).unwrap_or(rows[0]),
         Some(mv) => rows.iter().copied().find(|z| z.movement.eq_ignore_ascii_case(mv)).ok_or_else(|| ZoneSelectError::UnknownMovement {
             map: map.into(),
             id: id.into(),
@@ -586,7 +635,7 @@ pub fn select_all<'z>(zones: &'z [Zone], items: &[String], zone_at: Option<&str>
             None => (s.trim().to_string(), None),
         }
     };
-    let label = |z: &Zone, mv: &Option<String>| if mv.is_some() { format!("{}-{}", z.id, z.movement) } else { z.id.clone() };
+    let label = |z: &Zone, mv: &Option<String>| if mv.is_some() { format!("{}-{}", z.id, movement_label(&z.movement)) } else { z.id.clone() };
     for item in items {
         let item_t = item.trim();
         let picked: Vec<Chosen> = if let Some(n) = item_t.strip_prefix("auto:") {
@@ -678,10 +727,10 @@ pub fn format_table(zones: &[Zone]) -> String {
         "id", "mvmt", "kind", "angle", "rule", "lanelet_a", "lanelet_b", "entry_a", "entry_b", "tracks_a", "tracks_b", "pairs_5s", "stopA", "busy"
     );
     for (z, r) in zones.iter().zip(busy_ranks(zones)) {
-        let entry = |v: &[i64]| v.first().map_or("-".to_string(), |l| l.to_string());
+        let entry = |v: &[i64], tag: char| if every_movement(&z.movement, tag) { "*".to_string() } else { v.first().map_or("-".to_string(), |l| l.to_string()) };
         s += &format!(
             "{:<4} {:<4} {:<8} {:>6.1} {:<12} {:>9} {:>9} {:>7} {:>7} {:>8} {:>8} {:>8} {:>5} {:>4}\n",
-            z.id, z.movement, z.kind.name(), z.angle_deg, z.rule, z.lanelet_a, z.lanelet_b, entry(&z.route_a), entry(&z.route_b), z.tracks_a, z.tracks_b, z.pairs_5s, share_text(z), r
+            z.id, z.movement, z.kind.name(), z.angle_deg, z.rule, z.lanelet_a, z.lanelet_b, entry(&z.route_a, 'A'), entry(&z.route_b, 'B'), z.tracks_a, z.tracks_b, z.pairs_5s, share_text(z), r.map_or("-".to_string(), |r| r.to_string())
         );
     }
     s += &format!("(busy: rank for --zone auto:N; {BUSY_RULE})\n");
@@ -719,7 +768,7 @@ pub fn csv_bytes(zones: &[Zone]) -> Vec<u8> {
             z.tracks_a,
             z.tracks_b,
             z.pairs_5s,
-            r
+            r.map_or(String::new(), |r| r.to_string())
         );
     }
     s.into_bytes()

@@ -178,17 +178,26 @@ fn the_chosen_movement_decides_which_vehicles_are_observed() {
     let imp = Import::load(std::slice::from_ref(&tf), &map).unwrap();
     let zones = imp.zones();
     let z1 = rows(&zones, "Z01");
-    // Zone 30 x 12: one movement on A, one per branch on B (4 cars each; tie: by route).
-    assert_eq!(z1.iter().map(|z| (z.movement.as_str(), z.route_a.clone(), z.route_b.clone())).collect::<Vec<_>>(), vec![("A1B1", vec![30], vec![11, 12]), ("A1B2", vec![30], vec![21, 12])], "{z1:#?}");
+    // Zone 30 x 12: one movement on A, one per branch on B (4 cars each; tie: by
+    // route), and the set of both (B*: all 8, on the first one's route).
+    assert_eq!(
+        z1.iter().map(|z| (z.movement.as_str(), z.route_a.clone(), z.route_b.clone())).collect::<Vec<_>>(),
+        vec![("A1B1", vec![30], vec![11, 12]), ("A1B2", vec![30], vec![21, 12]), ("A1B*", vec![30], vec![11, 12])],
+        "{z1:#?}"
+    );
     for z in &z1 {
         assert_eq!((z.lanelet_a, z.lanelet_b, z.rule.as_str()), (30, 12, "stop"));
-        assert_eq!((z.tracks_a, z.tracks_b, z.lanelet_tracks_b, z.pairs_5s), (11, 4, 8, 4), "{z:#?}");
+        let (tracks_b, pairs) = if z.movement == "A1B*" { (8, 8) } else { (4, 4) };
+        assert_eq!((z.tracks_a, z.tracks_b, z.lanelet_tracks_b, z.pairs_5s), (11, tracks_b, 8, pairs), "{z:#?}");
         // 50 and 51 stop 10 m before the point; 52 stops 45 m before it (> 30 m).
         assert_eq!(z.stopped_a, 2);
         assert!((z.stop_share_a.unwrap() - 2.0 / 11.0).abs() < 1e-12);
     }
     // Lanelet 40: nobody drives it; the zone is listed with no movement on B.
-    assert_eq!(rows(&zones, "Z02").iter().map(|z| z.movement.as_str()).collect::<Vec<_>>(), vec!["A1B-", "A2B-"]);
+    assert_eq!(rows(&zones, "Z02").iter().map(|z| z.movement.as_str()).collect::<Vec<_>>(), vec!["A1B-", "A2B-", "A*B-"]);
+    // A set is never ranked: auto:N takes single movements only.
+    let ranks = ctsdg_sim::recorded::zones::busy_ranks(&zones);
+    assert!(zones.iter().zip(&ranks).all(|(z, r)| r.is_none() == z.movement.contains('*')), "{ranks:?}");
     let out = dir.path().join("data");
     let run = |zone: &str, name: &str| import(&["--tracks".as_ref(), tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out.as_os_str(), "--zone".as_ref(), zone.as_ref(), "--name".as_ref(), name.as_ref()]);
     let west: Vec<String> = [101, 103, 105, 107].iter().map(|i| format!("vehicle_tracks_001:{i}")).collect();
@@ -212,6 +221,26 @@ fn the_chosen_movement_decides_which_vehicles_are_observed() {
         assert_eq!(rec["zone"]["stopped_a"], 2);
         got.push(samples.iter().map(|s| (s.veh_a.clone(), s.veh_b.clone(), s.label)).collect::<Vec<_>>());
     }
+    // The movement set: every car on lanelet 12 is B, whichever branch it came from
+    // (the path follows branch 11, the first by route; branch 21's cars are on it from
+    // lanelet 12 on, 50 m before the point: early enough at 2 s). The same 8 pairs as
+    // the two movements' domains together.
+    let o = run("Z01:A1B*", "rec");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let samples = read_domain(&out.join("rec-Z01-A1Ball")).unwrap();
+    let mut both: Vec<_> = got.concat().into_iter().map(|(a, b, l)| (a, b, l.class())).collect();
+    both.sort();
+    let mut all: Vec<_> = samples.iter().map(|s| (s.veh_a.clone(), s.veh_b.clone(), s.label.class())).collect();
+    all.sort();
+    assert_eq!(all, both);
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("rec-Z01-A1Ball").join("domain.json")).unwrap()).unwrap();
+    assert_eq!((rec["zone"]["movement"].as_str(), rec["path_b"]["route_vehicles"].as_u64()), (Some("A1B*"), Some(8)));
+    assert_eq!(rec["path_b"]["route"], serde_json::json!([11, 12]));
+    // `*` on a side with one movement is that movement.
+    let o = run("Z01:A*B2", "star");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = read_domain(&out.join("star-Z01-A1B2")).unwrap();
+    assert_eq!(s.iter().map(|s| (s.veh_a.clone(), s.veh_b.clone(), s.label)).collect::<Vec<_>>(), got[1]);
     // By the lanelet pair (either order) and movement: the same domain.
     let o = run("12/30:A1B2", "pair");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -223,7 +252,7 @@ fn the_chosen_movement_decides_which_vehicles_are_observed() {
     let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("bare-Z01/domain.json")).unwrap()).unwrap();
     assert_eq!(rec["zone"]["movement"], "A1B1");
     // An unknown movement pair, and a movement no vehicle drives: one error, nothing written.
-    for (zone, want) in [("Z01:A1B3", "zone Z01 has no movement pair A1B3 (its movement pairs: A1B1, A1B2)"), ("Z02", "zone Z02 A1B-: no vehicle drives lanelet 40 (path B)"), ("12/99", "no zone of lanelets 12 and 99")] {
+    for (zone, want) in [("Z01:A1B3", "zone Z01 has no movement pair A1B3 (its movement pairs: A1B1, A1B2, A1B*)"), ("Z02", "zone Z02 A1B-: no vehicle drives lanelet 40 (path B)"), ("12/99", "no zone of lanelets 12 and 99")] {
         let out2 = dir.path().join("bad");
         let o = import(&["--tracks".as_ref(), tf.as_os_str(), "--map".as_ref(), map.as_os_str(), "--out".as_ref(), out2.as_os_str(), "--zone".as_ref(), zone.as_ref()]);
         let stderr = String::from_utf8_lossy(&o.stderr);
@@ -242,7 +271,7 @@ fn pairs_are_counted_within_each_recording() {
         imp.zones().iter().map(|z| (z.id.clone(), z.movement.clone(), z.pairs_5s)).collect()
     };
     let one = pairs(std::slice::from_ref(&tf));
-    assert_eq!(one.iter().filter(|z| z.0 == "Z01").map(|z| z.2).collect::<Vec<_>>(), vec![4, 4]);
+    assert_eq!(one.iter().filter(|z| z.0 == "Z01").map(|z| z.2).collect::<Vec<_>>(), vec![4, 4, 8]);
     // A copy under another name, and copies under the same name in two directories:
     // twice the count (across recordings every car would meet its copy: four times).
     let copy = dir.path().join("vehicle_tracks_002.csv");

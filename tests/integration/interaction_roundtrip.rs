@@ -22,7 +22,7 @@
 //!   measured worst 0.018 s on the roundabout, 0.006 s elsewhere).
 use crate::common;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 const TOL_S_M: f64 = 0.01;
 const TOL_D_M: f64 = 0.01;
@@ -146,7 +146,11 @@ fn round_trip(tmp: &Path, ds: &Path, domain: &str, expect_kind: &str, labels: &[
     let im = tmp.join("im");
     let map = ex.join(&rec.map_file);
     common::run_bin(&["import", "interaction", "--tracks", ex.to_str().unwrap(), "--map", map.to_str().unwrap(), "--out", im.to_str().unwrap(), "--zone", &rec.zone, "--name", "rt", "--samples-per-class", "100000"]);
-    let imported = im.join(format!("rt-{}", rec.zone));
+    // The zone is `Z..:A*B*` (every movement on each side, as a simulated path takes
+    // every route through its conflict edges); the domain is named by the movements it
+    // resolved to (`rt-Z01-A1Ball`, or `rt-Z01-A1B1` where a side has one movement).
+    assert!(rec.zone.ends_with(":A*B*"), "{}", rec.zone);
+    let imported = only_subdir(&im, "rt-");
     let sim_dir = ds.join(domain);
     let stem = ctsdg_sim::recorded::export::TRACKS_FILE.trim_end_matches(".csv");
     let sumo_id: BTreeMap<String, String> = rec.vehicles.iter().map(|v| (format!("{stem}:{}", v.track_id), v.sumo_id.clone())).collect();
@@ -191,8 +195,16 @@ fn round_trip(tmp: &Path, ds: &Path, domain: &str, expect_kind: &str, labels: &[
     ex
 }
 
+
+/// The one directory in `dir` whose name starts with `prefix` (an imported domain is
+/// named by the movement pair its zone resolved to).
+fn only_subdir(dir: &Path, prefix: &str) -> PathBuf {
+    let found: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_dir() && p.file_name().unwrap().to_string_lossy().starts_with(prefix)).collect();
+    assert_eq!(found.len(), 1, "{}: domains {prefix}*: {found:?}", dir.display());
+    found.into_iter().next().unwrap()
+}
+
 #[test]
-#[ignore = "known regression since zones are movement pairs (issue 24): SUMO's path B on the ring takes every vehicle through the conflict edges, the importer's movement B only those from one entry; 2 of 10 simulated pairs are missed and 1 extra is found; to be reconciled before this test runs again"]
 fn roundabout_round_trip() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = simulate(tmp.path(), "roundabout");
