@@ -133,8 +133,9 @@ pub const IMPORT_STAMP: &str = "import.json";
 
 /// What an imported entry depends on: the SHA-256 of every track file (in the order
 /// the importer reads them) and of the map, the zone as written, the extraction
-/// settings and the samples kept per class. Its bytes go into the domain's fingerprint,
-/// and so into the job keys.
+/// settings, the samples kept per class and the balancing (written only when it is not
+/// `none`, so that older stamps stay valid). Its bytes go into the domain's
+/// fingerprint, and so into the job keys.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImportStamp {
     pub tracks_sha256: Vec<String>,
@@ -142,16 +143,30 @@ pub struct ImportStamp {
     pub zone: String,
     pub extraction: crate::extract::ExtractConfig,
     pub samples_per_class: usize,
+    #[serde(default = "no_balance", skip_serializing_if = "is_no_balance")]
+    pub balance: crate::recorded::replay::Balance,
+}
+
+fn no_balance() -> crate::recorded::replay::Balance {
+    crate::recorded::replay::Balance::None
+}
+
+fn is_no_balance(b: &crate::recorded::replay::Balance) -> bool {
+    *b == crate::recorded::replay::Balance::None
 }
 
 /// Imports every entry of `recorded` that names raw inputs into `data_dir/<name>/` at
 /// its extraction settings under `preset` (the preset's, with the entry's overrides),
-/// unless that directory already holds an import with the same [`ImportStamp`]. Returns
-/// the entries imported now. Errors name the suite file, the entry and its field.
-pub fn import_recorded(suite: &Suite, recorded: &[&RecordedDomain], preset: &Preset, data_dir: &Path) -> Result<Vec<String>, ScenarioError> {
+/// its `samples_per_class` and `balance`, unless that directory already holds an import
+/// with the same [`ImportStamp`]. Entries on the same tracks and map load them once.
+/// `progress` gets one line per step (loading, each entry's counts). Returns the
+/// entries imported now. Errors name the suite file, the entry and its field.
+pub fn import_recorded(suite: &Suite, recorded: &[&RecordedDomain], preset: &Preset, data_dir: &Path, mut progress: impl FnMut(&str)) -> Result<Vec<String>, ScenarioError> {
     let mut imported = Vec::new();
-    for r in recorded {
-        let Some(inputs) = &r.raw else { continue };
+    // The last scene loaded: (tracks, map) -> the loaded tracks on the map.
+    let mut loaded: Option<((Vec<PathBuf>, PathBuf), crate::recorded::Import, Vec<crate::recorded::zones::Zone>)> = None;
+    let todo: Vec<(&RecordedDomain, &crate::scenario::RecordedInputs)> = recorded.iter().filter_map(|r| r.raw.as_ref().map(|i| (*r, i))).collect();
+    for (n, (r, inputs)) in todo.iter().enumerate() {
         let err = |field: &str, msg: String| ScenarioError { file: suite.file.clone(), domain: Some(recorded_item(&r.name)), field: field.into(), msg };
         let files = crate::recorded::tracks::track_files(&inputs.tracks).map_err(|e| err("tracks", e.to_string()))?;
         let sha = |p: &Path, field: &str| std::fs::read(p).map(|b| crate::util::sha256_hex(&b)).map_err(|e| err(field, format!("{}: {e}", p.display())));
@@ -161,6 +176,7 @@ pub fn import_recorded(suite: &Suite, recorded: &[&RecordedDomain], preset: &Pre
             zone: inputs.zone.clone(),
             extraction: r.extract_config(preset),
             samples_per_class: inputs.samples_per_class.unwrap_or(preset.samples_per_class),
+            balance: inputs.balance,
         };
         let dir = data_dir.join(&r.name);
         let current = std::fs::read(dir.join(IMPORT_STAMP)).ok().and_then(|b| serde_json::from_slice::<ImportStamp>(&b).ok()).is_some_and(|s| s == stamp)
@@ -168,7 +184,31 @@ pub fn import_recorded(suite: &Suite, recorded: &[&RecordedDomain], preset: &Pre
         if current {
             continue;
         }
-        import_one(inputs, &r.name, data_dir, &stamp.extraction, stamp.samples_per_class).map_err(|(field, msg)| err(field, msg))?;
+        let scene = (inputs.tracks.clone(), inputs.map.clone());
+        if loaded.as_ref().is_none_or(|(k, _, _)| *k != scene) {
+            progress(&format!("importing [[recorded]] {} ({}/{}): loading {} track file(s) on {}", r.name, n + 1, todo.len(), files.len(), inputs.map.display()));
+            let t0 = std::time::Instant::now();
+            let imp = crate::recorded::Import::load(&inputs.tracks, &inputs.map).map_err(|e| err("tracks", e.to_string()))?;
+            let zs = imp.zones();
+            progress(&format!("  {} tracks matched to {} lanelets, {} movement pair(s) listed, in {:.1} s", imp.tracks.len(), imp.map.lanelets.len(), zs.len(), t0.elapsed().as_secs_f64()));
+            loaded = Some((scene, imp, zs));
+        }
+        let (_, imp, zs) = loaded.as_ref().expect("loaded above");
+        let t0 = std::time::Instant::now();
+        let rec = import_one(imp, zs, inputs, &r.name, data_dir, &stamp).map_err(|(field, msg)| err(field, msg))?;
+        let c = &rec.counts;
+        progress(&format!(
+            "  [[recorded]] {}: zone {} {} at trigger_tta_s {} s: {} candidates, kept {} yield / {} pass{} in {:.1} s",
+            r.name,
+            rec.zone.id,
+            rec.zone.movement,
+            stamp.extraction.trigger_tta_s,
+            c.candidates,
+            c.kept[0],
+            c.kept[1],
+            if stamp.balance == crate::recorded::replay::Balance::Min { format!(" (balanced from {} / {})", rec.balance.before[0], rec.balance.before[1]) } else { String::new() },
+            t0.elapsed().as_secs_f64()
+        ));
         let p = dir.join(IMPORT_STAMP);
         crate::util::write_atomic(&p, &serde_json::to_vec_pretty(&stamp).expect("stamp serialises")).map_err(|e| err("dataset", format!("{}: {e}", p.display())))?;
         imported.push(r.name.clone());
@@ -176,20 +216,18 @@ pub fn import_recorded(suite: &Suite, recorded: &[&RecordedDomain], preset: &Pre
     Ok(imported)
 }
 
-/// The one call into the importer: loads the tracks on the map, selects the one zone
-/// named, and writes the domain `out_root/<name>/` (in a temporary directory renamed
-/// into place). Errors: (the entry's field, message).
-fn import_one(inputs: &crate::scenario::RecordedInputs, name: &str, out_root: &Path, cfg: &crate::extract::ExtractConfig, per_class: usize) -> Result<(), (&'static str, String)> {
-    use crate::recorded::{refpath::RefPathConfig, replay, zones, Import};
-    let imp = Import::load(&inputs.tracks, &inputs.map).map_err(|e| ("tracks", e.to_string()))?;
-    let zs = imp.zones();
-    let chosen = zones::select(&zs, std::slice::from_ref(&inputs.zone), &inputs.map.display().to_string()).map_err(|e| ("zone", e.to_string()))?;
+/// The one call into the importer: selects the one zone named on the loaded scene and
+/// writes the domain `out_root/<name>/` (in a temporary directory renamed into place)
+/// as `stamp` says. Errors: (the entry's field, message).
+fn import_one(imp: &crate::recorded::Import, zs: &[crate::recorded::zones::Zone], inputs: &crate::scenario::RecordedInputs, name: &str, out_root: &Path, stamp: &ImportStamp) -> Result<crate::recorded::replay::RecordedRecord, (&'static str, String)> {
+    use crate::recorded::{refpath::RefPathConfig, replay, zones};
+    let chosen = zones::select(zs, std::slice::from_ref(&inputs.zone), &inputs.map.display().to_string()).map_err(|e| ("zone", e.to_string()))?;
     let [z] = chosen.as_slice() else {
         return Err(("zone", format!("'{}' names {} zones; an entry is one domain, so name one zone", inputs.zone, chosen.len())));
     };
     std::fs::create_dir_all(out_root).map_err(|e| ("dataset", format!("{}: {e}", out_root.display())))?;
-    replay::write_domain_with(&imp, z, name, out_root, cfg, &replay::Sampling { per_class, balance: replay::Balance::None }, &RefPathConfig::default()).map_err(|e| ("tracks", e.to_string()))?;
-    Ok(())
+    let sampling = replay::Sampling { per_class: stamp.samples_per_class, balance: stamp.balance };
+    replay::write_domain_with(imp, z, name, out_root, &stamp.extraction, &sampling, &RefPathConfig::default()).map_err(|e| ("tracks", e.to_string()))
 }
 
 /// Checks every recorded domain of `recorded` (read as it is, never simulated): the

@@ -98,6 +98,8 @@ pub enum BenchEvent<'a> {
     /// Domains to simulate (the others are current), with what and where.
     Simulating { domains: &'a [String], preset: &'a str, spec: &'a crate::scenario::Preset, data_dir: &'a Path },
     Sim { domain: &'a str, msg: &'a crate::dataset::generate::WorkerMsg },
+    /// A line of progress importing a `[[recorded]]` entry's raw inputs.
+    Importing { line: &'a str },
     /// The grid: jobs in total and already done before this run.
     Planned { total: usize, done: usize },
     Pool(runner::PoolEvent<'a>),
@@ -229,7 +231,7 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     // simulation), simulated ones made when stale (simulation workers get all the
     // cores; training waits for them).
     // Recorded entries with raw inputs are imported first, like a domain is simulated.
-    data::import_recorded(&suite, &cfg.recorded_used(&suite), &preset, &data_dir)?;
+    data::import_recorded(&suite, &cfg.recorded_used(&suite), &preset, &data_dir, |line| on_event(BenchEvent::Importing { line }))?;
     let rec_domains = data::check_recorded(&suite, &cfg.recorded_used(&suite), &data_dir)?;
     let domains = cfg.domains_used(&suite);
     let stale: Vec<String> = domains.iter().filter(|d| !crate::dataset::fresh::is_current(&data_dir, &suite, d, &cfg.preset, &preset)).map(|d| d.name.clone()).collect();

@@ -520,7 +520,7 @@ pub fn submit(opts: &RunOptions, s: &SlurmOptions, mut on_event: impl FnMut(supe
     let suite = crate::scenario::load(&opts.scenario)?;
     let cfg = super::BenchConfig::load_presets(&suite, opts.preset.as_deref(), opts.train_preset.as_deref())?;
     let data_dir = opts.data_dir.clone().unwrap_or_else(|| PathBuf::from(format!("results/datasets/{}-{}", suite.name, cfg.preset)));
-    super::data::import_recorded(&suite, &cfg.recorded_used(&suite), suite.preset(&cfg.preset)?, &data_dir)?;
+    super::data::import_recorded(&suite, &cfg.recorded_used(&suite), suite.preset(&cfg.preset)?, &data_dir, |line| on_event(super::BenchEvent::Importing { line }))?;
     super::data::check_recorded(&suite, &cfg.recorded_used(&suite), &data_dir)?;
     if slurm_cmd("sbatch", &["--version".to_string()])?.is_none() {
         return Err(BenchError::Slurm("sbatch is not installed (is this a Slurm login node?)".into()));

@@ -142,6 +142,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             sim_bar.set_message(format!("{} domain(s): {}", domains.len(), domains.join(", ")));
             sims = Some(SimProgress::new("bench datasets", domains.to_vec()));
         }
+        BenchEvent::Importing { line } => println_above(&sim_bar, line.to_string()),
         BenchEvent::Sim { domain, msg } => {
             if let WorkerMsg::Failed(e) = msg {
                 println_above(&sim_bar, format!("simulation of {domain} failed: {e}"));

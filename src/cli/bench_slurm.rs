@@ -84,6 +84,7 @@ pub fn worker(c: SlurmWorkerCmd) -> anyhow::Result<()> {
             let a: slurm::PrepareArgs = serde_json::from_str(&text).context("not valid prepare arguments")?;
             let sizes = slurm::run_prepare(&a, |ev| match ev {
                 BenchEvent::Simulating { domains, .. } => eprintln!("simulating {} domain(s): {}", domains.len(), domains.join(", ")),
+                BenchEvent::Importing { line } => eprintln!("{line}"),
                 BenchEvent::Sim { domain, msg: WorkerMsg::Done(_) } => eprintln!("{domain}: done"),
                 BenchEvent::Sim { domain, msg: WorkerMsg::Failed(e) } => eprintln!("{domain}: FAILED: {e}"),
                 _ => {}
@@ -135,8 +136,10 @@ fn counts_line(c: [usize; 5]) -> String {
 pub fn submit_and_watch(opts: &bench::RunOptions, s: &slurm::SlurmOptions, no_wait: bool, no_collect: bool) -> anyhow::Result<()> {
     let out = &opts.out;
     let sum = slurm::submit(opts, s, |ev| {
-        if let BenchEvent::Simulating { domains, .. } = ev {
-            eprintln!("simulating {} domain(s) first", domains.len());
+        match ev {
+            BenchEvent::Simulating { domains, .. } => eprintln!("simulating {} domain(s) first", domains.len()),
+            BenchEvent::Importing { line } => eprintln!("{line}"),
+            _ => {}
         }
     })?;
     let sd = out.join(slurm::SLURM_DIR);

@@ -74,3 +74,19 @@ pub fn resolve(file: Option<&Path>, flags: &[(&str, Option<f64>)]) -> Result<Ext
     })?;
     Ok(cfg)
 }
+
+/// `base` with `overrides` (key -> value, the keys of [`ExtractConfig`]) applied, not
+/// range-checked. Errors: (the key, why) for an unknown key.
+pub fn with_overrides(base: &ExtractConfig, overrides: &BTreeMap<String, f64>) -> Result<ExtractConfig, (String, String)> {
+    let keys = ExtractConfig::keys();
+    let mut v = serde_json::to_value(base).expect("ExtractConfig serialises");
+    let obj = v.as_object_mut().expect("ExtractConfig serialises to an object");
+    for (k, x) in overrides {
+        if !keys.contains(k) {
+            return Err((k.clone(), format!("unknown extraction key (the keys: {})", keys.join(", "))));
+        }
+        let n = serde_json::Number::from_f64(*x).ok_or_else(|| (k.clone(), format!("must be a finite number, got {x}")))?;
+        obj.insert(k.clone(), serde_json::Value::Number(n));
+    }
+    serde_json::from_value(v).map_err(|e| (String::from("extraction"), e.to_string()))
+}

@@ -18,6 +18,7 @@ pub use crate::validate::{check_range, FieldError};
 
 use crate::topology::{TopologyParams, TopologySpec};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// One clear error: file, domain (if any), field, message.
@@ -67,29 +68,35 @@ pub struct RecordedDomain {
 
 /// The raw inputs of a `[[recorded]]` entry: `tracks` (files or directories), `map`
 /// (a lanelet2 file) and `zone` (as `import interaction --zone` takes one: an id such
-/// as `Z04`, or `auto:1`), imported by `bench` at the suite's extraction settings with
-/// the entry's overrides.
+/// as `Z04`, a movement pair `Z04:A1B2`, or `auto:1`), imported by `bench` at the
+/// suite's extraction settings with the entry's overrides (`[recorded.extraction]`:
+/// any key of an `[extraction.NAME]` table's extraction settings), `samples_per_class`
+/// and `balance` as `import interaction` takes them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecordedInputs {
     /// Resolved against the suite file's directory.
     pub tracks: Vec<PathBuf>,
     pub map: PathBuf,
     pub zone: String,
-    /// Extraction settings overriding the preset's (a sweep can vary them).
-    pub extraction: ExtractionOverride,
+    /// Extraction settings overriding the preset's, by key (`trigger_tta_s`, ...; a
+    /// sweep can vary them).
+    pub extraction: BTreeMap<String, f64>,
     /// Samples kept per class (default: the preset's `samples_per_class`).
     pub samples_per_class: Option<usize>,
+    /// How the zone's classes are balanced (`balance = "min"`; default `none`).
+    pub balance: crate::recorded::replay::Balance,
 }
 
 impl RecordedDomain {
     /// The extraction settings of a raw entry under `preset`: the preset's, with the
     /// entry's overrides applied.
     pub fn extract_config(&self, preset: &Preset) -> crate::extract::ExtractConfig {
-        let mut c = preset.extract_config();
-        if let Some(t) = self.raw.as_ref().and_then(|r| r.extraction.trigger_tta_s) {
-            c.trigger_tta_s = t;
+        let c = preset.extract_config();
+        match &self.raw {
+            // The keys were checked when the suite was read.
+            Some(r) => crate::extract::settings::with_overrides(&c, &r.extraction).unwrap_or(c),
+            None => c,
         }
-        c
     }
 }
 
@@ -103,8 +110,9 @@ struct RecordedSpec {
     map: Option<String>,
     zone: Option<String>,
     #[serde(default)]
-    extraction: ExtractionOverride,
+    extraction: BTreeMap<String, f64>,
     samples_per_class: Option<usize>,
+    balance: Option<String>,
 }
 
 /// Speed with an explicit unit, written `"25 mph"`, `"40 km/h"` or `"11 m/s"`.
@@ -540,7 +548,7 @@ fn parse_recorded(raws: &[(String, toml::Value)], file: &Path) -> Result<Vec<Rec
             return Err(err(item, "name", "duplicate recorded domain name".into()));
         }
         let raw_given: Vec<&str> = [("tracks", spec.tracks.is_some()), ("map", spec.map.is_some()), ("zone", spec.zone.is_some())].into_iter().filter(|x| x.1).map(|x| x.0).collect();
-        let settings_given = !spec.extraction.is_empty() || spec.samples_per_class.is_some();
+        let settings_given = !spec.extraction.is_empty() || spec.samples_per_class.is_some() || spec.balance.is_some();
         let (dataset, dataset_as_written, raw) = match (&spec.dataset, raw_given.is_empty()) {
             (Some(_), false) => {
                 return Err(err(
@@ -554,7 +562,7 @@ fn parse_recorded(raws: &[(String, toml::Value)], file: &Path) -> Result<Vec<Rec
                     return Err(err(item, "dataset", "is empty (give the domain directory, relative to the suite file)".into()));
                 }
                 if settings_given {
-                    return Err(err(item, "extraction", "extraction settings and samples_per_class apply to raw inputs (`tracks`, `map`, `zone`) only; a dataset directory is read as it was imported".into()));
+                    return Err(err(item, "extraction", "extraction settings, samples_per_class and balance apply to raw inputs (`tracks`, `map`, `zone`) only; a dataset directory is read as it was imported".into()));
                 }
                 (base.join(d), d.clone(), None)
             }
@@ -580,13 +588,20 @@ fn parse_recorded(raws: &[(String, toml::Value)], file: &Path) -> Result<Vec<Rec
                 if zone.trim().is_empty() {
                     return Err(err(item, "zone", format!("'{zone}' names no zone (give one zone, e.g. \"Z04\", as `import interaction --list-zones` lists them)")));
                 }
-                if let Some(t) = spec.extraction.trigger_tta_s {
-                    crate::extract::check_trigger_tta_s(t).map_err(|e| err(item, "extraction.trigger_tta_s", e.msg))?;
+                // Every key is one of the extraction settings' (the ranges are checked
+                // under each preset once the presets are read).
+                crate::extract::settings::with_overrides(&crate::extract::ExtractConfig::default(), &spec.extraction).map_err(|(k, m)| err(item, &format!("extraction.{k}"), m))?;
+                if let Some(t) = spec.extraction.get("trigger_tta_s") {
+                    crate::extract::check_trigger_tta_s(*t).map_err(|e| err(item, "extraction.trigger_tta_s", e.msg))?;
                 }
                 if spec.samples_per_class == Some(0) {
                     return Err(err(item, "samples_per_class", "must be at least 1".into()));
                 }
-                let raw = RecordedInputs { tracks: tracks.iter().map(|t| base.join(t)).collect(), map: base.join(&map), zone: zone.trim().to_string(), extraction: spec.extraction.clone(), samples_per_class: spec.samples_per_class };
+                let balance = match &spec.balance {
+                    None => crate::recorded::replay::Balance::None,
+                    Some(b) => b.parse().map_err(|m: String| err(item, "balance", m))?,
+                };
+                let raw = RecordedInputs { tracks: tracks.iter().map(|t| base.join(t)).collect(), map: base.join(&map), zone: zone.trim().to_string(), extraction: spec.extraction.clone(), samples_per_class: spec.samples_per_class, balance };
                 (PathBuf::new(), String::new(), Some(raw))
             }
         };

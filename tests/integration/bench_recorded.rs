@@ -62,8 +62,8 @@ fn recorded_domains(work: &Path) -> [(PathBuf, String); 2] {
         run_bin(&[&os("export"), &os("interaction"), &os("--dataset"), ds.as_os_str(), &os("--domain"), &os(domain), &os("--out"), ex.as_os_str()]);
         let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
         run_bin(&[&os("import"), &os("interaction"), &os("--tracks"), ex.as_os_str(), &os("--map"), ex.join(&rec.map_file).as_os_str(), &os("--out"), dataset.as_os_str(), &os("--zone"), &os(&rec.zone), &os("--name"), &os(name)]);
-        let rel = format!("recorded/{name}-{}", rec.zone);
-        let dir = work.join(&rel);
+        let dir = only_subdir(&dataset, &format!("{name}-"));
+        let rel = format!("recorded/{}", dir.file_name().unwrap().to_string_lossy());
         let s = ctsdg_sim::dataset::read_domain(&dir).unwrap();
         let pass = s.iter().filter(|x| x.label == ctsdg_sim::sample::Label::Pass).count();
         assert!(pass > 0 && pass < s.len(), "{name}: both classes wanted, {pass} pass of {}", s.len());
@@ -118,6 +118,15 @@ methods = ["erm"]
 split = 2
 points_per_domain = 10
 "#;
+
+
+/// The one directory in `dir` whose name starts with `prefix` (an imported domain is
+/// named by the movement pair its zone resolved to).
+fn only_subdir(dir: &Path, prefix: &str) -> PathBuf {
+    let found: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_dir() && p.file_name().unwrap().to_string_lossy().starts_with(prefix)).collect();
+    assert_eq!(found.len(), 1, "{}: domains {prefix}*: {found:?}", dir.display());
+    found.into_iter().next().unwrap()
+}
 
 #[test]
 fn a_split_grid_mixing_recorded_and_simulated_domains_runs_end_to_end() {
@@ -310,7 +319,8 @@ fn exported_scene(work: &Path) -> (PathBuf, PathBuf, String) {
 }
 
 /// A `[[sweep]]` over the horizon whose base is a recorded entry with raw inputs.
-fn raw_sweep_suite(dir: &Path, tracks: &Path, map: &Path, zone: &str, extra: &str) -> PathBuf {
+/// `extraction`: the entry's extraction table's keys (inline, `trigger_tta_s = 2.0, ...`).
+fn raw_sweep_suite(dir: &Path, tracks: &Path, map: &Path, zone: &str, extraction: &str, extra: &str) -> PathBuf {
     let bench = format!(
         r#"
 [[sweep]]
@@ -321,7 +331,7 @@ values = [2.0, 3.0]
 tracks = "{}"
 map = "{}"
 zone = "{zone}"
-extraction = {{ trigger_tta_s = 2.0 }}
+extraction = {{ {extraction} }}
 {extra}
 [benchmark]
 seeds = 1
@@ -349,7 +359,7 @@ fn a_recorded_entry_with_raw_inputs_is_imported_by_bench_at_each_swept_horizon()
     let tmp = tempfile::tempdir().unwrap();
     let (tracks, map, zone) = exported_scene(tmp.path());
     let (out, data, nets) = (tmp.path().join("out"), tmp.path().join("data"), tmp.path().join("nets"));
-    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "");
+    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "trigger_tta_s = 2.0", "");
     run_ok(bench_cmd(&suite, &out, &data, &nets));
 
     // Each member imported into the data directory at its own horizon, as the
@@ -359,7 +369,7 @@ fn a_recorded_entry_with_raw_inputs_is_imported_by_bench_at_each_swept_horizon()
         let dir = data.join(name);
         let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("domain.json")).unwrap()).unwrap();
         assert_eq!(rec["extraction"]["trigger_tta_s"], t, "{name}");
-        assert_eq!(rec["zone"]["id"], zone.as_str());
+        assert_eq!(rec["zone"]["id"], zone.split(':').next().unwrap());
         assert_eq!(rec["samples_per_class"], 12, "the preset's samples per class");
         let stamp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("import.json")).unwrap()).unwrap();
         assert_eq!(stamp["extraction"]["trigger_tta_s"], t);
@@ -385,7 +395,7 @@ fn a_recorded_entry_with_raw_inputs_is_imported_by_bench_at_each_swept_horizon()
 
     // The job keys follow the settings and the raw files: fewer samples per class, then
     // a changed map file, re-import the entries and give their jobs new keys.
-    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "samples_per_class = 5");
+    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "trigger_tta_s = 2.0", "samples_per_class = 5");
     run_ok(bench_cmd(&suite, &out, &data, &nets));
     let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data.join("raw-3").join("domain.json")).unwrap()).unwrap();
     assert_eq!(rec["samples_per_class"], 5);
@@ -397,6 +407,28 @@ fn a_recorded_entry_with_raw_inputs_is_imported_by_bench_at_each_swept_horizon()
     run_ok(bench_cmd(&suite, &out, &data, &nets));
     let keys_map = plan_keys(&out);
     assert!(keys5.iter().zip(&keys_map).all(|(a, b)| a.1 != b.1), "a changed map changes every key");
+
+    // The importer's balancing and any extraction key on the entry: each member is
+    // imported balanced, with the overrides in domain.json and the stamp, and bench
+    // says what it imports as it goes.
+    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "trigger_tta_s = 2.0, max_arrival_gap_s = 4.0, trigger_tolerance_s = 0.3", "balance = \"min\"");
+    let o = run_ok(bench_cmd(&suite, &out, &data, &nets));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("importing [[recorded]] raw-2 (1/2): loading 1 track file(s)") && err.contains("[[recorded]] raw-3: zone ") && err.contains("balanced from"), "{err}");
+    assert_eq!(err.matches("loading ").count(), 1, "one scene, loaded once: {err}");
+    for name in ["raw-2", "raw-3"] {
+        let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data.join(name).join("domain.json")).unwrap()).unwrap();
+        assert_eq!(rec["extraction"]["max_arrival_gap_s"], 4.0, "{name}");
+        assert_eq!(rec["extraction"]["trigger_tolerance_s"], 0.3, "{name}");
+        assert_eq!(rec["balance"]["mode"], "min", "{name}");
+        let s = ctsdg_sim::dataset::read_domain(&data.join(name)).unwrap();
+        let pass = s.iter().filter(|x| x.label == ctsdg_sim::sample::Label::Pass).count();
+        assert_eq!(2 * pass, s.len(), "{name}: balanced");
+        assert!(s.iter().all(|x| (x.window_end_tta_s - rec["extraction"]["trigger_tta_s"].as_f64().unwrap()).abs() <= 0.3 + 1e-9), "{name}: the tolerance applies");
+        let stamp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data.join(name).join("import.json")).unwrap()).unwrap();
+        assert_eq!(stamp["balance"], "min");
+    }
+    assert!(plan_keys(&out).iter().zip(&keys_map).all(|(a, b)| a.1 != b.1), "balancing and the overrides change every key");
 }
 
 #[test]
@@ -434,4 +466,19 @@ fn a_recorded_entry_with_both_a_dataset_and_raw_inputs_or_a_zone_the_map_lacks_i
     // A horizon outside the range, on the entry.
     let e = fails(&entry("extraction = { trigger_tta_s = 99 }"));
     assert!(e.contains("[[recorded]] fx: extraction.trigger_tta_s:"), "{e}");
+    // Every other extraction key is checked, by name; so are balance and the counts.
+    let e = fails(&entry("extraction = { trigger_tta_s = 2.0, trigger_tolerance_s = 3.0 }"));
+    assert!(e.contains("[[recorded]] fx: extraction.trigger_tolerance_s:"), "{e}");
+    let e = fails(&entry("extraction = { max_gap = 3.0 }"));
+    assert!(e.contains("[[recorded]] fx: extraction.max_gap:") && e.contains("unknown extraction key") && e.contains("max_arrival_gap_s"), "{e}");
+    let e = fails(&entry("extraction = { max_resolve_s = \"long\" }"));
+    assert!(e.contains("[[recorded]] fx: extraction.max_resolve_s:"), "{e}");
+    let e = fails(&entry("balance = \"max\""));
+    assert!(e.contains("[[recorded]] fx: balance:") && e.contains("none or min"), "{e}");
+    let e = fails(&entry("samples_per_class = 0"));
+    assert!(e.contains("[[recorded]] fx: samples_per_class:"), "{e}");
+    for e in [&e] {
+        assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
+    }
+    assert!(!data.join("fx").exists(), "nothing imported");
 }
