@@ -87,7 +87,7 @@ pub struct Ccsa {
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     let (hp, mut init, mut params): (CcsaHparams, _, _) = start("ccsa", spec, hp, seed)?;
-    let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
+    let fe = FrontEnd::new(&mut params, spec.features, hp.hidden, spec.classes, &mut init)?;
     Ok(Box::new(Ccsa { net: Trainer::new(params, hp.lr), hp, fe }))
 }
 

@@ -32,11 +32,22 @@ pub fn require_default_spec(algorithm: &'static str, spec: &InputSpec) -> Result
     Ok(())
 }
 
+/// `Err(Unsupported)` unless `spec` is the default but for its inputs per step, which
+/// must be the width of an input representation (`nn::features::Features`: the
+/// registry builds a learned method at the width of its `features`).
+pub fn require_known_width(algorithm: &'static str, spec: &InputSpec) -> Result<(), AlgorithmError> {
+    let d = InputSpec::default();
+    if spec.steps != d.steps || spec.classes != d.classes || crate::nn::features::Features::of_width(spec.features).is_none() {
+        return Err(AlgorithmError::Unsupported { algorithm, msg: format!("built for {} steps, {} classes and 4, 7 or 11 inputs per step, got {spec:?}", d.steps, d.classes) });
+    }
+    Ok(())
+}
+
 /// The start of every baseline's constructor: checks the input spec, reads and
 /// validates the typed hyperparameters, and returns them with the generator for the
 /// initial weights (derived from `seed`) and an empty parameter set.
 pub fn start<H: Hparams>(algorithm: &'static str, spec: &InputSpec, hp: &serde_json::Value, seed: u64) -> Result<(H, StdRng, Params), AlgorithmError> {
-    require_default_spec(algorithm, spec)?;
+    require_known_width(algorithm, spec)?;
     Ok((typed_hparams(algorithm, hp)?, rng_for(seed, "init"), Params::new()))
 }
 
@@ -116,9 +127,10 @@ pub struct FrontEnd {
 }
 
 impl FrontEnd {
-    /// Parameters `enc.*` and `phi.*`: `352 + 3 (18 H + H^2) + 16 H + 16 + 17 classes`.
-    pub fn new(p: &mut Params, hidden: usize, classes: usize, rng: &mut StdRng) -> Result<Self, AlgorithmError> {
-        Ok(FrontEnd { enc: RecurrentEncoder::new(p, "enc", hidden, rng)?, phi: Classifier::new(p, "phi", hidden, classes, rng)? })
+    /// Parameters `enc.*` and `phi.*` over `in_dim` inputs per step (4 raw): `352 + 16
+    /// (in_dim - 4) + 3 (18 H + H^2) + 16 H + 16 + 17 classes`.
+    pub fn new(p: &mut Params, in_dim: usize, hidden: usize, classes: usize, rng: &mut StdRng) -> Result<Self, AlgorithmError> {
+        Ok(FrontEnd { enc: RecurrentEncoder::with_input(p, "enc", in_dim, hidden, rng)?, phi: Classifier::new(p, "phi", hidden, classes, rng)? })
     }
     /// # Shapes
     /// `x: [T * N, 4]` -> `[N, H]`.

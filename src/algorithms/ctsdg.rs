@@ -214,15 +214,13 @@ pub fn build(name: &'static str, spec: &InputSpec, n_domains: usize, hp: &serde_
 
 impl Ctsdg {
     pub fn new(name: &'static str, spec: &InputSpec, n_domains: usize, hp: CtsdgHparams, seed: u64) -> Result<Ctsdg, AlgorithmError> {
-        if *spec != InputSpec::default() {
-            return Err(AlgorithmError::Unsupported { algorithm: name, msg: format!("built for {:?} inputs, got {spec:?}", InputSpec::default()) });
-        }
+        super::common::require_known_width(name, spec)?;
         if n_domains < 2 {
             return Err(AlgorithmError::TooFewDomains { algorithm: name, needed: 2, got: n_domains, why: "to match windows across domains" });
         }
         let mut init = rng_for(seed, "init");
         let mut params = Params::new();
-        let vrnn = Vrnn::new(&mut params, &mut init)?;
+        let vrnn = Vrnn::with_input(&mut params, spec.features, &mut init)?;
         let phi = Classifier::new(&mut params, "phi", H_DIM, spec.classes, &mut init)?;
         let adam = Adam::new(&params, AdamConfig::with_lr(hp.lr));
         Ok(Ctsdg { name, hp, params, vrnn, phi, adam, noise: rng_for(seed, "noise"), match_rng: rng_for(seed, "match"), matches: None,

@@ -71,7 +71,7 @@ pub struct Cvae {
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     let (hp, mut init, mut p): (CvaeHparams, _, _) = start("cvae", spec, hp, seed)?;
-    let enc = RecurrentEncoder::new(&mut p, "enc", hp.hidden, &mut init)?;
+    let enc = RecurrentEncoder::with_input(&mut p, "enc", spec.features, hp.hidden, &mut init)?;
     let recognition = Head::new(&mut p, "recognition", hp.hidden + spec.classes, hp.width, 2 * hp.z_dim, &mut init)?;
     let prior = Head::new(&mut p, "prior", hp.hidden, hp.width, 2 * hp.z_dim, &mut init)?;
     let phi = Classifier::new(&mut p, "phi", hp.hidden + hp.z_dim, spec.classes, &mut init)?;

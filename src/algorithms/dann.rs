@@ -20,7 +20,7 @@
 //! | `lambda` | 1.0 | final weight of the reversed gradient (DomainBed, Ganin) | [0, 100] |
 //! | `lambda_warmup_steps` | 1000 | updates over which `lambda_p` rises from 0 (Ganin's schedule; 0: constant) | [0, 1e9] |
 //! | `disc_width` | 32 | discriminator hidden width (DomainBed: 256, too large here) | [1, 1024] |
-use super::common::{common_methods, ganin_lambda, require_default_spec, require_domains, scalar, DomainAdversary, FrontEnd, Trainer};
+use super::common::{common_methods, ganin_lambda, require_known_width, require_domains, scalar, DomainAdversary, FrontEnd, Trainer};
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::nn::losses::cross_entropy;
 use crate::nn::params::Params;
@@ -79,11 +79,11 @@ pub fn build(spec: &InputSpec, n_domains: usize, hp: &serde_json::Value, seed: u
 impl Dann {
     /// `class_conditional`: one discriminator per class (C-DANN).
     pub fn new(name: &'static str, spec: &InputSpec, n_domains: usize, hp: DannHparams, class_conditional: bool, seed: u64) -> Result<Dann, AlgorithmError> {
-        require_default_spec(name, spec)?;
+        require_known_width(name, spec)?;
         require_domains(name, n_domains)?;
         let mut init = rng_for(seed, "init");
         let mut params = Params::new();
-        let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
+        let fe = FrontEnd::new(&mut params, spec.features, hp.hidden, spec.classes, &mut init)?;
         let heads = if class_conditional { spec.classes } else { 1 };
         let adversary = DomainAdversary::new(&mut params, hp.hidden, hp.disc_width, n_domains, heads, &mut init)?;
         Ok(Dann { name, net: Trainer::new(params, hp.lr), hp, fe, adversary, updates: 0 })

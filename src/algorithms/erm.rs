@@ -54,12 +54,10 @@ pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: 
 
 impl Erm {
     pub fn new(spec: &InputSpec, hp: ErmHparams, seed: u64) -> Result<Erm, AlgorithmError> {
-        if *spec != InputSpec::default() {
-            return Err(AlgorithmError::Unsupported { algorithm: "erm", msg: format!("built for {:?} inputs, got {spec:?}", InputSpec::default()) });
-        }
+        super::common::require_known_width("erm", spec)?;
         let mut init = rng_for(seed, "init");
         let mut params = Params::new();
-        let enc = RecurrentEncoder::new(&mut params, "enc", hp.hidden, &mut init)?;
+        let enc = RecurrentEncoder::with_input(&mut params, "enc", spec.features, hp.hidden, &mut init)?;
         let phi = Classifier::new(&mut params, "phi", hp.hidden, spec.classes, &mut init)?;
         let adam = Adam::new(&params, AdamConfig::with_lr(hp.lr));
         Ok(Erm { hp, params, enc, phi, adam })

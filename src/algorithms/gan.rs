@@ -90,7 +90,7 @@ pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: 
     let (hp, mut init, mut g): (GanHparams, _, _) = start("gan", spec, hp, seed)?;
     let window = spec.steps * spec.features;
     let mut d = Params::new();
-    let fe = FrontEnd::new(&mut g, hp.hidden, spec.classes, &mut init)?;
+    let fe = FrontEnd::new(&mut g, spec.features, hp.hidden, spec.classes, &mut init)?;
     let decoder = Head::new(&mut g, "gen", hp.hidden + hp.noise_dim, hp.gen_width, window, &mut init)?;
     let disc = Head::new(&mut d, "disc", window, hp.disc_width, 1, &mut init)?;
     Ok(Box::new(Gan { gen: Trainer::new(g, hp.lr), disc_opt: Trainer::new(d, hp.lr_d), hp, fe, decoder, disc, noise: rng_for(seed, "noise") }))

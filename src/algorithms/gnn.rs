@@ -12,6 +12,11 @@
 //! `f_e`, `f_v`, `f_e2` are two-layer ReLU perceptrons `msg_width` wide (NRI: 256 ELU
 //! with batch norm, which would dwarf the parameter budget).
 //!
+//! With `features` other than `raw` (`nn::features`), a node reads its vehicle's own
+//! inputs (`tta`: its time to arrival, acceleration and lateral offset; `raw+tta`: its
+//! `s`, `d` and those) and the inputs of both (the TTA difference `tta_b - tta_a`, the
+//! same value at both nodes).
+//!
 //! # Hyperparameters
 //! | Name | Default | Purpose | Range |
 //! | --- | --- | --- | --- |
@@ -21,6 +26,7 @@
 use super::common::{common_methods, start, Trainer};
 use super::{check, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::sample::WINDOW_STEPS;
+use crate::nn::features::Features;
 use crate::nn::frontend::{Classifier, RecurrentEncoder};
 use crate::nn::losses::cross_entropy;
 use crate::nn::params::{Mlp2, Params};
@@ -61,13 +67,18 @@ pub struct InteractionGraph {
     pub node2: Mlp2,
     pub edge2: Mlp2,
     pub phi: Classifier,
+    /// The inputs of a step (which columns belong to which node).
+    pub features: Features,
 }
 
 impl InteractionGraph {
-    pub fn new(p: &mut Params, hp: &GnnHparams, classes: usize, rng: &mut rand::rngs::StdRng) -> Result<Self, AlgorithmError> {
+    pub fn new(p: &mut Params, hp: &GnnHparams, features: Features, classes: usize, rng: &mut rand::rngs::StdRng) -> Result<Self, AlgorithmError> {
         let w = hp.msg_width;
+        let (a, _, shared) = features.vehicle_columns();
+        debug_assert!(!features.is_raw() || a.len() == NODE_FEATURES);
         Ok(InteractionGraph {
-            node: RecurrentEncoder::with_input(p, "node", NODE_FEATURES, hp.hidden, rng)?,
+            features,
+            node: RecurrentEncoder::with_input(p, "node", a.len() + shared.len(), hp.hidden, rng)?,
             edge: Mlp2::new(p, "edge", 2 * hp.hidden, w, w, rng)?,
             node2: Mlp2::new(p, "node2", w, w, w, rng)?,
             edge2: Mlp2::new(p, "edge2", 3 * w, w, w, rng)?,
@@ -80,10 +91,23 @@ impl InteractionGraph {
     /// # Shapes
     /// `x: [T * N, 4]` time-major (A's two features, then B's) -> `[N, classes]`.
     pub fn forward(&self, x: &Tensor, n: usize) -> candle_core::Result<Tensor> {
-        // Both nodes as one batch of 2N node sequences: [T, N, 4] -> [T, 2N, 2].
-        let x = x.reshape((WINDOW_STEPS, n, 2 * NODE_FEATURES))?;
-        let nodes = Tensor::cat(&[x.narrow(2, 0, NODE_FEATURES)?, x.narrow(2, NODE_FEATURES, NODE_FEATURES)?], 1)?;
-        let h = self.node.forward(&nodes.reshape((WINDOW_STEPS * 2 * n, NODE_FEATURES))?, 2 * n)?; // [2N, H]
+        let h = if self.features.is_raw() {
+            // Both nodes as one batch of 2N node sequences: [T, N, 4] -> [T, 2N, 2].
+            let x = x.reshape((WINDOW_STEPS, n, 2 * NODE_FEATURES))?;
+            let nodes = Tensor::cat(&[x.narrow(2, 0, NODE_FEATURES)?, x.narrow(2, NODE_FEATURES, NODE_FEATURES)?], 1)?;
+            self.node.forward(&nodes.reshape((WINDOW_STEPS * 2 * n, NODE_FEATURES))?, 2 * n)? // [2N, H]
+        } else {
+            // Each node's columns (its own, then the shared ones): [T, 2N, k].
+            let (a, b, shared) = self.features.vehicle_columns();
+            let node = |own: Vec<usize>| -> candle_core::Result<Tensor> {
+                let cols: Vec<u32> = own.iter().chain(&shared).map(|&c| c as u32).collect();
+                let k = cols.len();
+                x.index_select(&Tensor::from_vec(cols, k, x.device())?, 1)?.reshape((WINDOW_STEPS, n, k))
+            };
+            let nodes = Tensor::cat(&[node(a)?, node(b)?], 1)?;
+            let k = nodes.dims()[2];
+            self.node.forward(&nodes.reshape((WINDOW_STEPS * 2 * n, k))?, 2 * n)?
+        };
         let (ha, hb) = (h.narrow(0, 0, n)?, h.narrow(0, n, n)?);
         // Edges A->B (rows 0..N) and B->A (rows N..2N).
         let e = self.edge.forward(&Tensor::cat(&[Tensor::cat(&[&ha, &hb], 1)?, Tensor::cat(&[&hb, &ha], 1)?], 0)?)?; // [2N, W]
@@ -96,7 +120,7 @@ impl InteractionGraph {
     }
 
     pub fn detached(&self) -> Self {
-        InteractionGraph { node: self.node.detached(), edge: self.edge.detached(), node2: self.node2.detached(), edge2: self.edge2.detached(), phi: self.phi.detached() }
+        InteractionGraph { node: self.node.detached(), edge: self.edge.detached(), node2: self.node2.detached(), edge2: self.edge2.detached(), phi: self.phi.detached(), features: self.features }
     }
 }
 
@@ -109,7 +133,8 @@ pub struct Gnn {
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     let (hp, mut init, mut params): (GnnHparams, _, _) = start("gnn", spec, hp, seed)?;
-    let graph = InteractionGraph::new(&mut params, &hp, spec.classes, &mut init)?;
+    let features = Features::of_width(spec.features).ok_or_else(|| AlgorithmError::Unsupported { algorithm: "gnn", msg: format!("no input representation has {} inputs per step", spec.features) })?;
+    let graph = InteractionGraph::new(&mut params, &hp, features, spec.classes, &mut init)?;
     Ok(Box::new(Gnn { net: Trainer::new(params, hp.lr), hp, graph }))
 }
 

@@ -75,7 +75,7 @@ pub struct Irm {
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     let (hp, mut init, mut params): (IrmHparams, _, _) = start("irm", spec, hp, seed)?;
-    let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
+    let fe = FrontEnd::new(&mut params, spec.features, hp.hidden, spec.classes, &mut init)?;
     Ok(Box::new(Irm { net: Trainer::new(params, hp.lr), hp, fe, updates: 0 }))
 }
 

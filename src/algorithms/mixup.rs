@@ -61,7 +61,7 @@ pub struct Mixup {
 /// Registry constructor.
 pub fn build(spec: &InputSpec, _n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     let (hp, mut init, mut params): (MixupHparams, _, _) = start("mixup", spec, hp, seed)?;
-    let fe = FrontEnd::new(&mut params, hp.hidden, spec.classes, &mut init)?;
+    let fe = FrontEnd::new(&mut params, spec.features, hp.hidden, spec.classes, &mut init)?;
     let beta = Beta::new(hp.mixup_alpha, hp.mixup_alpha).map_err(|e| AlgorithmError::BadHparams { algorithm: "mixup", msg: e.to_string() })?;
     Ok(Box::new(Mixup { net: Trainer::new(params, hp.lr), hp, fe, beta, rng: rng_for(seed, "mixup") }))
 }

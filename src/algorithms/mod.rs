@@ -36,6 +36,13 @@
 //! | `logistic-tta` | learned reference: logistic regression on the time-to-arrival features (`nn::features`) | `tta_refs.rs` |
 //! | `forest-tta` | learned reference: random forest on the time-to-arrival features | `tta_refs.rs` |
 //!
+//! Every learned entry (`reference: false`) takes the hyperparameter `features`, its
+//! per-step input representation (`nn::features::Features`: `"raw"`, the default,
+//! `"tta"` or `"raw+tta"`): the registry builds the method at that input width and the
+//! training data's front end (`nn::data`, `nn::normalizer`) computes those inputs. The
+//! default is not written into the resolved hyperparameters (so `features = "raw"`
+//! leaves a job key as it was), and any other value is.
+//!
 //! References (`reference: true`) are rules, not learned networks: the training loop
 //! runs no epoch for them (`Algorithm::trains_by_epochs`), and they read physical units
 //! through the normaliser handed over by `Algorithm::attach_normalizer`.
@@ -57,6 +64,7 @@ pub mod vrada;
 
 use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use crate::nn::data::{Split, TrainData};
+use crate::nn::features::Features;
 use crate::nn::{NnError, Normalizer};
 use candle_core::Tensor;
 use serde::de::DeserializeOwned;
@@ -106,7 +114,8 @@ impl From<NnError> for AlgorithmError {
 pub struct InputSpec {
     /// Steps per window (10).
     pub steps: usize,
-    /// Features per step (4: s_A, d_A, s_B, d_B).
+    /// Inputs per step (4: s_A, d_A, s_B, d_B; a learned method with other `features`
+    /// is built at their width, `nn::features`).
     pub features: usize,
     /// Number of classes (2: yield, pass).
     pub classes: usize,
@@ -194,6 +203,11 @@ pub trait Algorithm {
     /// its inputs. Called by training before the first update and by loading a model
     /// directory; learned methods ignore it.
     fn attach_normalizer(&mut self, _normalizer: &Normalizer) {}
+    /// The input representation the method reads (the hyperparameter `features` of a
+    /// learned method; references read raw windows). Training builds its data with it.
+    fn features(&self) -> Features {
+        Features::Raw
+    }
     /// One optimisation step on `batch`; returns the named losses.
     fn update(&mut self, batch: &Batch) -> Result<Losses, AlgorithmError>;
     /// Class probabilities.
@@ -229,6 +243,10 @@ pub struct AlgorithmEntry {
     pub reference: bool,
     /// The defaults as JSON (the typed struct's `Default`, serialised).
     pub default_hparams: fn() -> serde_json::Value,
+    /// The input representation the entry defaults to: `raw` for every entry of
+    /// [`ALGORITHMS`]; another for a learned method's representation variant
+    /// (`erm@tta`, [`find`]), which resolves its hyperparameters with this `features`.
+    pub features: Features,
     /// Builds the algorithm from the input spec, the number of source domains, the
     /// complete hyperparameters (JSON of the typed struct) and a seed (initial weights
     /// and training noise come from generators derived from it).
@@ -245,7 +263,8 @@ macro_rules! ctsdg_variant {
             version: "3",
             reference: false,
             default_hparams: || to_json(&ctsdg::CtsdgHparams::for_variant($name)),
-            build: |s, n, h, seed| ctsdg::build($name, s, n, h, seed),
+            features: Features::Raw,
+            build: |s, n, h, seed| learned($name, s, n, h, seed, |s, n, h, seed| ctsdg::build($name, s, n, h, seed)),
         }
     };
 }
@@ -264,7 +283,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&erm::ErmHparams::default()),
-        build: erm::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("erm", s, n, h, seed, erm::build),
     },
     AlgorithmEntry {
         name: "irm",
@@ -272,7 +292,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&irm::IrmHparams::default()),
-        build: irm::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("irm", s, n, h, seed, irm::build),
     },
     AlgorithmEntry {
         name: "mixup",
@@ -280,7 +301,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&mixup::MixupHparams::default()),
-        build: mixup::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("mixup", s, n, h, seed, mixup::build),
     },
     AlgorithmEntry {
         name: "ccsa",
@@ -288,7 +310,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&ccsa::CcsaHparams::default()),
-        build: ccsa::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("ccsa", s, n, h, seed, ccsa::build),
     },
     AlgorithmEntry {
         name: "dann",
@@ -296,7 +319,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&dann::DannHparams::default()),
-        build: dann::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("dann", s, n, h, seed, dann::build),
     },
     AlgorithmEntry {
         name: "cdann",
@@ -304,7 +328,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&cdann::CdannHparams::default()),
-        build: cdann::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("cdann", s, n, h, seed, cdann::build),
     },
     AlgorithmEntry {
         name: "vrada",
@@ -312,7 +337,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&vrada::VradaHparams::default()),
-        build: vrada::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("vrada", s, n, h, seed, vrada::build),
     },
     AlgorithmEntry {
         name: "cvae",
@@ -320,7 +346,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&cvae::CvaeHparams::default()),
-        build: cvae::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("cvae", s, n, h, seed, cvae::build),
     },
     AlgorithmEntry {
         name: "gan",
@@ -328,7 +355,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&gan::GanHparams::default()),
-        build: gan::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("gan", s, n, h, seed, gan::build),
     },
     AlgorithmEntry {
         name: "gnn",
@@ -336,7 +364,8 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "2",
         reference: false,
         default_hparams: || to_json(&gnn::GnnHparams::default()),
-        build: gnn::build,
+        features: Features::Raw,
+        build: |s, n, h, seed| learned("gnn", s, n, h, seed, gnn::build),
     },
     AlgorithmEntry {
         name: "cv-tta",
@@ -344,6 +373,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "1",
         reference: true,
         default_hparams: || to_json(&physics::PhysicsHparams::default()),
+        features: Features::Raw,
         build: |s, _n, h, _seed| physics::build("cv-tta", physics::Rule::ConstantVelocity, s, h),
     },
     AlgorithmEntry {
@@ -352,6 +382,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "1",
         reference: true,
         default_hparams: || to_json(&physics::PhysicsHparams::default()),
+        features: Features::Raw,
         build: |s, _n, h, _seed| physics::build("gap-tta", physics::Rule::GapAcceptance, s, h),
     },
     AlgorithmEntry {
@@ -360,6 +391,7 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "1",
         reference: true,
         default_hparams: || to_json(&tta_refs::LogisticHparams::default()),
+        features: Features::Raw,
         build: |s, _n, h, seed| tta_refs::build("logistic-tta", tta_refs::Learner::Logistic, s, h, seed),
     },
     AlgorithmEntry {
@@ -368,29 +400,173 @@ pub const ALGORITHMS: &[AlgorithmEntry] = &[
         version: "1",
         reference: true,
         default_hparams: || to_json(&tta_refs::ForestHparams::default()),
+        features: Features::Raw,
         build: |s, _n, h, seed| tta_refs::build("forest-tta", tta_refs::Learner::Forest, s, h, seed),
     },
 ];
 
-/// The entry called `name`.
+/// The entry called `name`: one of [`ALGORITHMS`], or `M@F`, learned method `M` with
+/// the input representation `F` other than `raw` (e.g. `erm@tta`, `ctsdg@raw+tta`: the
+/// same method as `M` with `features = F`, named apart so that a benchmark can run
+/// both side by side).
 pub fn find(name: &str) -> Result<&'static AlgorithmEntry, AlgorithmError> {
-    ALGORITHMS.iter().find(|e| e.name == name).ok_or_else(|| AlgorithmError::UnknownMethod {
+    if let Some(e) = ALGORITHMS.iter().find(|e| e.name == name) {
+        return Ok(e);
+    }
+    if let Some(e) = representation_variants().iter().find(|e| e.name == name) {
+        return Ok(e);
+    }
+    let learned: Vec<&str> = ALGORITHMS.iter().filter(|e| !e.reference).map(|e| e.name).collect();
+    let reps: Vec<&str> = Features::ALL.iter().filter(|f| !f.is_raw()).map(|f| f.as_str()).collect();
+    Err(AlgorithmError::UnknownMethod {
         name: name.to_string(),
-        available: ALGORITHMS.iter().map(|e| e.name).collect::<Vec<_>>().join(", "),
+        available: format!("{}; and M@{} for a learned method M ({})", ALGORITHMS.iter().map(|e| e.name).collect::<Vec<_>>().join(", "), reps.join(" or M@"), learned.join(", ")),
     })
+}
+
+/// The name of learned method `base` with input representation `features` (`base`
+/// itself for `raw`).
+pub fn variant_name(base: &str, features: Features) -> String {
+    if features.is_raw() {
+        base.to_string()
+    } else {
+        format!("{base}@{features}")
+    }
+}
+
+/// `M@F` for every learned entry `M` and representation `F` other than `raw`, built
+/// once.
+fn representation_variants() -> &'static [AlgorithmEntry] {
+    static VARIANTS: std::sync::OnceLock<Vec<AlgorithmEntry>> = std::sync::OnceLock::new();
+    VARIANTS.get_or_init(|| {
+        let mut out = Vec::new();
+        for e in ALGORITHMS.iter().filter(|e| !e.reference) {
+            for f in Features::ALL.into_iter().filter(|f| !f.is_raw()) {
+                out.push(AlgorithmEntry {
+                    name: Box::leak(variant_name(e.name, f).into_boxed_str()),
+                    description: Box::leak(format!("{} (features = \"{f}\")", e.description).into_boxed_str()),
+                    version: e.version,
+                    reference: false,
+                    default_hparams: e.default_hparams,
+                    features: f,
+                    build: e.build,
+                });
+            }
+        }
+        out
+    })
+}
+
+/// The hyperparameter of every learned entry that chooses its input representation.
+pub const FEATURES_KEY: &str = "features";
+
+/// A registry constructor.
+pub type BuildFn = fn(&InputSpec, usize, &serde_json::Value, u64) -> Result<Box<dyn Algorithm>, AlgorithmError>;
+
+/// The constructor of a learned entry: reads and removes `features` from the
+/// hyperparameters (default `raw`), builds the method with `inner` at that input width
+/// and, for other inputs than `raw`, wraps it so that it reports them ([`Learned`]).
+/// `spec.features` may be the raw width (the callers' default) or the
+/// representation's.
+pub fn learned(name: &'static str, spec: &InputSpec, n_domains: usize, hp: &serde_json::Value, seed: u64, inner: BuildFn) -> Result<Box<dyn Algorithm>, AlgorithmError> {
+    let mut hp = hp.clone();
+    let features = match hp.as_object_mut().and_then(|m| m.remove(FEATURES_KEY)) {
+        None => Features::Raw,
+        Some(v) => serde_json::from_value(v.clone()).map_err(|e| AlgorithmError::BadHparams { algorithm: name, msg: format!("{FEATURES_KEY} = {v}: {e}") })?,
+    };
+    if spec.features != N_FEATURES && spec.features != features.width() {
+        return Err(AlgorithmError::Unsupported { algorithm: name, msg: format!("features '{features}' have {} inputs per step, the input spec {}", features.width(), spec.features) });
+    }
+    let alg = inner(&InputSpec { features: features.width(), ..*spec }, n_domains, &hp, seed)?;
+    Ok(if features.is_raw() { alg } else { Box::new(Learned { inner: alg, features }) })
+}
+
+/// A learned method over inputs other than `raw`: the method itself, reporting its
+/// `features` (in [`Algorithm::features`] and in its hyperparameters).
+struct Learned {
+    inner: Box<dyn Algorithm>,
+    features: Features,
+}
+
+impl Algorithm for Learned {
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+    fn n_params(&self) -> usize {
+        self.inner.n_params()
+    }
+    fn hparams(&self) -> serde_json::Value {
+        let mut v = self.inner.hparams();
+        if let serde_json::Value::Object(m) = &mut v {
+            m.insert(FEATURES_KEY.to_string(), serde_json::Value::String(self.features.as_str().to_string()));
+        }
+        v
+    }
+    fn begin_epoch(&mut self, epoch: usize, train: &Split) -> Result<(), AlgorithmError> {
+        self.inner.begin_epoch(epoch, train)
+    }
+    fn phase(&self, epoch: usize) -> &'static str {
+        self.inner.phase(epoch)
+    }
+    fn selects_model(&self, epoch: usize) -> bool {
+        self.inner.selects_model(epoch)
+    }
+    fn check_budget(&self, max_epochs: usize) -> Result<(), AlgorithmError> {
+        self.inner.check_budget(max_epochs)
+    }
+    fn trains_by_epochs(&self) -> bool {
+        self.inner.trains_by_epochs()
+    }
+    fn fit_direct(&mut self, data: &TrainData) -> Result<(), AlgorithmError> {
+        self.inner.fit_direct(data)
+    }
+    fn attach_normalizer(&mut self, normalizer: &Normalizer) {
+        self.inner.attach_normalizer(normalizer)
+    }
+    fn features(&self) -> Features {
+        self.features
+    }
+    fn update(&mut self, batch: &Batch) -> Result<Losses, AlgorithmError> {
+        self.inner.update(batch)
+    }
+    fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
+        self.inner.predict(x, n)
+    }
+    fn latent(&self, x: &Tensor, n: usize) -> Result<Option<Tensor>, AlgorithmError> {
+        self.inner.latent(x, n)
+    }
+    fn state(&self) -> Result<Vec<(String, Tensor)>, AlgorithmError> {
+        self.inner.state()
+    }
+    fn load_state(&mut self, state: &HashMap<String, Tensor>) -> Result<(), String> {
+        self.inner.load_state(state)
+    }
 }
 
 impl AlgorithmEntry {
     /// The entry's defaults with `overrides` applied (keys must be fields of the
-    /// algorithm's hyperparameters; unknown keys are rejected when building).
+    /// algorithm's hyperparameters, or `features` for a learned entry; unknown keys are
+    /// rejected when building). `features = "raw"`, the default, is left out, as the
+    /// defaults leave it out, so that it resolves to what no override does.
     pub fn resolve_hparams(&self, overrides: &serde_json::Map<String, serde_json::Value>) -> serde_json::Value {
         let mut v = (self.default_hparams)();
         if let serde_json::Value::Object(m) = &mut v {
+            if !self.features.is_raw() {
+                m.insert(FEATURES_KEY.to_string(), serde_json::Value::String(self.features.as_str().to_string()));
+            }
             for (k, x) in overrides {
                 m.insert(k.clone(), x.clone());
             }
+            if !self.reference && m.get(FEATURES_KEY).and_then(|f| f.as_str()) == Some(Features::Raw.as_str()) {
+                m.remove(FEATURES_KEY);
+            }
         }
         v
+    }
+
+    /// Whether `key` is one of the entry's hyperparameters.
+    pub fn accepts(&self, key: &str) -> bool {
+        (!self.reference && key == FEATURES_KEY) || (self.default_hparams)().get(key).is_some()
     }
 }
 

@@ -351,7 +351,7 @@ mod tests {
 
     /// A normaliser that changes nothing.
     fn identity() -> Normalizer {
-        Normalizer { mean: [0.0; N_FEATURES], std: [1.0; N_FEATURES] }
+        Normalizer::identity(crate::nn::features::Features::Raw)
     }
 
     /// A raw window of two vehicles at constant speed arriving after `tta_a`, `tta_b`
@@ -375,7 +375,7 @@ mod tests {
             let diff: f64 = rand::Rng::random_range(&mut g, -3.0..5.0);
             let tb = (ta + diff).max(0.2);
             let (va, vb) = (rand::Rng::random_range(&mut g, 3.0..12.0), rand::Rng::random_range(&mut g, 3.0..12.0));
-            x.push(window(ta, tb, va, vb));
+            x.push(crate::nn::data::flat(&window(ta, tb, va, vb)));
             y.push(u32::from(tb - ta > 1.0));
         }
         Split { domain: vec![0; n], x, y }

@@ -67,7 +67,7 @@ pub struct Vrada {
 pub fn build(spec: &InputSpec, n_domains: usize, hp: &serde_json::Value, seed: u64) -> Result<Box<dyn Algorithm>, AlgorithmError> {
     require_domains("vrada", n_domains)?;
     let (hp, mut init, mut params): (VradaHparams, _, _) = start("vrada", spec, hp, seed)?;
-    let vrnn = Vrnn::new(&mut params, &mut init)?;
+    let vrnn = Vrnn::with_input(&mut params, spec.features, &mut init)?;
     let phi = Classifier::new(&mut params, "phi", H_DIM, spec.classes, &mut init)?;
     let adversary = DomainAdversary::new(&mut params, H_DIM, hp.disc_width, n_domains, 1, &mut init)?;
     Ok(Box::new(Vrada { net: Trainer::new(params, hp.lr), hp, vrnn, phi, adversary, noise: rng_for(seed, "noise"), updates: 0 }))

@@ -13,6 +13,10 @@
 //!                                 # --data-preset / --train-preset one each)
 //! ablation_base = "ctsdg"         # optional; default: every method M with
 //!                                 # registered variants named "M-..."
+//! features = ["raw", "tta"]       # optional: each learned method at each input
+//!                                 # representation (nn::features), as M, M@tta,
+//!                                 # M@raw+tta; default ["raw"]. A method may also
+//!                                 # be listed as "M@tta" itself
 //!
 //! [[benchmark.split]]             # leave-one-domain-out: each in turn is the target
 //! leave_one_out = ["FT-1", "FT-2", "FT-3"]
@@ -89,6 +93,7 @@ struct RawBench {
     exclude: Vec<String>,
     preset: Option<String>,
     ablation_base: Option<String>,
+    features: Option<Vec<String>>,
     #[serde(default)]
     split: Vec<RawSplit>,
     #[serde(default)]
@@ -524,6 +529,7 @@ impl BenchConfig {
             known("exclude", m)?;
         }
         let methods: Vec<String> = chosen.into_iter().filter(|m| !raw.exclude.contains(m)).collect();
+        let methods = expand_features(&methods, raw.features.as_deref(), &err)?;
         if methods.is_empty() {
             return Err(err("methods", "no methods left to run".into()));
         }
@@ -571,7 +577,7 @@ impl BenchConfig {
                 e => err(&f("(table)"), e.to_string()),
             })?;
             for (k, v) in toml_to_json(&t.hparams) {
-                if !ALGORITHMS.iter().any(|e| (e.default_hparams)().get(&k).is_some()) {
+                if !ALGORITHMS.iter().any(|e| e.accepts(&k)) {
                     return Err(err(&f(&format!("hparams.{k}")), "no registered method has this hyperparameter".into()));
                 }
                 preset_hparams.insert(k, v);
@@ -583,17 +589,20 @@ impl BenchConfig {
         let mut hparams = BTreeMap::new();
         for m in &methods {
             let entry = algorithms::find(m).expect("checked above");
-            let defaults = (entry.default_hparams)();
             let mut h = serde_json::Map::new();
             for (k, v) in &preset_hparams {
-                if defaults.get(k).is_some() {
+                if entry.accepts(k) {
                     h.insert(k.clone(), v.clone());
                 }
             }
-            if let Some(t) = raw.hparams.get(m) {
+            // A representation variant `M@F` takes M's table, then its own.
+            let base = m.split_once('@').map_or(m.as_str(), |(b, _)| b);
+            let tables = if base == m { vec![m.as_str()] } else { vec![base, m.as_str()] };
+            for name in tables {
+                let Some(t) = raw.hparams.get(name) else { continue };
                 for (k, v) in toml_to_json(t) {
-                    if defaults.get(&k).is_none() {
-                        return Err(err(&format!("hparams.{m}.{k}"), format!("'{m}' has no such hyperparameter")));
+                    if !entry.accepts(&k) {
+                        return Err(err(&format!("hparams.{name}.{k}"), format!("'{m}' has no such hyperparameter")));
                     }
                     h.insert(k, v);
                 }
@@ -794,6 +803,39 @@ fn resolve_in_domain(
         return Err(err("in_domain.targets", "no split has a single target domain; list the targets".into()));
     }
     Ok(InDomainSpec { methods: trainable, needs_sources, train_fraction, targets })
+}
+
+/// The grid's methods with each learned method followed by its representation
+/// variants `M@F` for every `F` of `features` other than `raw` (`raw` keeps `M`
+/// itself; without `raw` the plain `M` is dropped). `None`: the methods as listed.
+fn expand_features(methods: &[String], features: Option<&[String]>, err: &dyn Fn(&str, String) -> ConfigError) -> Result<Vec<String>, ConfigError> {
+    let Some(fs) = features else { return Ok(methods.to_vec()) };
+    if fs.is_empty() {
+        return Err(err("features", "is empty (default [\"raw\"])".into()));
+    }
+    let mut parsed = Vec::new();
+    for f in fs {
+        let v: crate::nn::features::Features = serde_json::from_value(serde_json::Value::String(f.clone())).map_err(|_| err("features", format!("'{f}' is not an input representation (raw, tta, raw+tta)")))?;
+        if parsed.contains(&v) {
+            return Err(err("features", format!("'{f}' is listed twice")));
+        }
+        parsed.push(v);
+    }
+    let mut out: Vec<String> = Vec::new();
+    for m in methods {
+        let entry = algorithms::find(m).map_err(|e| err("methods", e.to_string()))?;
+        if entry.reference || !entry.features.is_raw() {
+            out.push(m.clone());
+            continue;
+        }
+        for f in &parsed {
+            let v = algorithms::variant_name(m, *f);
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        }
+    }
+    Ok(out)
 }
 
 fn n_choose_k(n: usize, k: usize) -> usize {

@@ -59,8 +59,10 @@ pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) 
     }
     let entry = algorithms::find(&spec.method)?;
     let hparams = entry.resolve_hparams(&spec.hparams);
-    let data = TrainData::from_samples(samples, &spec.source_domains, spec.options.val_fraction, &mut algorithms::rng_for(spec.seed, "split"))?;
     let mut alg = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, spec.seed)?;
+    // The inputs the method reads (its `features`), computed and normalised on the
+    // source training split.
+    let data = TrainData::from_samples_with(samples, &spec.source_domains, spec.options.val_fraction, alg.features(), &mut algorithms::rng_for(spec.seed, "split"))?;
     alg.check_budget(spec.options.max_epochs)?;
     let report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
     let config = TrainingConfig {
@@ -71,7 +73,7 @@ pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) 
         seed: spec.seed,
         source_domains: spec.source_domains.clone(),
         options: spec.options.clone(),
-        input: InputSpec::default(),
+        input: InputSpec { features: alg.features().width(), ..InputSpec::default() },
         n_params: alg.n_params(),
         n_train: data.train.len(),
         n_val: data.val.len(),

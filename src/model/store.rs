@@ -95,7 +95,7 @@ impl TrainedModel {
     pub fn predict_proba(&self, windows: &[Window]) -> Result<Vec<[f32; 2]>, ModelError> {
         let mut out = Vec::with_capacity(windows.len());
         for chunk in windows.chunks(4096) {
-            let norm: Vec<Window> = chunk.iter().map(|w| self.normalizer.apply(w)).collect();
+            let norm: Vec<_> = chunk.iter().map(|w| self.normalizer.apply(w)).collect();
             let x = windows_tensor(norm.iter(), norm.len())?;
             let p = self.algorithm.predict(&x, norm.len())?;
             let classes = p.dims2()?.1;
@@ -115,7 +115,7 @@ impl TrainedModel {
         init_threads();
         let mut out = Vec::with_capacity(windows.len());
         for chunk in windows.chunks(4096) {
-            let norm: Vec<Window> = chunk.iter().map(|w| self.normalizer.apply(w)).collect();
+            let norm: Vec<_> = chunk.iter().map(|w| self.normalizer.apply(w)).collect();
             let x = windows_tensor(norm.iter(), norm.len())?;
             let Some(z) = self.algorithm.latent(&x, norm.len())? else { return Ok(None) };
             out.extend(z.to_vec2::<f32>()?);
@@ -198,12 +198,15 @@ impl TrainedModel {
         let np = dir.join(NORMALIZER_FILE);
         let bytes = std::fs::read(&np).map_err(io_err(&np))?;
         let normalizer: Normalizer = serde_json::from_slice(&bytes).map_err(|e| ModelError::BadFile { path: np.clone(), msg: format!("not a valid normaliser: {e}") })?;
-        if normalizer.mean.iter().chain(&normalizer.std).any(|v| !v.is_finite()) || normalizer.std.iter().any(|s| *s <= 0.0) {
-            return Err(ModelError::BadFile { path: np, msg: format!("not a valid normaliser: mean {:?} and std {:?} must be finite, std > 0", normalizer.mean, normalizer.std) });
+        if let Some(why) = normalizer.problem() {
+            return Err(ModelError::BadFile { path: np, msg: format!("not a valid normaliser: {why}") });
         }
         let entry = algorithms::find(&config.method).map_err(|e| ModelError::BadFile { path: cp.clone(), msg: e.to_string() })?;
         let mut algorithm = (entry.build)(&config.input, config.source_domains.len(), &config.hparams, config.seed)
             .map_err(|e| ModelError::BadFile { path: cp.clone(), msg: e.to_string() })?;
+        if algorithm.features() != normalizer.features {
+            return Err(ModelError::BadFile { path: np, msg: format!("normalises the inputs '{}', but the model in {CONFIG_FILE} reads '{}'", normalizer.features, algorithm.features()) });
+        }
         algorithm.attach_normalizer(&normalizer);
         let wp = dir.join(WEIGHTS_FILE);
         let bytes = std::fs::read(&wp).map_err(io_err(&wp))?;

@@ -1,6 +1,7 @@
 //! In-memory training data: samples of the source domains, split at random into
 //! train and validation (the target domains never enter here), normalised, and
 //! gathered into time-major batch tensors.
+use super::features::Features;
 use super::normalizer::{Normalizer, Window};
 use super::{NnError, DEVICE};
 use crate::sample::{Sample, N_FEATURES, WINDOW_STEPS};
@@ -8,11 +9,20 @@ use candle_core::Tensor;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 
+/// A model input: `WINDOW_STEPS` steps of the model's inputs, step after step
+/// (`Normalizer::apply`).
+pub type Input = Vec<f32>;
+
+/// A raw window as an [`Input`] of the raw representation (no standardisation).
+pub fn flat(w: &Window) -> Input {
+    w.iter().flatten().copied().collect()
+}
+
 /// Normalised windows with class and domain indices.
 #[derive(Debug, Clone, Default)]
 pub struct Split {
-    /// Normalised windows.
-    pub x: Vec<Window>,
+    /// Normalised inputs (all of one width).
+    pub x: Vec<Input>,
     /// Class per window (0 = yield, 1 = pass).
     pub y: Vec<u32>,
     /// Index of the window's domain in the list of source domains.
@@ -30,7 +40,7 @@ impl Split {
     /// The windows `idx` as one time-major tensor.
     ///
     /// # Shapes
-    /// `[WINDOW_STEPS * B, N_FEATURES]`, row `t * B + b` = step `t` of window `idx[b]`.
+    /// `[WINDOW_STEPS * B, width]`, row `t * B + b` = step `t` of window `idx[b]`.
     pub fn batch_x(&self, idx: &[usize]) -> Result<Tensor, NnError> {
         Ok(windows_tensor(idx.iter().map(|&i| &self.x[i]), idx.len())?)
     }
@@ -42,18 +52,31 @@ impl Split {
     }
 }
 
-/// Time-major tensor `[WINDOW_STEPS * n, N_FEATURES]` of `n` windows.
-pub fn windows_tensor<'a>(windows: impl Iterator<Item = &'a Window> + Clone, n: usize) -> candle_core::Result<Tensor> {
-    Tensor::from_vec(windows_vec(windows, n), (WINDOW_STEPS * n, N_FEATURES), &DEVICE)
+/// Inputs per step of `x` (one window's inputs).
+fn width_of(x: &[f32]) -> usize {
+    x.len() / WINDOW_STEPS
+}
+
+/// Time-major tensor `[WINDOW_STEPS * n, width]` of `n` inputs of one width (the raw
+/// width for `n = 0`).
+pub fn windows_tensor<'a>(windows: impl Iterator<Item = &'a Input> + Clone, n: usize) -> candle_core::Result<Tensor> {
+    let width = windows.clone().next().map_or(N_FEATURES, |x| width_of(x));
+    Tensor::from_vec(windows_vec(windows, n), (WINDOW_STEPS * n, width), &DEVICE)
 }
 
 /// The values of [`windows_tensor`] as a plain row-major vector.
-pub fn windows_vec<'a>(windows: impl Iterator<Item = &'a Window>, n: usize) -> Vec<f32> {
-    let mut data = vec![0f32; WINDOW_STEPS * n * N_FEATURES];
+///
+/// # Panics
+/// If the inputs are not all of one width.
+pub fn windows_vec<'a>(windows: impl Iterator<Item = &'a Input>, n: usize) -> Vec<f32> {
+    let mut windows = windows.peekable();
+    let width = windows.peek().map_or(N_FEATURES, |x| width_of(x));
+    let mut data = vec![0f32; WINDOW_STEPS * n * width];
     for (b, w) in windows.enumerate() {
-        for (t, step) in w.iter().enumerate() {
-            let o = (t * n + b) * N_FEATURES;
-            data[o..o + N_FEATURES].copy_from_slice(step);
+        assert_eq!(w.len(), WINDOW_STEPS * width, "inputs of one width");
+        for (t, step) in w.chunks_exact(width).enumerate() {
+            let o = (t * n + b) * width;
+            data[o..o + width].copy_from_slice(step);
         }
     }
     data
@@ -64,7 +87,7 @@ pub fn windows_vec<'a>(windows: impl Iterator<Item = &'a Window>, n: usize) -> V
 pub struct TrainData {
     pub train: Split,
     pub val: Split,
-    /// Fitted on `train` only.
+    /// Fitted on `train` only; its `features` are the inputs of `x`.
     pub normalizer: Normalizer,
     /// Source domain names; `Split::domain` indexes this list.
     pub domains: Vec<String>,
@@ -73,8 +96,14 @@ pub struct TrainData {
 impl TrainData {
     /// Splits `samples` (all from `domains`) at random into train and a validation
     /// share `val_fraction` (at least one window each), fits the normaliser on the
-    /// training part and normalises both.
+    /// training part and normalises both (raw inputs).
     pub fn from_samples(samples: &[Sample], domains: &[String], val_fraction: f64, rng: &mut StdRng) -> Result<TrainData, NnError> {
+        Self::from_samples_with(samples, domains, val_fraction, Features::Raw, rng)
+    }
+
+    /// [`Self::from_samples`] with the inputs `features` (computed from each window
+    /// alone, standardised by a normaliser fitted on the training part).
+    pub fn from_samples_with(samples: &[Sample], domains: &[String], val_fraction: f64, features: Features, rng: &mut StdRng) -> Result<TrainData, NnError> {
         if !(0.0..1.0).contains(&val_fraction) {
             return Err(NnError::Config(format!("val_fraction must be in [0, 1), got {val_fraction}")));
         }
@@ -93,7 +122,7 @@ impl TrainData {
                 .ok_or_else(|| NnError::Data(format!("sample {} is from domain '{}', not a source domain", s.sample_id, s.domain)))
         };
         let raw_train: Vec<Window> = train_idx.iter().map(|&i| samples[i].features()).collect();
-        let normalizer = Normalizer::fit(&raw_train);
+        let normalizer = Normalizer::fit_features(features, &raw_train);
         let make = |idx: &[usize]| -> Result<Split, NnError> {
             let mut s = Split::default();
             for &i in idx {

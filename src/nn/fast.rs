@@ -8,15 +8,18 @@
 //! gates. On x86-64 the same code is also compiled for AVX-512F + FMA and for AVX2 +
 //! FMA, and the widest the CPU has is chosen at run time.
 //!
+//! The input width is the network's (`nn::features`: 4 raw inputs per step, or more),
+//! read when the copy is built; only `phi_x`'s first layer depends on it.
+//!
 //! Same equations as `vrnn::Vrnn::forward` with `z_t` = the encoder mean (PyTorch's
 //! GRU); the outputs agree with candle's to 1e-5 (tested below on batches of 1 to 1024
 //! windows).
 use super::approx::{sigmoid_approx, tanh_approx};
-use super::kernels::{tensor_vec, Dense};
+use super::kernels::{tensor_vec, Dense, DenseIn};
 use super::frontend::{Classifier, FEAT_DIM};
 use super::params::Mlp2;
 use super::vrnn::{Vrnn, H_DIM, Z_DIM};
-use crate::sample::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::WINDOW_STEPS;
 use candle_core::Tensor;
 
 const F: usize = FEAT_DIM;
@@ -74,10 +77,29 @@ impl<const IN: usize> Mlp<IN> {
     }
 }
 
+/// `phi_x`: [`Mlp`] whose first layer reads a step's inputs (width chosen at run time).
+#[derive(Clone)]
+struct InputMlp {
+    l1: DenseIn<F>,
+    l2: Dense<F, F>,
+}
+
+impl InputMlp {
+    fn new(m: &Mlp2) -> candle_core::Result<Self> {
+        Ok(InputMlp { l1: DenseIn::lin(&m.l1)?, l2: Dense::lin(&m.l2)? })
+    }
+    #[inline(always)]
+    fn apply_b<const FMA: bool, const B: usize>(&self, x: &[&[f32]; B]) -> [[f32; F]; B] {
+        relu_b(self.l2.apply_b::<FMA, B>(&relu_b(self.l1.apply_b::<FMA, B>(x))))
+    }
+}
+
 /// CTSDG's prediction network as fixed-size arrays.
 #[derive(Clone)]
 pub struct FastCtsdg {
-    phi_x: Mlp<N_FEATURES>,
+    /// Inputs per step.
+    x_dim: usize,
+    phi_x: InputMlp,
     /// `phi_x(x_t)` -> encoder first layer (`F`, its bias) | GRU input projection (`G`,
     /// the input bias).
     on_x: Dense<F, FG>,
@@ -95,8 +117,10 @@ pub struct FastCtsdg {
 
 impl FastCtsdg {
     pub fn new(v: &Vrnn, phi: &Classifier) -> candle_core::Result<FastCtsdg> {
+        let phi_x = InputMlp::new(&v.phi_x)?;
         Ok(FastCtsdg {
-            phi_x: Mlp::new(&v.phi_x)?,
+            x_dim: phi_x.l1.in_dim(),
+            phi_x,
             on_x: Dense::from_blocks(&[(&v.enc_x.w, Some(&v.enc_x.b), F), (&v.rnn_x.w, Some(&v.rnn_x.b), G)])?,
             on_h: Dense::from_blocks(&[(&v.enc_h, None, F), (&v.rnn_h.w, Some(&v.rnn_h.b), G)])?,
             enc1: Dense::lin(&v.enc1)?,
@@ -112,7 +136,7 @@ impl FastCtsdg {
     /// `Vrnn::forward`: row `t * n + i` holds step `t` of window `i`.
     ///
     /// # Panics
-    /// If `x` does not hold `WINDOW_STEPS * n` rows of `N_FEATURES` values.
+    /// If `x` does not hold `WINDOW_STEPS * n` rows of [`Self::input_width`] values.
     pub fn predict(&self, x: &[f32], n: usize) -> Vec<f32> {
         self.dispatch::<BLOCK, false>(x, n)
     }
@@ -133,10 +157,15 @@ impl FastCtsdg {
         self.dispatch::<BL, false>(x, n)
     }
 
+    /// Inputs per step the network reads.
+    pub fn input_width(&self) -> usize {
+        self.x_dim
+    }
+
     /// Runs `n` windows through the network in blocks of `BL`; returns the last hidden
     /// states (`HIDDEN`) or the class probabilities.
     fn dispatch<const BL: usize, const HIDDEN: bool>(&self, x: &[f32], n: usize) -> Vec<f32> {
-        assert_eq!(x.len(), WINDOW_STEPS * n * N_FEATURES, "fast path: input of {} values for {n} windows", x.len());
+        assert_eq!(x.len(), WINDOW_STEPS * n * self.x_dim, "fast path: input of {} values for {n} windows of {} inputs per step", x.len(), self.x_dim);
         let mut out = vec![0f32; if HIDDEN { H } else { 2 } * n];
         #[cfg(target_arch = "x86_64")]
         {
@@ -170,9 +199,10 @@ impl FastCtsdg {
 
     #[inline(always)]
     fn predict_into<const FMA: bool, const BL: usize, const HIDDEN: bool>(&self, x: &[f32], n: usize, out: &mut [f32]) {
+        let xd = self.x_dim;
         let row = |i: usize, t: usize| {
-            let r = (t * n + i) * N_FEATURES;
-            [x[r], x[r + 1], x[r + 2], x[r + 3]]
+            let r = (t * n + i) * xd;
+            &x[r..r + xd]
         };
         // Windows in blocks of `BL` (independent chains that overlap), the rest one by
         // one. No closure does arithmetic: a closure that is not inlined is compiled
@@ -213,7 +243,7 @@ impl FastCtsdg {
     /// The last hidden states of `B` windows at once, step `t` of window `b` given by
     /// `row(b, t)`.
     #[inline(always)]
-    fn states<const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> [f32; N_FEATURES]) -> [[f32; H]; B] {
+    fn states<'a, const FMA: bool, const B: usize>(&self, row: impl Fn(usize, usize) -> &'a [f32]) -> [[f32; H]; B] {
         // Projected here, not in a closure: a closure is not compiled with the
         // caller's target features, and `mul_add` without FMA is a library call.
         let mut gx = [[[0f32; FG]; B]; WINDOW_STEPS];
@@ -225,7 +255,7 @@ impl FastCtsdg {
 
     /// [`StepProjection`]s of `B` steps at once.
     #[inline(always)]
-    fn project<const FMA: bool, const B: usize>(&self, xs: &[[f32; N_FEATURES]; B]) -> [StepProjection; B] {
+    fn project<const FMA: bool, const B: usize>(&self, xs: &[&[f32]; B]) -> [StepProjection; B] {
         self.on_x.apply_b::<FMA, B>(&self.phi_x.apply_b::<FMA, B>(xs))
     }
 
@@ -289,17 +319,21 @@ mod tests {
     }
 
     /// The fast path computes what candle's `Vrnn::forward` + classifier + softmax
-    /// compute, for batch sizes on both sides of every loop boundary.
+    /// compute, for batch sizes on both sides of every loop boundary, at several input
+    /// widths.
     #[test]
     fn fast_path_matches_candle() {
         let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(crate::util::derive_seed(11, "init"));
+        // The raw width, and the widths of `tta` and `raw+tta` (nn::features).
+        for (x_dim, n) in [(4usize, 1usize), (4, 2), (4, 7), (4, 16), (4, 33), (4, 1024), (7, 1), (7, 33), (11, 5), (11, 1024)] {
         let mut p = Params::new();
-        let vrnn = Vrnn::new(&mut p, &mut rng).unwrap();
+        let vrnn = Vrnn::with_input(&mut p, x_dim, &mut rng).unwrap();
         let phi = Classifier::new(&mut p, "phi", H_DIM, 2, &mut rng).unwrap();
         let fast = FastCtsdg::new(&vrnn, &phi).unwrap();
-        for n in [1usize, 2, 7, 16, 33, 1024] {
+        assert_eq!(fast.input_width(), x_dim);
+        {
             // Inputs up to 3 standard deviations (normalised windows), some far out.
-            let x = (normal_noise(WINDOW_STEPS * n, N_FEATURES, &mut rng).unwrap() * 3.0).unwrap();
+            let x = (normal_noise(WINDOW_STEPS * n, x_dim, &mut rng).unwrap() * 3.0).unwrap();
             let logits = phi.forward(&vrnn.forward(&x, n, None, false).unwrap().rep).unwrap();
             let slow = candle_nn::ops::softmax_last_dim(&logits).unwrap().to_vec2::<f32>().unwrap();
             let xs = tensor_vec(&x).unwrap();
@@ -313,13 +347,14 @@ mod tests {
                         worst = worst.max((got[2 * i + c] - slow[i][c]).abs());
                     }
                 }
-                assert!(worst < 1e-5, "batch {n}, {path} path: worst difference {worst}");
+                assert!(worst < 1e-5, "width {x_dim}, batch {n}, {path} path: worst difference {worst}");
             }
             let rep = vrnn.forward(&x, n, None, false).unwrap().rep.flatten_all().unwrap().to_vec1::<f32>().unwrap();
             let worst = fast.last_hidden(&xs, n).iter().zip(&rep).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
             assert!(worst < 1e-5, "batch {n}: last hidden state differs by {worst}");
             let spread = slow.iter().map(|r| r[1]).fold(f32::NEG_INFINITY, f32::max) - slow.iter().map(|r| r[1]).fold(f32::INFINITY, f32::min);
             assert!(n < 7 || spread > 1e-3, "batch {n}: outputs do not vary ({spread}), the comparison would be empty");
+        }
         }
     }
 }

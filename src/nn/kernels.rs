@@ -100,6 +100,118 @@ impl<const IN: usize, const OUT: usize> Dense<IN, OUT> {
     }
 }
 
+/// A dense layer `y = x W + b` whose input width is chosen at run time (the first
+/// layer of a network, which reads a step's inputs: `nn::features`): `W` row-major
+/// `[in, OUT]`. The same order of operations as [`Dense`], so for a width of `IN` it
+/// computes what `Dense<IN, OUT>` does, bit for bit.
+#[derive(Clone)]
+pub(crate) struct DenseIn<const OUT: usize> {
+    pub(crate) w: Vec<[f32; OUT]>,
+    pub(crate) b: [f32; OUT],
+}
+
+impl<const OUT: usize> DenseIn<OUT> {
+    /// From a weight `[in, OUT]` and an optional bias (`None`: zero).
+    pub(crate) fn new(w: &Tensor, b: Option<&Tensor>) -> candle_core::Result<Self> {
+        let (i, o) = w.dims2()?;
+        if o != OUT {
+            candle_core::bail!("dense layer: weight of shape [{i}, {o}], expected [in, {OUT}]");
+        }
+        let wv = tensor_vec(w)?;
+        let rows = wv.chunks_exact(OUT).map(|r| r.try_into().expect("rows of OUT")).collect();
+        let mut bias = [0f32; OUT];
+        if let Some(b) = b {
+            bias.copy_from_slice(&tensor_vec(b)?);
+        }
+        Ok(DenseIn { w: rows, b: bias })
+    }
+
+    pub(crate) fn lin(l: &Linear) -> candle_core::Result<Self> {
+        Self::new(&l.w, Some(&l.b))
+    }
+
+    /// The input width.
+    pub(crate) fn in_dim(&self) -> usize {
+        self.w.len()
+    }
+
+    /// `x W + b` for `B` inputs of [`Self::in_dim`] values each (see
+    /// [`Dense::apply_b`]).
+    #[inline(always)]
+    pub(crate) fn apply_b<const FMA: bool, const B: usize>(&self, x: &[&[f32]; B]) -> [[f32; OUT]; B] {
+        let n = self.w.len();
+        let x: [&[f32]; B] = std::array::from_fn(|b| &x[b][..n]);
+        let mut y = [self.b; B];
+        for (k, row) in self.w.iter().enumerate() {
+            for b in 0..B {
+                let xk = x[b][k];
+                for (yj, wj) in y[b].iter_mut().zip(row) {
+                    *yj = if FMA { xk.mul_add(*wj, *yj) } else { *yj + xk * wj };
+                }
+            }
+        }
+        y
+    }
+
+    /// `x W + b` for one input, without fused multiply-adds.
+    #[inline(always)]
+    pub(crate) fn fwd(&self, x: &[f32]) -> [f32; OUT] {
+        let [y] = self.apply_b::<false, 1>(&[x]);
+        y
+    }
+}
+
+/// A dense layer `y = x W + b` whose output width is chosen at run time (a head that
+/// predicts a step's inputs), kept transposed: `W^T` row-major `[out, IN]`. Each
+/// output is summed in input order, as [`Dense`] sums it.
+#[derive(Clone)]
+pub(crate) struct DenseOut<const IN: usize> {
+    /// `W^T`: one row of `IN` weights per output.
+    pub(crate) wt: Vec<[f32; IN]>,
+    pub(crate) b: Vec<f32>,
+}
+
+impl<const IN: usize> DenseOut<IN> {
+    pub(crate) fn lin(l: &Linear) -> candle_core::Result<Self> {
+        let (i, o) = l.w.dims2()?;
+        if i != IN {
+            candle_core::bail!("dense layer: weight of shape [{i}, {o}], expected [{IN}, out]");
+        }
+        let wv = tensor_vec(&l.w)?;
+        let wt = (0..o).map(|j| std::array::from_fn(|k| wv[k * o + j])).collect();
+        Ok(DenseOut { wt, b: tensor_vec(&l.b)? })
+    }
+
+    /// The output width.
+    pub(crate) fn out_dim(&self) -> usize {
+        self.wt.len()
+    }
+
+    /// `x W + b` into `y` (of [`Self::out_dim`] values), without fused multiply-adds.
+    #[inline(always)]
+    pub(crate) fn fwd_into(&self, x: &[f32; IN], y: &mut [f32]) {
+        for ((yj, row), bj) in y.iter_mut().zip(&self.wt).zip(&self.b) {
+            let mut acc = *bj;
+            for (xk, wk) in x.iter().zip(row) {
+                acc += xk * wk;
+            }
+            *yj = acc;
+        }
+    }
+
+    /// `dy W^T` (the gradient of the input), summed over the outputs in order.
+    #[inline(always)]
+    pub(crate) fn back(&self, dy: &[f32]) -> [f32; IN] {
+        let mut dx = [0f32; IN];
+        for (d, row) in dy.iter().zip(&self.wt) {
+            for (xk, wk) in dx.iter_mut().zip(row) {
+                *xk += d * wk;
+            }
+        }
+        dx
+    }
+}
+
 /// One GRU step of one row: `gi` the input's projection and `gh` the hidden state's
 /// (biases included) for `h_prev`. Returns the gates (`r | u | c`, after their
 /// non-linearities), the candidate block of `gh` (the backward pass needs it) and

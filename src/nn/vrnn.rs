@@ -4,14 +4,15 @@
 //!
 //! | module | maps | layers |
 //! | --- | --- | --- |
-//! | `phi_x` | x_t (4) -> 16 | 4 -> 16 -> 16, ReLU |
+//! | `phi_x` | x_t (4, or the width of the inputs: `nn::features`) -> 16 | 4 -> 16 -> 16, ReLU |
 //! | encoder | [phi_x(x_t), h_{t-1}] (32) -> mean, std of z_t (2 + 2) | 32 -> 16 -> 16 ReLU, then linear heads (std via softplus) |
 //! | prior | h_{t-1} (16) -> mean, std of z_t | 16 -> 16 -> 16 ReLU, heads |
 //! | `phi_z` | z_t (2) -> 16 | 2 -> 16 -> 16, ReLU |
-//! | decoder | [phi_z(z_t), h_{t-1}] (32) -> mean, std of x_t (4 + 4) | 32 -> 16 -> 16 ReLU, heads |
+//! | decoder | [phi_z(z_t), h_{t-1}] (32) -> mean, std of x_t (4 + 4, or 2 x the width) | 32 -> 16 -> 16 ReLU, heads |
 //! | recurrence | GRU on [phi_x(x_t), phi_z(z_t)] (32) -> h_t (16) | PyTorch GRU equations |
 //!
-//! 5,488 parameters (5,794 with the classifier `phi`). The representation `q(x)` fed
+//! 5,488 parameters (5,794 with the classifier `phi`) over the raw inputs; each further
+//! input per step adds 16 + 2 x 17 = 50. The representation `q(x)` fed
 //! to `phi` is the **last hidden state** `h_T` (16), which summarises every `x_t` and
 //! `z_t` of the window. In training `z_t = mu + std * eps` with `eps` drawn by the
 //! caller from a seeded generator; for prediction `z_t` = the encoder mean, so a
@@ -77,8 +78,15 @@ pub struct VrnnPass {
 }
 
 impl Vrnn {
+    /// The network over the raw inputs (4 per step).
     pub fn new(p: &mut Params, rng: &mut StdRng) -> Result<Vrnn, NnError> {
-        let phi_x = Mlp2::new(p, "vrnn.phi_x", N_FEATURES, FEAT_DIM, FEAT_DIM, rng)?;
+        Self::with_input(p, N_FEATURES, rng)
+    }
+
+    /// The network over `in_dim` inputs per step (`nn::features`): `phi_x` reads
+    /// `in_dim` values and the decoder predicts the mean and std of each.
+    pub fn with_input(p: &mut Params, in_dim: usize, rng: &mut StdRng) -> Result<Vrnn, NnError> {
+        let phi_x = Mlp2::new(p, "vrnn.phi_x", in_dim, FEAT_DIM, FEAT_DIM, rng)?;
         // The encoder's first layer is Linear(32, 16) split by input: PyTorch bound 1/sqrt(32).
         let b_enc = 1.0 / ((FEAT_DIM + H_DIM) as f64).sqrt();
         let enc_x = Linear { w: p.uniform("vrnn.enc.0.x.w", &[FEAT_DIM, FEAT_DIM], b_enc, rng)?, b: p.uniform("vrnn.enc.0.b", &[FEAT_DIM], b_enc, rng)? };
@@ -89,7 +97,7 @@ impl Vrnn {
         let prior_head = p.linear("vrnn.prior.head", FEAT_DIM, 2 * Z_DIM, rng)?;
         let phi_z = Mlp2::new(p, "vrnn.phi_z", Z_DIM, FEAT_DIM, FEAT_DIM, rng)?;
         let dec = Mlp2::new(p, "vrnn.dec", FEAT_DIM + H_DIM, FEAT_DIM, FEAT_DIM, rng)?;
-        let dec_head = p.linear("vrnn.dec.head", FEAT_DIM, 2 * N_FEATURES, rng)?;
+        let dec_head = p.linear("vrnn.dec.head", FEAT_DIM, 2 * in_dim, rng)?;
         let gb = gru_bound(H_DIM);
         let rnn_x = Linear { w: p.uniform("vrnn.rnn.x.w", &[FEAT_DIM, 3 * H_DIM], gb, rng)?, b: p.uniform("vrnn.rnn.x.b", &[3 * H_DIM], gb, rng)? };
         let rnn_z = p.uniform("vrnn.rnn.z.w", &[FEAT_DIM, 3 * H_DIM], gb, rng)?;
@@ -100,7 +108,7 @@ impl Vrnn {
     /// Runs the VRNN over a batch.
     ///
     /// # Shapes
-    /// `x: [T * N, 4]` time-major (normalised); `eps: [T * N, 2]` standard-normal noise
+    /// `x: [T * N, in_dim]` time-major (normalised); `eps: [T * N, 2]` standard-normal noise
     /// for the reparameterisation (`None`: use the encoder mean); `with_lv`: also
     /// compute the KL and NLL terms of `L_v`.
     pub fn forward(&self, x: &Tensor, n: usize, eps: Option<&Tensor>, with_lv: bool) -> CResult<VrnnPass> {
@@ -157,8 +165,9 @@ impl Vrnn {
         let mu_p = ph.narrow(1, 0, Z_DIM)?;
         let sd_p = softplus(&ph.narrow(1, Z_DIM, Z_DIM)?)?.affine(1.0, MIN_STD)?;
         let dh = self.dec_head.forward(&self.dec.forward(&Tensor::cat(&[&pz, &h_prev], 1)?)?)?; // [T*N, 8]
-        let mu_x = dh.narrow(1, 0, N_FEATURES)?;
-        let sd_x = softplus(&dh.narrow(1, N_FEATURES, N_FEATURES)?)?.affine(1.0, MIN_STD)?;
+        let in_dim = x.dims2()?.1;
+        let mu_x = dh.narrow(1, 0, in_dim)?;
+        let sd_x = softplus(&dh.narrow(1, in_dim, in_dim)?)?.affine(1.0, MIN_STD)?;
         let inv_n = 1.0 / n as f64;
         let kl = kl_diag_gauss(&mu_q, &sd_q, &mu_p, &sd_p)?.sum_all()?.affine(inv_n, 0.0)?;
         let nll = gauss_nll(x, &mu_x, &sd_x)?.sum_all()?.affine(inv_n, 0.0)?;

@@ -19,13 +19,12 @@
 //! is `>= 0`, as candle's does.
 use super::frontend::FEAT_DIM;
 use super::losses::HALF_LN_2PI;
-use super::kernels::Dense;
+use super::kernels::{Dense, DenseIn, DenseOut};
 use super::params::Linear;
 use super::vrnn::{Vrnn, H_DIM, MIN_STD, Z_DIM};
-use crate::sample::{N_FEATURES, WINDOW_STEPS};
+use crate::sample::WINDOW_STEPS;
 use candle_core::Tensor;
 
-const X: usize = N_FEATURES;
 const F: usize = FEAT_DIM;
 const H: usize = H_DIM;
 const Z: usize = Z_DIM;
@@ -97,6 +96,61 @@ impl<const I: usize, const O: usize> LayerGrad<I, O> {
     }
 }
 
+/// Gradient of a [`DenseIn`] layer's weight and bias (input width chosen at run time).
+struct InGrad<const O: usize> {
+    w: Vec<[f32; O]>,
+    b: [f32; O],
+}
+
+impl<const O: usize> InGrad<O> {
+    fn zero(in_dim: usize) -> Self {
+        InGrad { w: vec![[0f32; O]; in_dim], b: [0f32; O] }
+    }
+    /// As [`LayerGrad::acc`].
+    #[inline(always)]
+    fn acc(&mut self, x: &[f32], dy: &[f32; O]) {
+        for (xk, row) in x.iter().zip(self.w.iter_mut()) {
+            for (g, d) in row.iter_mut().zip(dy) {
+                *g += xk * d;
+            }
+        }
+        for (g, d) in self.b.iter_mut().zip(dy) {
+            *g += d;
+        }
+    }
+    fn w_flat(&self) -> Vec<f32> {
+        self.w.iter().flatten().copied().collect()
+    }
+}
+
+/// Gradient of a [`DenseOut`] layer's weight (kept transposed, as the layer) and bias.
+struct OutGrad<const I: usize> {
+    wt: Vec<[f32; I]>,
+    b: Vec<f32>,
+}
+
+impl<const I: usize> OutGrad<I> {
+    fn zero(out_dim: usize) -> Self {
+        OutGrad { wt: vec![[0f32; I]; out_dim], b: vec![0f32; out_dim] }
+    }
+    /// `dW += x^T dy`, `db += dy` for one row.
+    #[inline(always)]
+    fn acc(&mut self, x: &[f32; I], dy: &[f32]) {
+        for (d, row) in dy.iter().zip(self.wt.iter_mut()) {
+            for (g, xk) in row.iter_mut().zip(x) {
+                *g += xk * d;
+            }
+        }
+        for (g, d) in self.b.iter_mut().zip(dy) {
+            *g += d;
+        }
+    }
+    /// The weight gradient `[I, out]` row-major, as the parameter is stored.
+    fn w_flat(&self) -> Vec<f32> {
+        (0..I).flat_map(|k| self.wt.iter().map(move |row| row[k])).collect()
+    }
+}
+
 #[inline(always)]
 pub(crate) fn relu<const N: usize>(mut v: [f32; N]) -> [f32; N] {
     for x in &mut v {
@@ -129,9 +183,11 @@ fn softplus_slope(sp: f32) -> f32 {
     1.0 - (-sp).exp()
 }
 
-/// The VRNN's weights as fixed-size layers (a copy: rebuild after every update).
+/// The VRNN's weights as fixed-size layers (a copy: rebuild after every update); the
+/// input width (`x_dim`) is the network's, chosen when it was built.
 pub struct VrnnWeights {
-    px1: Layer<X, F>,
+    x_dim: usize,
+    px1: DenseIn<F>,
     px2: Layer<F, F>,
     enc_x: Layer<F, F>,
     rnn_x: Layer<F, G>,
@@ -147,13 +203,21 @@ pub struct VrnnWeights {
     pr_head: Layer<F, { 2 * Z }>,
     dec1: Layer<{ F + H }, F>,
     dec2: Layer<F, F>,
-    dec_head: Layer<F, { 2 * X }>,
+    /// Mean | raw std of the step's inputs (`2 x_dim` outputs).
+    dec_head: DenseOut<F>,
 }
 
 impl VrnnWeights {
     pub fn new(v: &Vrnn) -> CResult<Self> {
+        let px1 = DenseIn::lin(&v.phi_x.l1)?;
+        let dec_head = DenseOut::lin(&v.dec_head)?;
+        let x_dim = px1.in_dim();
+        if dec_head.out_dim() != 2 * x_dim {
+            candle_core::bail!("vrnn grad: the decoder predicts {} values per step for {x_dim} inputs", dec_head.out_dim());
+        }
         Ok(VrnnWeights {
-            px1: Layer::lin(&v.phi_x.l1)?,
+            x_dim,
+            px1,
             px2: Layer::lin(&v.phi_x.l2)?,
             enc_x: Layer::lin(&v.enc_x)?,
             rnn_x: Layer::lin(&v.rnn_x)?,
@@ -169,7 +233,7 @@ impl VrnnWeights {
             pr_head: Layer::lin(&v.prior_head)?,
             dec1: Layer::lin(&v.dec.l1)?,
             dec2: Layer::lin(&v.dec.l2)?,
-            dec_head: Layer::lin(&v.dec_head)?,
+            dec_head,
         })
     }
 }
@@ -177,7 +241,6 @@ impl VrnnWeights {
 /// One row (one sequence at one step) of the forward pass, as the backward pass needs it.
 #[derive(Clone, Copy)]
 struct Row {
-    x: [f32; X],
     px1: [f32; F],
     px2: [f32; F],
     /// `h_{t-1}`.
@@ -201,7 +264,6 @@ struct Row {
 impl Default for Row {
     fn default() -> Self {
         Row {
-            x: [0.0; X],
             px1: [0.0; F],
             px2: [0.0; F],
             h: [0.0; H],
@@ -230,16 +292,22 @@ struct LvRow {
     sd_p: [f32; Z],
     d1: [f32; F],
     d2: [f32; F],
-    mu_x: [f32; X],
-    sp_x: [f32; X],
-    sd_x: [f32; X],
 }
 
 /// The forward pass of a batch: the representation and `L_v`, and the tape.
 pub struct VrnnTape {
     n: usize,
+    /// Inputs per step.
+    x_dim: usize,
+    /// The inputs, `[T * n * x_dim]` as given.
+    x: Vec<f32>,
     rows: Vec<Row>,
     lv: Vec<LvRow>,
+    /// The decoder's mean, softplus of the raw std and std of each input, `[T * n *
+    /// x_dim]` each (only with `L_v`).
+    mu_x: Vec<f32>,
+    sp_x: Vec<f32>,
+    sd_x: Vec<f32>,
     /// `q(x) = h_T`, `[N][16]`.
     pub rep: Vec<[f32; H]>,
     /// Sum over steps and latent dims of the KL, mean over sequences (0 without `L_v`).
@@ -250,7 +318,7 @@ pub struct VrnnTape {
 
 /// Gradients of every VRNN parameter (`None` for the prior and decoder without `L_v`).
 pub struct VrnnGrads {
-    px1: LayerGrad<X, F>,
+    px1: InGrad<F>,
     px2: LayerGrad<F, F>,
     enc_x: LayerGrad<F, F>,
     rnn_x: LayerGrad<F, G>,
@@ -270,7 +338,7 @@ struct LvGrads {
     pr_head: LayerGrad<F, { 2 * Z }>,
     dec1: LayerGrad<{ F + H }, F>,
     dec2: LayerGrad<F, F>,
-    dec_head: LayerGrad<F, { 2 * X }>,
+    dec_head: OutGrad<F>,
 }
 
 impl VrnnGrads {
@@ -282,7 +350,8 @@ impl VrnnGrads {
             out.push((&l.b, g.b.to_vec()));
         }
         let mut out = Vec::with_capacity(34);
-        lin(&mut out, &v.phi_x.l1, &self.px1);
+        out.push((&v.phi_x.l1.w, self.px1.w_flat()));
+        out.push((&v.phi_x.l1.b, self.px1.b.to_vec()));
         lin(&mut out, &v.phi_x.l2, &self.px2);
         lin(&mut out, &v.enc_x, &self.enc_x);
         out.push((&v.enc_h, self.enc_h.w_flat()));
@@ -299,7 +368,8 @@ impl VrnnGrads {
             lin(&mut out, &v.prior_head, &g.pr_head);
             lin(&mut out, &v.dec.l1, &g.dec1);
             lin(&mut out, &v.dec.l2, &g.dec2);
-            lin(&mut out, &v.dec_head, &g.dec_head);
+            out.push((&v.dec_head.w, g.dec_head.w_flat()));
+            out.push((&v.dec_head.b, g.dec_head.b.clone()));
         }
         out
     }
@@ -308,11 +378,12 @@ impl VrnnGrads {
 /// Runs the VRNN over `n` sequences in training mode (`z_t = mu + sd * eps_t`).
 ///
 /// # Shapes
-/// `x: [T * n * 4]` and `eps: [T * n * 2]`, time-major and row-major as in
+/// `x: [T * n * x_dim]` and `eps: [T * n * 2]`, time-major and row-major as in
 /// `Vrnn::forward` (row `t * n + i` = step `t` of sequence `i`). `with_lv`: also the
 /// prior, the decoder and `L_v`.
 pub fn forward(w: &VrnnWeights, x: &[f32], eps: &[f32], n: usize, with_lv: bool) -> VrnnTape {
-    assert_eq!(x.len(), T * n * X, "vrnn grad: input of {} values for {n} sequences", x.len());
+    let xd = w.x_dim;
+    assert_eq!(x.len(), T * n * xd, "vrnn grad: input of {} values for {n} sequences of {xd} inputs", x.len());
     assert_eq!(eps.len(), T * n * Z, "vrnn grad: noise of {} values for {n} sequences", eps.len());
     let mut rows = vec![Row::default(); T * n];
     let mut h = vec![[0f32; H]; n];
@@ -320,10 +391,10 @@ pub fn forward(w: &VrnnWeights, x: &[f32], eps: &[f32], n: usize, with_lv: bool)
         for i in 0..n {
             let r = t * n + i;
             let row = &mut rows[r];
-            row.x.copy_from_slice(&x[r * X..(r + 1) * X]);
+            let xr = &x[r * xd..(r + 1) * xd];
             row.eps.copy_from_slice(&eps[r * Z..(r + 1) * Z]);
             row.h = h[i];
-            row.px1 = w.px1.fwd(&row.x);
+            row.px1 = w.px1.fwd(xr);
             row.px2 = w.px2.fwd(&relu(row.px1));
             let px = relu(row.px2);
             let ex = w.enc_x.fwd(&px);
@@ -351,13 +422,16 @@ pub fn forward(w: &VrnnWeights, x: &[f32], eps: &[f32], n: usize, with_lv: bool)
             h[i] = hn;
         }
     }
-    let mut tape = VrnnTape { n, rows, lv: Vec::new(), rep: h, kl: 0.0, nll: 0.0 };
+    let mut tape = VrnnTape { n, x_dim: xd, x: x.to_vec(), rows, lv: Vec::new(), mu_x: Vec::new(), sp_x: Vec::new(), sd_x: Vec::new(), rep: h, kl: 0.0, nll: 0.0 };
     if with_lv {
         let (mut kl, mut nll) = (0f32, 0f32);
+        let (mut mu_x, mut sp_x, mut sd_x) = (vec![0f32; T * n * xd], vec![0f32; T * n * xd], vec![0f32; T * n * xd]);
+        let mut dh = vec![0f32; 2 * xd];
         tape.lv = tape
             .rows
             .iter()
-            .map(|row| {
+            .enumerate()
+            .map(|(r, row)| {
                 let mut l = LvRow { p1: w.pr1.fwd(&row.h), ..LvRow::default() };
                 l.p2 = w.pr2.fwd(&relu(l.p1));
                 let ph = w.pr_head.fwd(&relu(l.p2));
@@ -374,17 +448,19 @@ pub fn forward(w: &VrnnWeights, x: &[f32], eps: &[f32], n: usize, with_lv: bool)
                 dec_in[F..].copy_from_slice(&row.h);
                 l.d1 = w.dec1.fwd(&dec_in);
                 l.d2 = w.dec2.fwd(&relu(l.d1));
-                let dh = w.dec_head.fwd(&relu(l.d2));
-                for k in 0..X {
-                    l.mu_x[k] = dh[k];
-                    l.sp_x[k] = softplus(dh[X + k]);
-                    l.sd_x[k] = l.sp_x[k] + MIN_STD as f32;
-                    let (d, s) = (row.x[k] - l.mu_x[k], l.sd_x[k]);
+                w.dec_head.fwd_into(&relu(l.d2), &mut dh);
+                for k in 0..xd {
+                    let q = r * xd + k;
+                    mu_x[q] = dh[k];
+                    sp_x[q] = softplus(dh[xd + k]);
+                    sd_x[q] = sp_x[q] + MIN_STD as f32;
+                    let (d, s) = (x[q] - mu_x[q], sd_x[q]);
                     nll += s.ln() + (d * d) / (2.0 * (s * s)) + HALF_LN_2PI as f32;
                 }
                 l
             })
             .collect();
+        (tape.mu_x, tape.sp_x, tape.sd_x) = (mu_x, sp_x, sd_x);
         tape.kl = kl / n as f32;
         tape.nll = nll / n as f32;
     }
@@ -397,8 +473,9 @@ pub fn forward(w: &VrnnWeights, x: &[f32], eps: &[f32], n: usize, with_lv: bool)
 pub fn backward(w: &VrnnWeights, tape: &VrnnTape, d_rep: &[[f32; H]], lv_weight: f32) -> VrnnGrads {
     let n = tape.n;
     assert_eq!(d_rep.len(), n, "vrnn grad: d_rep of {} rows for {n} sequences", d_rep.len());
+    let xd = tape.x_dim;
     let mut g = VrnnGrads {
-        px1: LayerGrad::zero(),
+        px1: InGrad::zero(xd),
         px2: LayerGrad::zero(),
         enc_x: LayerGrad::zero(),
         rnn_x: LayerGrad::zero(),
@@ -425,8 +502,9 @@ pub fn backward(w: &VrnnWeights, tape: &VrnnTape, d_rep: &[[f32; H]], lv_weight:
             pr_head: LayerGrad::zero(),
             dec1: LayerGrad::zero(),
             dec2: LayerGrad::zero(),
-            dec_head: LayerGrad::zero(),
+            dec_head: OutGrad::zero(2 * xd),
         };
+        let mut d_dh = vec![0f32; 2 * xd];
         for (r, (row, l)) in tape.rows.iter().zip(&tape.lv).enumerate() {
             // KL(q || p) per latent dim.
             let mut d_ph = [0f32; 2 * Z];
@@ -447,12 +525,12 @@ pub fn backward(w: &VrnnWeights, tape: &VrnnTape, d_rep: &[[f32; H]], lv_weight:
             lg.pr1.acc(&row.h, &d1);
             let dh_prior = w.pr1.back(&d1);
             // Gaussian NLL of x_t.
-            let mut d_dh = [0f32; 2 * X];
-            for k in 0..X {
-                let (d, s) = (row.x[k] - l.mu_x[k], l.sd_x[k]);
+            for k in 0..xd {
+                let q = r * xd + k;
+                let (d, s) = (tape.x[q] - tape.mu_x[q], tape.sd_x[q]);
                 let v = s * s;
                 d_dh[k] = -c * d / v;
-                d_dh[X + k] = c * (1.0 / s - d * d / (v * s)) * softplus_slope(l.sp_x[k]);
+                d_dh[xd + k] = c * (1.0 / s - d * d / (v * s)) * softplus_slope(tape.sp_x[q]);
             }
             lg.dec_head.acc(&relu(l.d2), &d_dh);
             let dd2 = relu_back(&l.d2, w.dec_head.back(&d_dh));
@@ -528,7 +606,7 @@ pub fn backward(w: &VrnnWeights, tape: &VrnnTape, d_rep: &[[f32; H]], lv_weight:
         let d2 = relu_back(&row.px2, dpx);
         g.px2.acc(&relu(row.px1), &d2);
         let d1 = relu_back(&row.px1, w.px2.back(&d2));
-        g.px1.acc(&row.x, &d1);
+        g.px1.acc(&tape.x[r * xd..(r + 1) * xd], &d1);
     }
     g
 }
@@ -545,15 +623,22 @@ mod tests {
 
     /// Representation, `L_v` and every parameter gradient of a loss
     /// `sum(rep * c) + gamma L_v` equal what candle's autograd gives for
-    /// `Vrnn::forward`, with and without `L_v`.
+    /// `Vrnn::forward`, with and without `L_v`, at several input widths.
     #[test]
     fn gradients_match_candle_autograd() {
         let mut rng = <rand::rngs::StdRng as rand::SeedableRng>::seed_from_u64(crate::util::derive_seed(3, "vrnn-grad"));
-        let mut p = Params::new();
-        let v = Vrnn::new(&mut p, &mut rng).unwrap();
-        let w = VrnnWeights::new(&v).unwrap();
-        for (n, with_lv, gamma) in [(32usize, true, 0.5f64), (5, false, 0.0), (1, true, 1.0)] {
-            let x = (normal_noise(T * n, X, &mut rng).unwrap() * 2.0).unwrap();
+        // The raw width (one network for its three cases), then the widths of `tta`
+        // and `raw+tta` (nn::features), a network each.
+        let mut net: Option<(usize, Params, Vrnn)> = None;
+        for (x_dim, n, with_lv, gamma) in [(4usize, 32usize, true, 0.5f64), (4, 5, false, 0.0), (4, 1, true, 1.0), (7, 9, true, 0.5), (11, 3, false, 0.0), (11, 16, true, 1.0)] {
+            if net.as_ref().is_none_or(|(d, _, _)| *d != x_dim) {
+                let mut p = Params::new();
+                let v = Vrnn::with_input(&mut p, x_dim, &mut rng).unwrap();
+                net = Some((x_dim, p, v));
+            }
+            let (_, p, v) = net.as_ref().unwrap();
+            let w = VrnnWeights::new(v).unwrap();
+            let x = (normal_noise(T * n, x_dim, &mut rng).unwrap() * 2.0).unwrap();
             let eps = normal_noise(T * n, Z, &mut rng).unwrap();
             let c = normal_noise(n, H, &mut rng).unwrap();
             let pass = v.forward(&x, n, Some(&eps), with_lv).unwrap();
@@ -565,7 +650,7 @@ mod tests {
             let tape = forward(&w, &vals(&x), &vals(&eps), n, with_lv);
             let rep: Vec<f32> = tape.rep.iter().flatten().copied().collect();
             for (a, b) in rep.iter().zip(vals(&pass.rep)) {
-                assert!((a - b).abs() < 1e-5, "n {n}: rep {a} vs {b}");
+                assert!((a - b).abs() < 1e-5, "width {x_dim}, n {n}: rep {a} vs {b}");
             }
             if with_lv {
                 let (kl, nll) = (pass.kl.unwrap().to_scalar::<f32>().unwrap(), pass.nll.unwrap().to_scalar::<f32>().unwrap());
@@ -582,7 +667,7 @@ mod tests {
                 let name = p.vars().find(|(_, var)| var.as_tensor().id() == t.id()).unwrap().0.clone();
                 let scale = want.iter().fold(0f32, |m, x| m.max(x.abs()));
                 let worst = g.iter().zip(&want).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
-                assert!(worst < 1e-5, "n {n}, lv {with_lv}: {name} differs by {worst} (scale {scale})");
+                assert!(worst < 1e-5, "width {x_dim}, n {n}, lv {with_lv}: {name} differs by {worst} (scale {scale})");
             }
         }
     }

@@ -61,7 +61,7 @@ pub fn measure(method: &str, hparams: &serde_json::Map<String, serde_json::Value
     times.sort_by(f64::total_cmp);
     let (mut infer, mut infer_cpu) = (Vec::new(), Vec::new());
     for &b in infer_batches {
-        let windows: Vec<_> = (0..b).map(|i| data.train.x[i % n]).collect();
+        let windows: Vec<_> = (0..b).map(|i| data.train.x[i % n].clone()).collect();
         let x = windows_tensor(windows.iter(), b)?;
         alg.predict(&x, b)?; // warm-up
         let reps = (100_000 / b).max(5);
@@ -131,7 +131,8 @@ pub fn compare_inference(batches: &[usize], rounds: usize, windows_per_round: us
         let max_abs_diff = fast.predict(&xs, b).iter().zip(candle()?).map(|(a, c)| (a - c).abs()).fold(0f32, f32::max);
         let reps = (windows_per_round / b).max(3);
         // The same windows window-major, as a caller holds them.
-        let windows: Vec<crate::nn::normalizer::Window> = (0..b).map(|i| std::array::from_fn(|t| std::array::from_fn(|f| xs[(t * b + i) * crate::sample::N_FEATURES + f]))).collect();
+        let nf = crate::sample::N_FEATURES;
+        let windows: Vec<crate::nn::data::Input> = (0..b).map(|i| (0..crate::sample::WINDOW_STEPS).flat_map(|t| xs[(t * b + i) * nf..(t * b + i + 1) * nf].to_vec()).collect()).collect();
         let (mut best_fast, mut best_candle, mut best_one, mut best_predict) = (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
         for _ in 0..rounds {
             let t0 = crate::util::thread_cpu_s();

@@ -120,3 +120,30 @@ fn bench_job_keys_change_with_every_result_parameter_and_only_then() {
     let other = plan::jobs(&suite.name, suite.seed, &cfg2, &fp);
     assert!(jobs.iter().zip(&other).all(|(a, b)| a.key != b.key));
 }
+
+#[test]
+fn bench_features_run_each_learned_method_at_each_representation() {
+    let cfg = with_section("[benchmark]\nmethods = [\"ctsdg\", \"erm\", \"cv-tta\"]\nfeatures = [\"raw\", \"tta\", \"raw+tta\"]\n[benchmark.hparams.erm]\nlr = 0.01\n[benchmark.hparams.\"erm@tta\"]\nhidden = 8\n").unwrap();
+    assert_eq!(cfg.methods, ["ctsdg", "ctsdg@tta", "ctsdg@raw+tta", "erm", "erm@tta", "erm@raw+tta", "cv-tta"]);
+    assert_eq!(cfg.references, ["cv-tta"]);
+    // A variant takes its base's table, then its own.
+    assert_eq!(cfg.hparams["erm@tta"]["lr"], 0.01);
+    assert_eq!(cfg.hparams["erm@tta"]["hidden"], 8);
+    assert!(!cfg.hparams["erm@raw+tta"].contains_key("hidden"));
+    assert!(cfg.hparams["ctsdg@tta"].contains_key("phase1_epochs"), "preset-wide keys reach the variants");
+    // Without raw, the plain methods are left out; a variant may be listed by name.
+    let cfg = with_section("[benchmark]\nmethods = [\"erm\", \"gap-tta\"]\nfeatures = [\"tta\"]\n").unwrap();
+    assert_eq!(cfg.methods, ["erm@tta", "gap-tta"]);
+    let cfg = with_section("[benchmark]\nmethods = [\"erm@raw+tta\"]\n").unwrap();
+    assert_eq!(cfg.methods, ["erm@raw+tta"]);
+    for (section, msg) in [
+        ("[benchmark]\nfeatures = [\"speed\"]\n", "benchmark.features: 'speed' is not an input representation"),
+        ("[benchmark]\nfeatures = []\n", "benchmark.features: is empty"),
+        ("[benchmark]\nfeatures = [\"tta\", \"tta\"]\n", "listed twice"),
+        ("[benchmark]\nmethods = [\"erm\"]\n[benchmark.hparams.erm]\nfeatures = \"speed\"\n", "benchmark.hparams.erm"),
+        ("[benchmark]\nmethods = [\"cv-tta\"]\n[benchmark.hparams.cv-tta]\nfeatures = \"tta\"\n", "has no such hyperparameter"),
+    ] {
+        let e = with_section(section).unwrap_err();
+        assert!(e.contains(msg), "{section}: {e}");
+    }
+}

@@ -61,3 +61,28 @@ fn bench_job_key_changes_with_a_default_hyperparameter_and_the_version() {
     other_lr.insert("lr".into(), serde_json::json!(0.5));
     assert_ne!(erm_key(erm, &other_lr).0, base);
 }
+
+#[test]
+fn bench_job_key_changes_with_features_and_raw_is_the_default() {
+    let erm = algorithms::find("erm").unwrap();
+    let none = serde_json::Map::new();
+    let (base, spec) = erm_key(erm, &none);
+    assert!(!spec.hparams.contains_key("features"), "the default is not written into the key");
+    let with = |v: &str| {
+        let mut m = serde_json::Map::new();
+        m.insert("features".into(), serde_json::json!(v));
+        m
+    };
+    assert_eq!(erm_key(erm, &with("raw")).0, base, "features = \"raw\" is the default job");
+    let (tta, spec) = erm_key(erm, &with("tta"));
+    assert_ne!(tta, base);
+    assert_eq!(spec.hparams["features"], "tta");
+    let (both, _) = erm_key(erm, &with("raw+tta"));
+    assert!(both != base && both != tta);
+    // The variant entry `erm@tta` resolves to the same hyperparameters as erm with
+    // features = "tta" (its key differs by its method name only).
+    let variant = algorithms::find("erm@tta").unwrap();
+    assert_eq!(plan::method_identity(variant, &none), plan::method_identity(erm, &with("tta")));
+    assert_eq!(variant.version, erm.version);
+    assert!(algorithms::find("cv-tta@tta").is_err() && algorithms::find("erm@raw").is_err(), "references have no representation variants; raw is the plain name");
+}

@@ -43,6 +43,7 @@ mod interrupt_resume;
 mod model_algorithms;
 mod model_diagnosis;
 mod model_end_to_end;
+mod model_features;
 mod model_references;
 mod model_store;
 mod netgen;

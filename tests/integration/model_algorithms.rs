@@ -310,7 +310,7 @@ fn ctsdg_and_erm_overfit_64_windows() {
     let mut d = TrainData::from_samples(&s, &["A".into(), "B".into()], 0.2, &mut algorithms::rng_for(0, "split")).unwrap();
     // Train on all 64 windows and select on them too.
     let mut all = d.train.clone();
-    all.x.extend(d.val.x.iter().copied());
+    all.x.extend(d.val.x.iter().cloned());
     all.y.extend(d.val.y.iter().copied());
     all.domain.extend(d.val.domain.iter().copied());
     assert_eq!(all.len(), 64);
@@ -374,4 +374,44 @@ fn algorithm_ccsa_pairs_only_cross_domain_windows() {
     assert!((got - want).abs() < 1e-5, "{got} vs {want}");
     let one_domain = csa_loss(&rep, &classes, &[0, 0, 0, 0], 1.0).unwrap().to_scalar::<f32>().unwrap();
     assert_eq!(one_domain, 0.0);
+}
+
+#[test]
+fn algorithm_registry_every_learned_entry_trains_saves_and_loads_at_each_input_representation() {
+    use ctsdg_sim::nn::features::Features;
+    init_threads();
+    let s = synthetic_domains(&["A", "B"], 40, 3);
+    let raw: Vec<_> = synthetic_domains(&["A", "B"], 8, 4).iter().map(|s| s.features()).collect();
+    let dir = tempfile::tempdir().unwrap();
+    for f in [Features::Tta, Features::RawTta] {
+        let d = TrainData::from_samples_with(&s, &["A".into(), "B".into()], 0.2, f, &mut algorithms::rng_for(0, "split")).unwrap();
+        assert_eq!((d.normalizer.features, d.train.x[0].len()), (f, 10 * f.width()));
+        for e in ALGORITHMS.iter().filter(|e| !e.reference) {
+            let mut hp = (e.default_hparams)();
+            hp["features"] = serde_json::json!(f.as_str());
+            let mut a = (e.build)(&InputSpec::default(), 2, &hp, 1).unwrap();
+            assert_eq!((a.features(), a.hparams()["features"].as_str()), (f, Some(f.as_str())), "{}", e.name);
+            let n_raw = (e.build)(&InputSpec::default(), 2, &(e.default_hparams)(), 1).unwrap().n_params();
+            assert!(a.n_params() > n_raw, "{} at {f}: the first layer reads more inputs", e.name);
+            a.attach_normalizer(&d.normalizer);
+            for epoch in [0, 30] {
+                a.begin_epoch(epoch, &d.train).unwrap();
+                let losses = a.update(&Batch { data: &d.train, idx: &(0..16).collect::<Vec<_>>() }).unwrap();
+                assert!(losses.iter().all(|(_, v)| v.is_finite()), "{} at {f}: {losses:?}", e.name);
+            }
+            let m = trained(a, &d, 1);
+            let want = m.predict_proba(&raw).unwrap();
+            assert!(want.iter().all(|p| p[0].is_finite() && (p[0] + p[1] - 1.0).abs() < 1e-5), "{} at {f}", e.name);
+            let path = dir.path().join(format!("{}-{}", e.name, f.as_str()));
+            m.save(&path).unwrap();
+            let loaded = TrainedModel::load(&path).unwrap();
+            assert_eq!(loaded.algorithm.features(), f);
+            assert_eq!(loaded.predict_proba(&raw).unwrap(), want, "{} at {f}: loaded model predicts differently", e.name);
+        }
+        // A normaliser of other inputs than the model's is refused.
+        let path = dir.path().join(format!("erm-{}", f.as_str()));
+        std::fs::write(path.join("normalizer.json"), serde_json::to_vec(&ctsdg_sim::nn::Normalizer::identity(Features::Raw)).unwrap()).unwrap();
+        let e = TrainedModel::load(&path).err().expect("a raw normaliser for a tta model").to_string();
+        assert!(e.contains("normalizer.json") && e.contains(f.as_str()), "{e}");
+    }
 }

@@ -118,7 +118,7 @@ fn normaliser_is_fitted_on_the_training_split_only() {
     assert_ne!(d.normalizer, Normalizer::fit(&all));
     // The normalised training features have mean ~0 and std ~1.
     let n = (d.train.len() * 10) as f64;
-    let mean: f64 = d.train.x.iter().flatten().map(|r| r[0] as f64).sum::<f64>() / n;
+    let mean: f64 = d.train.x.iter().flat_map(|w| w.chunks_exact(4)).map(|r| r[0] as f64).sum::<f64>() / n;
     assert!(mean.abs() < 1e-4, "{mean}");
 }
 
