@@ -5,6 +5,7 @@
 //! last the `done` marker (each atomically), so a killed worker leaves a job that
 //! simply runs again.
 use super::plan::{JobFile, JobKind, DONE_FILE, JOB_FILE, MODEL_DIR, RESULT_FILE};
+use super::strata::{self, Strata};
 use super::BenchError;
 use crate::model::store::DomainScore;
 use crate::model::train::{NoProgress, TrainSpec};
@@ -35,10 +36,18 @@ pub struct OfflineMetrics {
     pub epochs_run: usize,
     pub best_epoch: Option<usize>,
     pub stopped_early: bool,
-    /// Stopped early before the epoch cap (`None`: a reference rule, fitted without
-    /// epochs).
+    /// The convergence rule of `model::train` (`None`: a reference rule, fitted
+    /// without epochs; lines written before the rule: stopped early before the cap).
     #[serde(default)]
     pub converged: Option<bool>,
+    /// The kept weights sit on an early plateau (`model::train`; `None`: a reference
+    /// rule, or a line written before the rule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateau: Option<bool>,
+    /// Whether the run was restarted once after an early plateau (`None` as for
+    /// `plateau`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restarted: Option<bool>,
     /// Collapsed: the kept weights' source-validation accuracy is at most 5 points
     /// above the validation split's majority-class share (`model::train`).
     #[serde(default)]
@@ -50,6 +59,10 @@ pub struct OfflineMetrics {
     /// hyperparameters); absent: trained by this job.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_from: Option<String>,
+    /// Scores per cv-tta margin stratum and on the interactive windows
+    /// ([`super::strata`]; absent from lines written before them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strata: Option<Strata>,
 }
 
 /// One line of `results.jsonl` (and a job's `result.json`).
@@ -87,6 +100,10 @@ pub struct ClosedLoopMetrics {
     pub trigger_accuracy: Option<f64>,
     #[serde(default)]
     pub trigger_pairs: usize,
+    /// The trigger-moment scores per cv-tta margin stratum of the trigger window
+    /// ([`super::strata`]; absent from lines written before them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trigger_strata: Option<Strata>,
     pub first_prediction_accuracy: f64,
     pub final_accuracy: f64,
     pub mean_stable_correct_horizon_s: f64,
@@ -177,6 +194,18 @@ pub fn read_job(dir: &Path) -> Result<JobFile, BenchError> {
     serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a job file: {e}") })
 }
 
+/// Whether an ok result lacks the current strata (`bench::strata`) counted with
+/// `threshold_s`: the job is then re-scored.
+pub fn needs_rescore(r: &JobResult, threshold_s: f64) -> bool {
+    let current = |s: &Option<Strata>| s.as_ref().is_some_and(|s| s.is_current(threshold_s));
+    r.status == Status::Ok
+        && match (&r.offline, &r.closed_loop) {
+            (Some(o), _) => !current(&o.strata),
+            (_, Some(c)) => !current(&c.trigger_strata),
+            _ => false,
+        }
+}
+
 /// Reads a finished job's `result.json`.
 pub fn read_result(dir: &Path) -> Result<JobResult, BenchError> {
     let p = dir.join(RESULT_FILE);
@@ -194,6 +223,11 @@ pub fn is_done(dir: &Path) -> bool {
 pub fn run(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
     let t0 = Instant::now();
     let job = read_job(dir)?;
+    if is_done(dir) {
+        if let Some(r) = rescore(dir, &job)? {
+            return finish(dir, &job, r);
+        }
+    }
     let spec = &job.spec;
     let (offline, closed_loop) = match spec.kind {
         JobKind::Offline => (Some(offline(dir, &job)?), None),
@@ -213,6 +247,11 @@ pub fn run(dir: &Path, attempt: u32) -> Result<JobResult, BenchError> {
         offline,
         closed_loop,
     };
+    finish(dir, &job, result)
+}
+
+/// Writes `result.json` and then the `done` marker.
+fn finish(dir: &Path, job: &JobFile, result: JobResult) -> Result<JobResult, BenchError> {
     let rp = dir.join(RESULT_FILE);
     crate::util::write_atomic(&rp, &serde_json::to_vec_pretty(&result).expect("result serialises")).map_err(io(&rp))?;
     let dp = dir.join(DONE_FILE);
@@ -247,10 +286,10 @@ fn offline(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
     let target = job.read_domains(&spec.target)?;
     if let Some((model, from, key)) = shared_model(dir, job)? {
         copy_model_dir(&from, &dir.join(MODEL_DIR))?;
-        return Ok(OfflineMetrics { model_from: Some(key), ..metrics(model, &target)? });
+        return Ok(OfflineMetrics { model_from: Some(key), ..metrics(dir, job, model, &target)? });
     }
     let source = job.read_domains(&spec.source)?;
-    score(dir, train_on(job, &source)?, &target)
+    score(dir, job, train_on(job, &source)?, &target)
 }
 
 /// The model trained by the job named in `model_from` when that job is done, with its
@@ -301,36 +340,145 @@ pub const HOLDOUT_FILE: &str = "holdout.json";
 /// the job's seed (so each seed holds out other windows); trains on one part, scores
 /// the other, and records both parts' sample ids in `holdout.json`.
 fn in_domain(dir: &Path, job: &JobFile) -> Result<OfflineMetrics, BenchError> {
+    let (train_fraction, train, test) = in_domain_parts(job)?;
     let spec = &job.spec;
-    let params = spec.in_domain.clone().ok_or_else(|| BenchError::Job("in-domain job without in_domain parameters".into()))?;
-    let all = job.read_domains(&spec.target)?;
-    let h = crate::nn::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split")).map_err(crate::model::ModelError::from)?;
-    let pick = |idx: &[usize]| -> Vec<crate::sample::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
-    let (train, test) = (pick(&h.train), pick(&h.test));
     let record = HoldoutFile {
         domain: spec.target.join(","),
-        train_fraction: params.train_fraction,
+        train_fraction,
         train: train.iter().map(|s| s.sample_id.clone()).collect(),
         test: test.iter().map(|s| s.sample_id.clone()).collect(),
     };
     let hp = dir.join(HOLDOUT_FILE);
     crate::util::write_atomic(&hp, &serde_json::to_vec_pretty(&record).expect("holdout serialises")).map_err(io(&hp))?;
-    score(dir, train_on(job, &train)?, &test)
+    score(dir, job, train_on(job, &train)?, &test)
+}
+
+/// The two parts of an in-domain job's seeded split: its train fraction, the windows
+/// trained on and those scored.
+fn in_domain_parts(job: &JobFile) -> Result<(f64, Vec<crate::sample::Sample>, Vec<crate::sample::Sample>), BenchError> {
+    let spec = &job.spec;
+    let params = spec.in_domain.clone().ok_or_else(|| BenchError::Job("in-domain job without in_domain parameters".into()))?;
+    let all = job.read_domains(&spec.target)?;
+    let h = crate::nn::data::holdout_split(&all, params.train_fraction, &mut crate::algorithms::rng_for(spec.seed, "in-domain-split")).map_err(crate::model::ModelError::from)?;
+    let pick = |idx: &[usize]| -> Vec<crate::sample::Sample> { idx.iter().map(|&i| all[i].clone()).collect() };
+    Ok((params.train_fraction, pick(&h.train), pick(&h.test)))
+}
+
+/// `jobs/<key>/scored.csv`: every scored window with its tags ([`super::strata`]).
+pub const SCORED_FILE: &str = "scored.csv";
+
+/// The interactive threshold of the job's suite, seconds.
+fn interactive_margin(job: &JobFile) -> f64 {
+    job.interactive_margin_s.unwrap_or(strata::DEFAULT_INTERACTIVE_MARGIN_S)
+}
+
+/// Re-scores a finished job whose result predates the strata or whose interactive
+/// threshold changed, without training: an offline or in-domain job scores its saved
+/// model again (a model trained before the convergence rule is diagnosed by it first;
+/// one on an early plateau is not re-scored but trained again, which restarts it), a
+/// closed-loop job recounts its stored `pairs.jsonl`. The job's other fields (wall
+/// time, attempts, training record) stay. `None`: the job must run afresh.
+fn rescore(dir: &Path, job: &JobFile) -> Result<Option<JobResult>, BenchError> {
+    let old = read_result(dir)?;
+    if old.status != Status::Ok || old.key != job.key {
+        return Ok(None);
+    }
+    match (job.spec.kind, &old.offline, &old.closed_loop) {
+        (JobKind::Offline | JobKind::InDomain, Some(o), _) => Ok(rescore_offline(dir, job, o)?.map(|m| JobResult { offline: Some(m), ..old.clone() })),
+        (JobKind::ClosedLoop, _, Some(c)) => Ok(rescore_closed_loop(dir, job, c)?.map(|m| JobResult { closed_loop: Some(m), ..old.clone() })),
+        _ => Ok(None),
+    }
+}
+
+fn rescore_offline(dir: &Path, job: &JobFile, old: &OfflineMetrics) -> Result<Option<OfflineMetrics>, BenchError> {
+    let spec = &job.spec;
+    if spec.kind == JobKind::Offline && job.model_from.is_some() {
+        // A shared model: scored again as a fresh job scores it (its trainer runs
+        // first when both are pending).
+        return Ok(Some(offline(dir, job)?));
+    }
+    let model_dir = dir.join(MODEL_DIR);
+    if !model_dir.join(crate::model::store::CONFIG_FILE).is_file() {
+        return Ok(None);
+    }
+    let mut model = crate::model::TrainedModel::load(&model_dir)?;
+    let (train, target) = match spec.kind {
+        JobKind::InDomain => {
+            let (_, train, test) = in_domain_parts(job)?;
+            (train, test)
+        }
+        _ => (job.read_domains(&spec.source)?, job.read_domains(&spec.target)?),
+    };
+    let c = model.config.clone();
+    if c.converged.is_some() && c.plateau.is_none() && c.restart.is_none() {
+        // Trained before the convergence rule: its validation split is rebuilt as
+        // training built it (`model::train`) for the class prior.
+        let data = crate::nn::data::TrainData::from_samples(&train, &c.source_domains, c.options.val_fraction, &mut crate::algorithms::rng_for(c.seed, "split")).map_err(crate::model::ModelError::from)?;
+        let plateau = crate::model::train::early_plateau(c.best_epoch, c.best_val_acc, crate::model::train::majority_share(&data.val));
+        if plateau == Some(true) {
+            return Ok(None);
+        }
+        model.config.plateau = plateau;
+        model.config.converged = Some(crate::model::train::is_converged(c.stopped_early, c.epochs_run, plateau));
+        model.save(&model_dir)?;
+    }
+    Ok(Some(OfflineMetrics { model_from: old.model_from.clone(), ..metrics(dir, job, model, &target)? }))
+}
+
+/// The stored pair records of a closed-loop job, all targets.
+fn stored_pairs(dir: &Path, job: &JobFile) -> Result<Vec<crate::stream::metrics::PairRecord>, BenchError> {
+    let mut records = Vec::new();
+    for t in &job.spec.target {
+        let p = dir.join("stream").join(t).join("pairs.jsonl");
+        let text = std::fs::read_to_string(&p).map_err(io(&p))?;
+        for l in text.lines() {
+            records.push(serde_json::from_str::<crate::stream::metrics::PairRecord>(l).map_err(|e| BenchError::Job(format!("{}: {e}", p.display())))?);
+        }
+    }
+    Ok(records)
+}
+
+fn rescore_closed_loop(dir: &Path, job: &JobFile, old: &ClosedLoopMetrics) -> Result<Option<ClosedLoopMetrics>, BenchError> {
+    let Ok(records) = stored_pairs(dir, job) else { return Ok(None) };
+    // Records streamed before the trigger tags existed: stream again.
+    if records.iter().any(|r| r.offline_trigger_s.is_some() && r.trigger_margin_s.is_none()) {
+        return Ok(None);
+    }
+    let trigger_strata = crate::stream::metrics::trigger_strata(&job.spec.method, &records, interactive_margin(job));
+    Ok(Some(ClosedLoopMetrics { trigger_strata: Some(trigger_strata), ..old.clone() }))
 }
 
 /// Saves `model` to `model/` and scores it on `target` (its training report carries the
 /// `converged` and `degenerate` diagnoses).
-fn score(dir: &Path, model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
+fn score(dir: &Path, job: &JobFile, model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
     model.save(&dir.join(MODEL_DIR))?;
-    metrics(model, target)
+    metrics(dir, job, model, target)
 }
 
-/// Scores `model` on `target`.
-fn metrics(model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
+/// Scores `model` on `target`, with every window tagged (written to `scored.csv`) and
+/// counted per margin stratum.
+fn metrics(dir: &Path, job: &JobFile, model: crate::model::TrainedModel, target: &[crate::sample::Sample]) -> Result<OfflineMetrics, BenchError> {
     let report = model.evaluate(target)?;
     if !report.accuracy.is_finite() {
         return Err(BenchError::Job(format!("target accuracy is not finite ({})", report.accuracy)));
     }
+    let windows: Vec<crate::nn::normalizer::Window> = target.iter().map(|s| s.features()).collect();
+    let p = model.predict_proba(&windows)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| BenchError::Job(format!("{SCORED_FILE}: {e}"));
+    w.write_record(["sample_id", "domain", "label", "margin_s", "cv_correct", "correct", "p_pass"]).map_err(csv_err)?;
+    let mut tagged = Vec::with_capacity(target.len());
+    for ((s, win), p) in target.iter().zip(&windows).zip(&p) {
+        let y = s.label.class();
+        let t = strata::tag(win, y == 1);
+        // The evaluator's decision (`TrainedModel::evaluate`).
+        let ok = usize::from(p[1] > p[0]) == y;
+        w.write_record([s.sample_id.clone(), s.domain.clone(), if y == 1 { "pass" } else { "yield" }.to_string(), t.margin_s.to_string(), t.cv_correct.to_string(), ok.to_string(), p[1].to_string()]).map_err(csv_err)?;
+        tagged.push((t, ok));
+    }
+    let sp = dir.join(SCORED_FILE);
+    crate::util::write_atomic(&sp, &w.into_inner().map_err(|e| BenchError::Job(format!("{SCORED_FILE}: {e}")))?).map_err(io(&sp))?;
+    let strata = Strata::count(tagged, interactive_margin(job));
     let c = &model.config;
     Ok(OfflineMetrics {
         accuracy: report.accuracy,
@@ -342,9 +490,12 @@ fn metrics(model: crate::model::TrainedModel, target: &[crate::sample::Sample]) 
         best_epoch: c.best_epoch,
         stopped_early: c.stopped_early,
         converged: c.converged,
+        plateau: c.plateau,
+        restarted: c.converged.map(|_| c.restart.is_some()),
         degenerate: c.degenerate,
         train_s: c.wall_time_s,
         model_from: None,
+        strata: Some(strata),
     })
 }
 
@@ -377,16 +528,11 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
     let preset = suite.preset(&spec.preset)?.clone();
     let mut predictors: Vec<Box<dyn crate::stream::Predictor>> = vec![Box::new(crate::stream::ModelPredictor { name: spec.method.clone(), model })];
     let opts = crate::stream::StreamOptions { duration_s: params.duration_s, react: params.react, record_windows: false, sumo_ssm: false, policy: Default::default() };
-    let mut records = Vec::new();
     let mut react: Option<ReactMetrics> = None;
     for t in &spec.target {
         let net_dir = crate::netgen::domain_dir(nets_root, &suite.name, t);
         let out = dir.join("stream").join(t);
         let s = crate::stream::run(&net_dir, &out, &preset, &mut predictors, &opts).map_err(|e| BenchError::Job(format!("streaming {t}: {e}")))?;
-        let text = std::fs::read_to_string(out.join("pairs.jsonl")).map_err(io(&out))?;
-        for l in text.lines() {
-            records.push(serde_json::from_str::<crate::stream::metrics::PairRecord>(l).map_err(|e| BenchError::Job(format!("{}: {e}", out.display())))?);
-        }
         if let [d, r, ..] = s.modes.as_slice() {
             let acc = react.get_or_insert(ReactMetrics {
                 collision_vehicles: 0,
@@ -408,6 +554,7 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
             }
         }
     }
+    let records = stored_pairs(dir, job)?;
     let m = crate::stream::metrics::compute(&spec.method, &records);
     if m.pairs == 0 {
         return Err(BenchError::Job(format!("no pair resolved on {} in {} s", spec.target.join(","), params.duration_s)));
@@ -416,6 +563,7 @@ fn closed_loop(dir: &Path, job: &JobFile) -> Result<ClosedLoopMetrics, BenchErro
         accuracy: m.accuracy,
         trigger_accuracy: m.trigger_accuracy,
         trigger_pairs: m.trigger_pairs,
+        trigger_strata: Some(crate::stream::metrics::trigger_strata(&spec.method, &records, interactive_margin(job))),
         first_prediction_accuracy: m.first_prediction_accuracy,
         final_accuracy: m.final_accuracy,
         mean_stable_correct_horizon_s: m.mean_stable_correct_horizon_s,

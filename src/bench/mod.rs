@@ -21,6 +21,7 @@ pub mod job;
 pub mod plan;
 pub mod runner;
 pub mod slurm;
+pub mod strata;
 
 pub use config::{BenchConfig, ConfigError, SplitKind, SplitSpec};
 pub use job::{JobResult, Status};
@@ -292,7 +293,10 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
     let model_sources = plan::model_sources(&jobs);
     for PlannedJob { key, spec } in &jobs {
         let dir = plan::job_dir(&opts.out, key);
-        if job::is_done(&dir) {
+        // A done job whose result predates the strata (or another interactive
+        // threshold) runs again as a re-score (`job::run`), without training.
+        let stale = job::is_done(&dir) && job::read_result(&dir).is_ok_and(|r| job::needs_rescore(&r, cfg.interactive_margin_s));
+        if job::is_done(&dir) && !stale {
             skipped += 1;
             if !recorded.contains(key) {
                 to_record.push(job::read_result(&dir)?);
@@ -326,6 +330,7 @@ pub fn prepare(opts: &RunOptions, mut on_event: impl FnMut(BenchEvent)) -> Resul
             nets_root: Some(std::fs::canonicalize(&opts.nets_root).unwrap_or(opts.nets_root.clone())),
             recorded: spec.source.iter().chain(&spec.target).filter_map(|d| rec_domains.get(d).map(|r| (d.clone(), r.dir.clone()))).collect(),
             model_from: model_sources.get(key).cloned(),
+            interactive_margin_s: Some(cfg.interactive_margin_s),
         };
         let jp = dir.join(JOB_FILE);
         crate::util::write_atomic(&jp, &serde_json::to_vec_pretty(&jf).expect("job serialises")).map_err(io(&jp))?;

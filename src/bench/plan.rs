@@ -47,8 +47,9 @@ pub struct ClosedLoopParams {
 }
 
 /// 2: safety from the observed tracks (`stream::ssm`), the fair reactive vehicle, the
-/// oracle and the trigger-moment scores.
-pub const CLOSED_LOOP_VERSION: u32 = 2;
+/// oracle and the trigger-moment scores. 3: the pair records carry the cv-tta margin
+/// tags of their trigger window (`bench::strata`), for the trigger scores per stratum.
+pub const CLOSED_LOOP_VERSION: u32 = 3;
 
 /// Everything that determines a job's result (hashed into its key).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -190,6 +191,10 @@ pub struct JobFile {
     /// the model is the same either way).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_from: Option<String>,
+    /// The suite's interactive threshold (`[benchmark] interactive_margin_s`, seconds;
+    /// not hashed: changing it re-scores finished jobs without training them again).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interactive_margin_s: Option<f64>,
 }
 
 impl JobFile {

@@ -62,7 +62,26 @@ pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) 
     let data = TrainData::from_samples(samples, &spec.source_domains, spec.options.val_fraction, &mut algorithms::rng_for(spec.seed, "split"))?;
     let mut alg = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, spec.seed)?;
     alg.check_budget(spec.options.max_epochs)?;
-    let report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
+    let mut report = fit(alg.as_mut(), &data, &spec.options, &mut algorithms::rng_for(spec.seed, "shuffle"), progress)?;
+    // An early plateau is restarted once from a derived seed (`train` module doc); the
+    // run with the lower best validation loss is kept.
+    let mut restart = None;
+    if report.plateau == Some(true) {
+        let seed2 = train::restart_seed(spec.seed);
+        let mut alg2 = (entry.build)(&InputSpec::default(), spec.source_domains.len(), &hparams, seed2)?;
+        let mut report2 = fit(alg2.as_mut(), &data, &spec.options, &mut algorithms::rng_for(seed2, "shuffle"), progress)?;
+        let kept = match (report2.best_val_loss, report.best_val_loss) {
+            (Some(b), Some(a)) => b < a,
+            (b, _) => b.is_some(),
+        };
+        let wall = report.wall_time_s + report2.wall_time_s;
+        if kept {
+            alg = alg2;
+            std::mem::swap(&mut report, &mut report2);
+        }
+        report.wall_time_s = wall;
+        restart = Some(train::Restart { seed: seed2, kept });
+    }
     let config = TrainingConfig {
         format_version: store::FORMAT_VERSION,
         crate_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -81,6 +100,8 @@ pub fn train(samples: &[Sample], spec: &TrainSpec, progress: &mut dyn Progress) 
         best_val_acc: report.best_val_acc,
         stopped_early: report.stopped_early,
         converged: report.converged,
+        plateau: report.plateau,
+        restart,
         degenerate: report.degenerate,
         wall_time_s: report.wall_time_s,
     };

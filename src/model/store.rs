@@ -48,10 +48,17 @@ pub struct TrainingConfig {
     pub best_val_loss: Option<f64>,
     pub best_val_acc: Option<f64>,
     pub stopped_early: bool,
-    /// Stopped early, before the epoch cap (`None`: a reference rule, fitted without
+    /// The convergence rule of `model::train` (`None`: a reference rule, fitted without
     /// epochs; also in model directories older than this field).
     #[serde(default)]
     pub converged: Option<bool>,
+    /// The kept weights sit on an early plateau (`model::train` module doc; `None`: a
+    /// reference rule, or a model directory older than this field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateau: Option<bool>,
+    /// The run was restarted once after an early plateau (absent: it was not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restart: Option<super::train::Restart>,
     /// The kept weights' validation accuracy is at most 5 points above the validation
     /// split's majority-class share (a collapsed run; see `model::train`).
     #[serde(default)]

@@ -3,10 +3,21 @@
 //! stopping, and progress reports. Algorithms only implement `Algorithm::update`;
 //! reference rules (`Algorithm::trains_by_epochs` false) are fitted in one pass and
 //! run no epoch. Every run records its per-epoch history (which `model::store` saves
-//! as `history.csv` beside the model) and two diagnoses: `converged` (stopped early, before the epoch
-//! cap) and `degenerate` (the kept weights' validation accuracy is at most
-//! [`DEGENERATE_MARGIN`] above the validation split's majority-class share, the
-//! accuracy of a constant prediction: a collapsed run).
+//! as `history.csv` beside the model) and two diagnoses: `converged` and `degenerate`
+//! (the kept weights' validation accuracy is at most [`DEGENERATE_MARGIN`] above the
+//! validation split's majority-class share, the accuracy of a constant prediction: a
+//! collapsed run).
+//!
+//! **Convergence.** A run is *converged* when its validation loss stopped improving
+//! over a window of `patience` model-selection epochs (early stopping ended it before
+//! the epoch cap), after at least [`MIN_EPOCHS`] epochs, and it is not on an *early
+//! plateau*: its best epoch within the first [`PLATEAU_EPOCHS`] epochs while the kept
+//! weights' validation accuracy is at most [`PLATEAU_MARGIN`] above the validation
+//! split's majority-class share. `model::train` restarts a run that ends on an early
+//! plateau once, with a new initialisation (weights and batch order) from
+//! [`restart_seed`] of the run's seed, keeps the run with the lower best validation
+//! loss and flags it (`plateau`, not converged) when the kept run is still on an
+//! early plateau.
 use crate::nn::data::{windows_tensor, Split, TrainData};
 use super::ModelError;
 use crate::algorithms::{Algorithm, Batch};
@@ -18,6 +29,40 @@ use std::time::Instant;
 /// A run is `degenerate` when its validation accuracy is at most this much (0.05 = 5
 /// points) above the majority-class share of the validation split.
 pub const DEGENERATE_MARGIN: f64 = 0.05;
+/// A run that stopped before this many epochs is not converged (module doc).
+pub const MIN_EPOCHS: usize = 10;
+/// An early plateau has its best epoch (0-based) below this.
+pub const PLATEAU_EPOCHS: usize = 10;
+/// ... and a validation accuracy at most this much (0.20 = 20 points) above the
+/// validation split's majority-class share.
+pub const PLATEAU_MARGIN: f64 = 0.20;
+
+/// Whether a run whose kept epoch is `best_epoch` with validation accuracy `val_acc`
+/// sits on an early plateau of a validation split whose majority class has the share
+/// `prior` (module doc); `None` when one of them is unknown.
+pub fn early_plateau(best_epoch: Option<usize>, val_acc: Option<f64>, prior: Option<f64>) -> Option<bool> {
+    let (e, acc, prior) = (best_epoch?, val_acc?, prior?);
+    acc.is_finite().then_some(e < PLATEAU_EPOCHS && acc <= prior + PLATEAU_MARGIN)
+}
+
+/// The convergence rule (module doc).
+pub fn is_converged(stopped_early: bool, epochs_run: usize, plateau: Option<bool>) -> bool {
+    stopped_early && epochs_run >= MIN_EPOCHS && plateau != Some(true)
+}
+
+/// A run restarted after an early plateau: the restart's seed ([`restart_seed`]) and
+/// whether its weights were kept (lower best validation loss than the first run's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Restart {
+    pub seed: u64,
+    pub kept: bool,
+}
+
+/// The initialisation seed of a restarted run, derived from the run's seed.
+pub fn restart_seed(seed: u64) -> u64 {
+    let h = crate::util::sha256_hex(format!("{seed}/restart-after-early-plateau").as_bytes());
+    u64::from_str_radix(&h[..16], 16).expect("hex digits")
+}
 
 /// Options of the shared loop (paper defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,9 +142,12 @@ pub struct TrainReport {
     pub best_val_loss: Option<f64>,
     pub best_val_acc: Option<f64>,
     pub stopped_early: bool,
-    /// Stopped early, before the epoch cap (`None`: a reference fitted without
+    /// The convergence rule of the module doc (`None`: a reference fitted without
     /// epochs, for which convergence has no meaning).
     pub converged: Option<bool>,
+    /// The kept weights sit on an early plateau (module doc; `None`: no selected
+    /// epoch or no validation accuracy).
+    pub plateau: Option<bool>,
     /// The kept weights' validation accuracy is within [`DEGENERATE_MARGIN`] of the
     /// validation split's class prior or below it (`None`: no validation accuracy).
     pub degenerate: Option<bool>,
@@ -165,6 +213,7 @@ pub fn fit(alg: &mut dyn Algorithm, data: &TrainData, opts: &TrainOptions, shuff
             best_val_acc: acc,
             stopped_early: false,
             converged: None,
+            plateau: None,
             degenerate: is_degenerate(acc, &data.val),
             wall_time_s: t0.elapsed().as_secs_f64(),
             history: Vec::new(),
@@ -234,13 +283,15 @@ pub fn fit(alg: &mut dyn Algorithm, data: &TrainData, opts: &TrainOptions, shuff
     };
     // Without a selected epoch the last weights are kept: diagnose those.
     let kept_acc = best_val_acc.or_else(|| history.last().map(|r| r.val_acc).filter(|a| a.is_finite()));
+    let plateau = early_plateau(best_epoch, best_val_acc, majority_share(&data.val));
     Ok(TrainReport {
         epochs_run: history.len(),
         best_epoch,
         best_val_loss,
         best_val_acc,
         stopped_early,
-        converged: Some(stopped_early),
+        converged: Some(is_converged(stopped_early, history.len(), plateau)),
+        plateau,
         degenerate: is_degenerate(kept_acc, &data.val),
         wall_time_s: t0.elapsed().as_secs_f64(),
         history,

@@ -5,6 +5,7 @@
 //! never trains or simulates.
 pub mod plots;
 pub mod stats;
+pub mod strata;
 pub mod table;
 pub mod tsne;
 
@@ -129,6 +130,92 @@ impl Summary {
         }
         c
     }
+}
+
+/// Runs that recorded the convergence rule's early-plateau check, of which restarted,
+/// and of which still on a plateau after it (flagged).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RestartCounts {
+    pub checked: usize,
+    pub restarted: usize,
+    pub flagged: usize,
+}
+
+impl Summary {
+    /// Every offline and in-domain run trained by epochs (see [`RestartCounts`]).
+    pub fn restart_counts(&self) -> RestartCounts {
+        let mut c = RestartCounts::default();
+        for (_, r) in self.cells.values().chain(self.in_domain.values()).flatten() {
+            let Some(o) = &r.offline else { continue };
+            let Some(restarted) = o.restarted else { continue };
+            c.checked += 1;
+            c.restarted += usize::from(restarted);
+            c.flagged += usize::from(o.plateau == Some(true));
+        }
+        c
+    }
+}
+
+/// The README's line on the convergence rule and the share of runs it restarted.
+fn convergence_line(s: &Summary) -> String {
+    use crate::model::train::{MIN_EPOCHS, PLATEAU_EPOCHS, PLATEAU_MARGIN};
+    let c = s.restart_counts();
+    if c.checked == 0 {
+        return String::new();
+    }
+    format!(
+        "Convergence: a run is converged when early stopping ended it (its validation loss did not improve for `patience` epochs) after at least {MIN_EPOCHS} epochs and not on an early plateau (best epoch within the first {PLATEAU_EPOCHS}, validation accuracy at most {:.0} points above the class prior); a run on an early plateau is restarted once from a seed derived from its own, and flagged when still on one. Restarted: {} of {} trained runs ({:.1}%); still on a plateau after the restart (flagged): {}.\n\n",
+        PLATEAU_MARGIN * 100.0,
+        c.restarted,
+        c.checked,
+        100.0 * c.restarted as f64 / c.checked as f64,
+        c.flagged
+    )
+}
+
+/// The README's minimum detectable difference: per row kind of the paired table
+/// against ERM (else cv-tta), the number of pairs and the half-width of the paired 95%
+/// interval, median (and range) over the methods.
+pub fn detectable_line(tabs: &[Table]) -> String {
+    let Some(t) = PAIRED_BASES.iter().find_map(|(_, id, _)| tabs.iter().find(|t| t.id == *id)) else { return String::new() };
+    // (row label, n pairs, half-widths)
+    let mut rows: Vec<(String, usize, Vec<f64>)> = Vec::new();
+    for r in &t.rows {
+        let Row::Data { label, cells, .. } = r else { continue };
+        for c in cells.iter().flatten() {
+            if let Some((lo, hi)) = c.ci {
+                match rows.iter_mut().find(|x| &x.0 == label) {
+                    Some(x) => x.2.push((hi - lo) / 2.0),
+                    None => rows.push((label.clone(), c.n, vec![(hi - lo) / 2.0])),
+                }
+            }
+        }
+    }
+    let pooled: Vec<&(String, usize, Vec<f64>)> = rows.iter().filter(|r| r.0.starts_with("pooled")).collect();
+    let shown: Vec<&(String, usize, Vec<f64>)> = if pooled.is_empty() { rows.iter().collect() } else { pooled };
+    if shown.is_empty() {
+        return String::new();
+    }
+    let parts: Vec<String> = shown
+        .iter()
+        .map(|(label, n, hw)| {
+            let mut v = hw.clone();
+            v.sort_by(f64::total_cmp);
+            let med = if v.len() % 2 == 1 { v[v.len() / 2] } else { (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0 };
+            format!("{label}: ±{med:.2} points with n={n} pairs (range ±{:.2} to ±{:.2} over the methods)", v[0], v[v.len() - 1])
+        })
+        .collect();
+    let single: Vec<usize> = rows.iter().filter(|r| !r.0.starts_with("pooled")).map(|r| r.1).collect();
+    let per_split = match (single.iter().min(), single.iter().max()) {
+        (Some(a), Some(b)) if a == b => format!(" A single split has n={a} pairs."),
+        (Some(a), Some(b)) => format!(" A single split has n={a} to {b} pairs."),
+        _ => String::new(),
+    };
+    format!(
+        "Minimum detectable difference (the half-width of the paired 95% bootstrap interval of table `{}`, median over the methods): {}. A difference smaller than this cannot be told from zero.{per_split}\n\n",
+        t.id,
+        parts.join("; ")
+    )
 }
 
 /// Counts of flagged offline runs (see [`Summary::flag_counts`]).
@@ -547,11 +634,13 @@ pub fn tables(plan: &Plan, s: &Summary) -> Vec<Table> {
     if let Some(t) = sweep_table(plan, s) {
         out.push(t);
     }
+    out.extend(strata::offline_tables(plan, s));
     if let Some(cl) = &plan.config.closed_loop {
         let frac = |f: fn(&bench::job::ClosedLoopMetrics) -> Option<f64>| move |sp: &str, m: &str| s.closed_runs(sp, m, f);
         out.push(split_table(plan, &cl.methods, "closed-loop", "Closed loop, comparable with offline: accuracy at the offline trigger moment on the pairs that pass the offline filters, live on the target domains (%), mean (std) n over seeds", 100.0, frac(|c| c.trigger_accuracy)));
         out.push(split_table(plan, &cl.methods, "closed-loop-all-pairs", "Closed loop, all live pairs (not comparable with offline): accuracy of every online prediction of every approaching A x B pair at every step (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.accuracy))));
         out.push(split_table(plan, &cl.methods, "closed-loop-first", "Closed loop, all live pairs: accuracy of each pair's first prediction (%), mean (std) n over seeds", 100.0, frac(|c| Some(c.first_prediction_accuracy))));
+        out.extend(strata::closed_loop_tables(plan, s));
         if cl.react {
             // Controllers side by side on the same demand and seeds: each method driving
             // path A's front vehicle, the oracle (the default run's crossing order) and
@@ -639,6 +728,11 @@ pub fn collect(out: &Path) -> Result<Collected, ReportError> {
             Ok(()) => figures.push((format!("Ablation of {}", a.base), PathBuf::from(format!("plots/{stem}.svg")))),
             Err(e) => c.warnings.push(format!("ablation bars: {e}")),
         }
+    }
+    match plots::margin_lines(&pdir.join("accuracy-margin"), strata::margin_series(&plan, &s)) {
+        Ok(true) => figures.push(("Accuracy against the cv-tta margin (every offline split and seed)".into(), PathBuf::from("plots/accuracy-margin.svg"))),
+        Ok(false) => {}
+        Err(e) => c.warnings.push(format!("margin plot: {e}")),
     }
     if plan.sweep.is_some() {
         match plots::sweep_lines(&plan, &s, &pdir.join("sweep")) {
@@ -794,10 +888,11 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
         r,
         "Cells: target accuracy in %, mean (sample std) n=runs over seeds; paired tables: mean difference [95% bootstrap interval, {} resamples] n=pairs. \
          Bold: the best in the row, only where the 95% bootstrap interval of its paired difference to the runner-up (same splits and seeds) excludes 0. \
-         Marks: {} fewer seeds than planned; {} a run hit the epoch cap (did not converge); {} a run is degenerate (source-validation accuracy within {:.0} points of the class prior).{}\n",
+         Marks: {} fewer seeds than planned; {} a run did not converge (hit the epoch cap, stopped before {} epochs, or ended on an early plateau); {} a run is degenerate (source-validation accuracy within {:.0} points of the class prior).{}\n",
         stats::BOOTSTRAP_RESAMPLES,
         table::PARTIAL,
         table::NOT_CONVERGED,
+        crate::model::train::MIN_EPOCHS,
         table::DEGENERATE,
         crate::model::train::DEGENERATE_MARGIN * 100.0,
         if cfg.references.is_empty() { String::new() } else { format!(" References (rules, or fitted in one pass without the epoch loop, shown beside the learned methods): {}.", cfg.references.join(", ")) }
@@ -814,6 +909,8 @@ fn render_readme(out: &Path, plan: &Plan, s: &Summary, tabs: &[Table], figures: 
             if f.with_degenerate == 0 { "degenerate runs not recorded".to_string() } else { format!("{} of {} are degenerate", f.degenerate, f.with_degenerate) }
         );
     }
+    r += &convergence_line(s);
+    r += &detectable_line(tabs);
     for t in tabs {
         let _ = writeln!(r, "## {}\n", t.title);
         r += &table::Markdown.render(t);
@@ -858,9 +955,12 @@ mod tests {
             best_epoch: None,
             stopped_early,
             converged: converged_flag,
+            plateau: None,
+            restarted: None,
             degenerate: None,
             train_s: 0.0,
             model_from: None,
+            strata: None,
         }
     }
 

@@ -270,6 +270,17 @@ pub fn sweep_lines(plan: &Plan, s: &Summary, stem: &Path) -> Result<bool, String
     Ok(true)
 }
 
+/// Accuracy against the cv-tta margin (`report::strata`): one line per method, `series`
+/// = (label, [(x s, mean %, std %)]).
+pub fn margin_lines(stem: &Path, series: Vec<(String, Vec<(f64, f64, f64)>)>) -> Result<bool, String> {
+    if series.is_empty() {
+        return Ok(false);
+    }
+    let l = Lines { vary: "the cv-tta margin |TTA_A - TTA_B| (s; strata < 0.5, 0.5-1, 1-2 at their midpoints, > 2 at 3)".into(), series };
+    both(stem, (900, 560), |r| paint_lines(r, &l), |r| paint_lines(r, &l))?;
+    Ok(true)
+}
+
 /// Writes a PNG drawn by `paint` to `path` through a temporary file in the same
 /// directory and a rename, so that a failed or killed run leaves no half-drawn figure.
 pub fn png_atomic(path: &Path, size: (u32, u32), paint: impl Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<(), DynErr>) -> Result<(), String> {

@@ -37,6 +37,12 @@ pub struct PairRecord {
     /// filters, else absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offline_trigger_s: Option<f64>,
+    /// The cv-tta margin of the trigger window (`bench::strata::Tag`), seconds, and
+    /// whether cv-tta is right on it (with `offline_trigger_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trigger_margin_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trigger_cv_correct: Option<bool>,
 }
 
 impl PairRecord {
@@ -189,6 +195,18 @@ pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
     }
 }
 
+/// The trigger-moment scores of `model` (the pairs of [`ModelMetrics::trigger_accuracy`])
+/// per cv-tta margin stratum of the trigger window and on its interactive pairs
+/// (`bench::strata`, threshold `threshold_s`); pairs without tags are left out.
+pub fn trigger_strata(model: &str, pairs: &[PairRecord], threshold_s: f64) -> crate::bench::strata::Strata {
+    let tagged = pairs.iter().filter_map(|p| {
+        let (tt, margin_s, cv_correct) = (p.offline_trigger_s?, p.trigger_margin_s?, p.trigger_cv_correct?);
+        let &(_, q) = p.predictions.get(model)?.iter().find(|(t, _)| (t - tt).abs() < 1e-6)?;
+        Some((crate::bench::strata::Tag { margin_s, cv_correct }, (q >= 0.5) == p.a_passes()))
+    });
+    crate::bench::strata::Strata::count(tagged, threshold_s)
+}
+
 /// Percentile (0..100) of a sample, nearest rank.
 pub fn percentile(v: &[f64], q: f64) -> f64 {
     if v.is_empty() {
@@ -214,6 +232,8 @@ mod tests {
             label: label.into(),
             predictions: [("m".to_string(), preds.to_vec())].into_iter().collect(),
             offline_trigger_s: None,
+            trigger_margin_s: None,
+            trigger_cv_correct: None,
         }
     }
 

@@ -342,6 +342,8 @@ fn run_mode(
                     label: if a_first { "pass" } else { "yield" }.into(),
                     predictions: o.preds,
                     offline_trigger_s: None,
+                    trigger_margin_s: None,
+                    trigger_cv_correct: None,
                 };
                 records.push(rec);
             } else if !ex.is_tracked(&key.0) || !ex.is_tracked(&key.1) {
@@ -359,9 +361,13 @@ fn run_mode(
     // Mark the pairs that pass the offline filters with their trigger moment (the
     // extractor kept every accepted pair: no class quota in the loop).
     let (accepted, _) = ex.into_samples();
-    let trig: HashMap<(&str, &str), f64> = accepted.iter().map(|s| ((s.veh_a.as_str(), s.veh_b.as_str()), s.window_end_s)).collect();
+    let trig: HashMap<(&str, &str), (f64, crate::bench::strata::Tag)> =
+        accepted.iter().map(|s| ((s.veh_a.as_str(), s.veh_b.as_str()), (s.window_end_s, crate::bench::strata::tag(&s.features(), s.label.class() == 1)))).collect();
     for r in records.iter_mut() {
-        r.offline_trigger_s = trig.get(&(r.veh_a.as_str(), r.veh_b.as_str())).copied();
+        let t = trig.get(&(r.veh_a.as_str(), r.veh_b.as_str()));
+        r.offline_trigger_s = t.map(|t| t.0);
+        r.trigger_margin_s = t.map(|t| t.1.margin_s);
+        r.trigger_cv_correct = t.map(|t| t.1.cv_correct);
     }
     let mut text = String::new();
     for r in &records {

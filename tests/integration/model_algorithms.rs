@@ -41,6 +41,8 @@ fn trained(a: Box<dyn Algorithm>, d: &TrainData, seed: u64) -> TrainedModel {
         best_val_acc: None,
         stopped_early: false,
         converged: None,
+        plateau: None,
+        restart: None,
         degenerate: None,
         wall_time_s: 0.0,
     };

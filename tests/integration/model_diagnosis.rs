@@ -1,6 +1,6 @@
 //! Diagnosis per run and CTSDG's schedule: a collapsed run is flagged
 //! `degenerate` and a healthy one is not; every trained model directory holds its
-//! per-epoch `history.csv`; `converged` is "stopped before the cap"; a `phase1_epochs`
+//! per-epoch `history.csv`; `converged` follows the convergence rule; a `phase1_epochs`
 //! that leaves no room for phase 2 is refused naming the field; phase 1 ends when
 //! `l_con` stops improving (or exactly at `phase1_epochs` for `ctsdg-paper`); a
 //! reference rule is fitted without epochs.
@@ -35,10 +35,12 @@ fn a_collapsed_run_is_flagged_degenerate_and_a_healthy_one_is_not() {
     eprintln!("collapsed: val acc {:?}; healthy: val acc {:?}", c.best_val_acc, h.best_val_acc);
     assert_eq!(c.degenerate, Some(true), "val acc {:?}", c.best_val_acc);
     assert_eq!(h.degenerate, Some(false), "val acc {:?}", h.best_val_acc);
-    // `converged` is exactly "stopped early, before the epoch cap".
+    // `converged` is "stopped early, before the epoch cap, after the minimum of
+    // epochs, not on an early plateau" (`model::train`).
     for m in [c, h] {
-        assert_eq!(m.converged, Some(m.stopped_early));
-        assert_eq!(m.converged == Some(true), m.epochs_run < 30);
+        let rule = m.stopped_early && m.epochs_run >= ctsdg_sim::model::train::MIN_EPOCHS && m.plateau != Some(true);
+        assert_eq!(m.converged, Some(rule));
+        assert!(m.converged != Some(true) || m.epochs_run < 30);
     }
     // Both land in config.json and survive loading.
     let dir = tempfile::tempdir().unwrap();

@@ -159,7 +159,10 @@ pub fn synthetic_results(plan: &ctsdg_sim::bench::Plan, f: impl Fn(&ctsdg_sim::b
                     train_s: 1.0,
                     model_from: None,
                     converged,
+                    plateau: None,
+                    restarted: None,
                     degenerate,
+                    strata: None,
                 }),
                 closed_loop: None,
             }
