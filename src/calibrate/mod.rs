@@ -12,9 +12,11 @@
 //!   -> output (twin.toml, calibration.json, objective.png, overlay.png)
 //! ```
 //!
-//! Measured and not fitted (left as the start domain has them): geometry, speed
-//! limit, rule, demand. docs/calibrate.md is the guide.
+//! Measured and not fitted: geometry, speed limit, rule and demand, from the recorded
+//! zone's map and tracks ([`geometry`]; the start domain's when the recorded domain has
+//! no map). docs/calibrate.md is the guide.
 pub mod evaluate;
+pub mod geometry;
 pub mod objective;
 pub mod output;
 pub mod params;
@@ -74,10 +76,14 @@ pub struct Prepared {
     pub start: Domain,
     pub preset: Preset,
     pub plan: search::Plan,
+    /// Where the twin's road (geometry, speed limit, rule, demand) came from.
+    pub road: geometry::Road,
 }
 
 /// Checks the configuration: the budget, the parameters and their ranges against the
-/// start domain, the recorded domain and its provenance. Nothing is written.
+/// start domain, the recorded domain and its provenance; sets the start domain's road
+/// from the recorded zone's map and checks it on a net built in a temporary directory
+/// ([`geometry`]). Nothing is written to the output directory.
 pub fn prepare(cfg: &Config) -> Result<Prepared, CalibrateError> {
     if cfg.budget == 0 {
         return Err(CalibrateError::Option { option: "--budget", item: "0".into(), msg: "must be at least 1 (the start domain's evaluation)".into() });
@@ -93,12 +99,21 @@ pub fn prepare(cfg: &Config) -> Result<Prepared, CalibrateError> {
     }
     let space = params::Space::new(&cfg.start, &cfg.start_place, &cfg.fit, &cfg.ranges)?;
     let target = target::read(&cfg.recorded)?;
+    let measured = crate::recorded::geometry::measure(&cfg.recorded).map_err(|msg| CalibrateError::Recorded { path: cfg.recorded.clone(), msg })?;
+    let (start, road) = match measured {
+        None => (cfg.start.clone(), geometry::Road::kept()),
+        Some(g) => {
+            let (d, provenance) = geometry::from_map(&cfg.start, &cfg.start_place, &g)?;
+            let (d, check) = geometry::settle(d, &g)?;
+            (d, geometry::Road { provenance, geometry: Some(g), check: Some(check) })
+        }
+    };
     let preset = Preset { samples_per_class: cfg.samples_per_class, time_limit_s: cfg.time_limit_s, extraction: target.extraction.clone() };
-    let mut start = cfg.start.clone();
+    let mut start = start;
     start.extraction = ExtractionOverride::default();
     start.samples_per_class = None;
     let plan = search::plan(cfg.budget, space.dims(), cfg.particles);
-    Ok(Prepared { target, space, start, preset, plan })
+    Ok(Prepared { target, space, start, preset, plan, road })
 }
 
 /// What a finished calibration found.

@@ -61,6 +61,10 @@ pub struct Calibration {
     pub start_evaluation: usize,
     pub best_evaluation: usize,
     pub evaluations: Vec<Evaluation>,
+    /// Where the twin's road came from (provenance lines, the recorded zone's measured
+    /// geometry, the twin's net measured against it); see `geometry`.
+    #[serde(default)]
+    pub road: serde_json::Value,
 }
 
 /// A value as TOML writes it inline.
@@ -84,7 +88,14 @@ pub fn twin_toml(cfg: &Config, p: &Prepared, best: &Evaluation, start_eval: &Eva
     for q in &p.space.params {
         let _ = writeln!(s, "#   {}: {} -> {} [{}, {}]", q.name, q.start, best.outcome.params[&q.name], q.lo, q.hi);
     }
-    let _ = writeln!(s, "# Everything else is the start domain's (geometry, speed limit, rule, demand are not fitted).");
+    let _ = writeln!(s, "# Measured, not fitted (geometry, speed limit, rule, demand):");
+    for line in &p.road.provenance {
+        let _ = writeln!(s, "#   {line}");
+    }
+    if let Some(c) = &p.road.check {
+        let _ = writeln!(s, "# The twin's net, measured: {}", c.summary());
+    }
+    let _ = writeln!(s, "# Everything else is the start domain's.");
     let _ = writeln!(s, "# Simulate it as the evaluations did: ctsdg-sim simulate twin.toml --preset {PRESET}\n");
     let _ = writeln!(s, "[suite]\nname = \"twin\"\nseed = {}  # the start suite's\n", cfg.suite_seed);
     let _ = writeln!(s, "[[domain]]\nname = {}", inline(&d.name));
@@ -148,6 +159,7 @@ pub fn write(cfg: &Config, p: &Prepared, ev: &Evaluator) -> Result<Vec<PathBuf>,
         start_evaluation: 0,
         best_evaluation: best.index,
         evaluations: ev.evaluations.clone(),
+        road: serde_json::to_value(&p.road).expect("serialises"),
     };
     let mut files = Vec::new();
     let toml_text = twin_toml(cfg, p, best, start_eval, &twin_name);

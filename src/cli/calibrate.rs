@@ -85,6 +85,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         cfg.workers,
         names.join(", ")
     );
+    for line in &p.road.provenance {
+        eprintln!("  road: {line}");
+    }
+    if let Some(c) = &p.road.check {
+        eprintln!("  the twin's net: {}", c.summary());
+    }
     super::progress::stop_on_interrupt()?;
     let cached = std::fs::read_dir(cfg.out.join("evals")).map(|r| r.flatten().filter(|e| e.path().extension().is_some_and(|x| x == "json")).count()).unwrap_or(0);
     let total = p.plan.evaluations();

@@ -7,6 +7,7 @@
 //! domain as INTERACTION tracks on a lanelet2 map of its net.
 pub mod export;
 pub mod export_map;
+pub mod geometry;
 pub mod lanelet;
 pub mod matching;
 pub mod projection;

@@ -4,7 +4,9 @@
 //! ring at the domain's intersect angle (the angle between the entry's heading and the
 //! ring's heading there: 90 = radial, small = tangential, over 90 = against the flow).
 //! Path A enters from the interacting leg; path B circulates on the ring through that
-//! leg's junction. Ring edges run straight along the ring's tangent for a few metres at
+//! leg's junction (from two legs upstream; or, with `path_b_leg`, from that leg's entry:
+//! a twin measured from a map, whose path B enters the ring where the recorded one
+//! does, `calibrate`). Ring edges run straight along the ring's tangent for a few metres at
 //! both ends, so that the ring's heading at the junction is exactly its tangent.
 use super::{node, round_cm, rule_not_allowed, PlainEdge, PlainNet, RouteDef, Topology};
 use crate::math::{dir_deg, Vec2};
@@ -27,6 +29,12 @@ pub struct RoundaboutSpec {
     /// Lanes on the ring and on every leg (default 1).
     #[serde(default = "one")]
     pub lanes: u32,
+    /// Index into `legs_deg` of the leg whose entry path B starts on (it then enters
+    /// the ring there and circulates to the conflict leg); default: path B is the two
+    /// ring edges upstream of the conflict leg. SUMO only (highway-env's road keeps
+    /// the default path B).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_b_leg: Option<usize>,
 }
 
 fn one() -> u32 {
@@ -49,6 +57,14 @@ impl RoundaboutSpec {
     }
 }
 
+impl RoundaboutSpec {
+    /// The position of leg `k` (an index into `legs_deg`) in counter-clockwise order.
+    fn sorted_index(&self, k: usize) -> usize {
+        let a = self.legs_deg[k].rem_euclid(360.0);
+        self.sorted_legs().0.iter().position(|&x| x == a).unwrap()
+    }
+}
+
 impl Topology for RoundaboutSpec {
     fn turn_names(&self) -> Vec<String> {
         (1..self.legs_deg.len()).map(|k| format!("exit{k}")).collect()
@@ -68,6 +84,11 @@ impl Topology for RoundaboutSpec {
         }
         if !(1..=2).contains(&self.lanes) {
             return Err(FieldError::new("topology.lanes", format!("must be 1 or 2, got {}", self.lanes)));
+        }
+        if let Some(k) = self.path_b_leg {
+            if k >= self.legs_deg.len() || k == self.conflict_leg {
+                return Err(FieldError::new("topology.path_b_leg", format!("must index legs_deg (0..{}) and differ from conflict_leg {}, got {k}", self.legs_deg.len(), self.conflict_leg)));
+            }
         }
         let (legs, _) = self.sorted_legs();
         for i in 0..legs.len() {
@@ -176,7 +197,20 @@ impl Topology for RoundaboutSpec {
             routes,
             conflict_node: ring_node(c),
             path_a: vec![format!("in{c}"), format!("ring{c}")],
-            path_b: vec![format!("ring{}", prev(prev(c))), format!("ring{}", prev(c)), format!("ring{c}")],
+            path_b: match self.path_b_leg {
+                None => vec![format!("ring{}", prev(prev(c))), format!("ring{}", prev(c)), format!("ring{c}")],
+                Some(k) => {
+                    let k = self.sorted_index(k);
+                    let mut e = vec![format!("in{k}")];
+                    let mut j = k;
+                    while j != c {
+                        e.push(format!("ring{j}"));
+                        j = (j + 1) % n;
+                    }
+                    e.push(format!("ring{c}"));
+                    e
+                }
+            },
         }
     }
 }

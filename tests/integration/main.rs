@@ -24,6 +24,7 @@ mod bench_recorded;
 mod bench_report;
 mod bench_shared_model;
 mod calibrate;
+mod calibrate_geometry;
 mod compare;
 mod complete_foes;
 mod environment;
