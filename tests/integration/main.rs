@@ -25,6 +25,7 @@ mod bench_report;
 mod bench_strata;
 mod bench_shared_model;
 mod calibrate;
+mod calibrate_geometry;
 mod compare;
 mod complete_foes;
 mod environment;
