@@ -373,11 +373,14 @@ fn interactive_margin(job: &JobFile) -> f64 {
 }
 
 /// Re-scores a finished job whose result predates the strata or whose interactive
-/// threshold changed, without training: an offline or in-domain job scores its saved
-/// model again (a model trained before the convergence rule is diagnosed by it first;
-/// one on an early plateau is not re-scored but trained again, which restarts it), a
-/// closed-loop job recounts its stored `pairs.jsonl`. The job's other fields (wall
-/// time, attempts, training record) stay. `None`: the job must run afresh.
+/// threshold changed, without training: an offline or in-domain job scores its own
+/// saved model again for the strata (a model trained before the convergence rule is
+/// diagnosed by it first; one on an early plateau is not re-scored but trained again,
+/// which restarts it), a closed-loop job recounts its stored `pairs.jsonl`. Every other
+/// field of the line stays as it was (scores, training record, wall time, attempts);
+/// only the strata and the convergence diagnosis (`converged`, `plateau`,
+/// `restarted`) are new. `None`: the job must run afresh (no saved model or pairs, or
+/// the saved model no longer gets the line's correct windows).
 fn rescore(dir: &Path, job: &JobFile) -> Result<Option<JobResult>, BenchError> {
     let old = read_result(dir)?;
     if old.status != Status::Ok || old.key != job.key {
@@ -392,11 +395,6 @@ fn rescore(dir: &Path, job: &JobFile) -> Result<Option<JobResult>, BenchError> {
 
 fn rescore_offline(dir: &Path, job: &JobFile, old: &OfflineMetrics) -> Result<Option<OfflineMetrics>, BenchError> {
     let spec = &job.spec;
-    if spec.kind == JobKind::Offline && job.model_from.is_some() {
-        // A shared model: scored again as a fresh job scores it (its trainer runs
-        // first when both are pending).
-        return Ok(Some(offline(dir, job)?));
-    }
     let model_dir = dir.join(MODEL_DIR);
     if !model_dir.join(crate::model::store::CONFIG_FILE).is_file() {
         return Ok(None);
@@ -422,7 +420,13 @@ fn rescore_offline(dir: &Path, job: &JobFile, old: &OfflineMetrics) -> Result<Op
         model.config.converged = Some(crate::model::train::is_converged(c.stopped_early, c.epochs_run, plateau));
         model.save(&model_dir)?;
     }
-    Ok(Some(OfflineMetrics { model_from: old.model_from.clone(), ..metrics(dir, job, model, &target)? }))
+    let fresh = metrics(dir, job, model, &target)?;
+    let Some(strata) = fresh.strata else { return Ok(None) };
+    let correct: usize = strata.bins.iter().map(|b| b.correct).sum();
+    if strata.total() != old.n || correct != (old.accuracy * old.n as f64).round() as usize {
+        return Ok(None);
+    }
+    Ok(Some(OfflineMetrics { strata: Some(strata), converged: fresh.converged, plateau: fresh.plateau, restarted: fresh.restarted, ..old.clone() }))
 }
 
 /// The stored pair records of a closed-loop job, all targets.
