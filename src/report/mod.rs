@@ -964,6 +964,25 @@ mod tests {
         }
     }
 
+    /// The minimum detectable difference is the median half-width of the pooled rows'
+    /// intervals, with their pairs.
+    #[test]
+    fn detectable_difference_is_the_median_half_width_of_the_pooled_intervals() {
+        let cell = |lo: f64, hi: f64, n: usize| Some(Cell { mean: 0.0, std: 0.0, n, planned: n, not_converged: 0, degenerate: 0, ci: Some((lo, hi)) });
+        let t = Table {
+            id: "paired-erm".into(),
+            title: String::new(),
+            corner: String::new(),
+            columns: vec!["a".into(), "b".into(), "c".into()],
+            rows: vec![Row::data("A / B", vec![cell(-9.0, 9.0, 3), None, None]), Row::data("pooled (FT)", vec![cell(-1.0, 3.0, 9), cell(-2.0, 2.0, 9), cell(-4.0, 2.0, 9)])],
+            highlight: false,
+        };
+        let line = detectable_line(&[t]);
+        assert!(line.contains("pooled (FT): ±2.00 points with n=9 pairs (range ±2.00 to ±3.00 over the methods)"), "{line}");
+        assert!(line.contains("A single split has n=3 pairs."), "{line}");
+        assert_eq!(detectable_line(&[]), "");
+    }
+
     /// A reference rule (fitted without epochs) is never counted as "did not
     /// converge"; an old line without the field falls back to `stopped_early`.
     #[test]

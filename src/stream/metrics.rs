@@ -278,6 +278,23 @@ mod tests {
     }
 
     #[test]
+    fn trigger_strata_count_each_tagged_pair_once_by_its_trigger_prediction() {
+        // Pass, margin 0.3 s, cv-tta right, predicted right at the trigger (t = 5).
+        let mut a = pair("pass", 10.0, &[(4.0, 0.1), (5.0, 0.9)]);
+        (a.offline_trigger_s, a.trigger_margin_s, a.trigger_cv_correct) = (Some(5.0), Some(0.3), Some(true));
+        // Yield, margin 3 s, cv-tta wrong, predicted wrong at the trigger (t = 7).
+        let mut b = pair("yield", 10.0, &[(7.0, 0.8)]);
+        (b.offline_trigger_s, b.trigger_margin_s, b.trigger_cv_correct) = (Some(7.0), Some(3.0), Some(false));
+        // No tag (not at a trigger): left out.
+        let c = pair("pass", 10.0, &[(7.0, 0.8)]);
+        let s = trigger_strata("m", &[a, b, c], 1.0);
+        let n: Vec<usize> = s.bins.iter().map(|x| x.n).collect();
+        assert_eq!(n, vec![1, 0, 0, 1]);
+        assert_eq!((s.bins[0].correct, s.bins[0].cv_correct, s.bins[3].correct, s.bins[3].cv_correct), (1, 1, 0, 0));
+        assert_eq!((s.interactive.n, s.interactive.correct, s.interactive.cv_correct), (2, 1, 1), "margin < 1 s, and cv-tta wrong");
+    }
+
+    #[test]
     fn perfectly_calibrated_confident_model_has_zero_ece() {
         let ps = vec![pair("pass", 1.0, &[(0.5, 1.0)]), pair("yield", 1.0, &[(0.5, 0.0)])];
         let m = compute("m", &ps);
