@@ -276,7 +276,8 @@ pub fn margin_lines(stem: &Path, series: Vec<(String, Vec<(f64, f64, f64)>)>) ->
     if series.is_empty() {
         return Ok(false);
     }
-    let l = Lines { vary: "the cv-tta margin |TTA_A - TTA_B| (s; strata < 0.5, 0.5-1, 1-2 at their midpoints, > 2 at 3)".into(), series };
+    // Strata < 0.5, 0.5-1 and 1-2 s at their midpoints, > 2 s at 3 s.
+    let l = Lines { vary: "the cv-tta margin (s)".into(), series };
     both(stem, (900, 560), |r| paint_lines(r, &l), |r| paint_lines(r, &l))?;
     Ok(true)
 }

@@ -55,12 +55,13 @@ fn table(id: &str, title: String, rows: &[(String, Units)], threshold_s: f64, cv
     let first = rows.iter().find(|(_, u)| u.iter().any(|x| !x.is_empty()))?;
     let columns = (0..N_COLUMNS).map(|k| header(k, &first.1, threshold_s)).collect();
     let mut t = Table { id: id.into(), title, corner: "Method".into(), columns, rows: Vec::new(), highlight: true };
+    // n counts the runs with windows in the column; a run without any there is not
+    // a missing seed (no partial mark).
     let cells = |units: &Units, f: fn(&StratumScore) -> Option<f64>| -> Vec<Option<Cell>> {
-        let planned = units.iter().map(Vec::len).sum::<usize>();
         (0..N_COLUMNS)
             .map(|k| {
                 let v: Vec<f64> = units.iter().flatten().filter_map(|s| f(&column(s, k))).map(|a| a * 100.0).collect();
-                Cell::from_values(&v, planned)
+                Cell::from_values(&v, v.len())
             })
             .collect()
     };
