@@ -667,7 +667,9 @@ mod tests {
                 let name = p.vars().find(|(_, var)| var.as_tensor().id() == t.id()).unwrap().0.clone();
                 let scale = want.iter().fold(0f32, |m, x| m.max(x.abs()));
                 let worst = g.iter().zip(&want).fold(0f32, |m, (a, b)| m.max((a - b).abs()));
-                assert!(worst < 1e-5, "width {x_dim}, n {n}, lv {with_lv}: {name} differs by {worst} (scale {scale})");
+                // 1e-5, or 1e-6 of the gradient's scale for the decoder's large sums
+                // over many inputs (f32 rounding: 1.5e-5 at a scale of 109).
+                assert!(worst < 1e-5f32.max(1e-6 * scale), "width {x_dim}, n {n}, lv {with_lv}: {name} differs by {worst} (scale {scale})");
             }
         }
     }
