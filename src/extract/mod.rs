@@ -616,8 +616,8 @@ impl Extractor {
             let fc = &self.front_change[side as usize];
             let what = match &fc.before {
                 None => format!("front {tag}: no front vehicle before"),
-                Some((o, true, crossed)) => format!("front {tag} after a path vehicle: {o} {}", if *crossed { "crossed" } else { "left the band or the path" }),
-                Some((o, false, crossed)) => format!("front {tag} after another route's vehicle: {o} {}", if *crossed { "crossed" } else { "left the band or the path" }),
+                Some((_, true, crossed)) => format!("front {tag} after a path vehicle (it {})", if *crossed { "crossed" } else { "left the band or the path" }),
+                Some((_, false, crossed)) => format!("front {tag} after another route's vehicle (it {})", if *crossed { "crossed" } else { "left the band or the path" }),
             };
             // A vehicle's first step on the path makes it the front at the same step:
             // the appearance is the cause then.
