@@ -411,20 +411,18 @@ fn a_recorded_entry_with_raw_inputs_is_imported_by_bench_at_each_swept_horizon()
     // The importer's balancing and any extraction key on the entry: each member is
     // imported balanced, with the overrides in domain.json and the stamp, and bench
     // says what it imports as it goes.
-    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "trigger_tta_s = 2.0, max_arrival_gap_s = 4.0, trigger_tolerance_s = 0.3", "balance = \"min\"");
+    let suite = raw_sweep_suite(tmp.path(), &tracks, &map, &zone, "trigger_tta_s = 2.0, max_resolve_s = 50.0", "balance = \"min\"");
     let o = run_ok(bench_cmd(&suite, &out, &data, &nets));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("importing [[recorded]] raw-2 (1/2): loading 1 track file(s)") && err.contains("[[recorded]] raw-3: zone ") && err.contains("balanced from"), "{err}");
     assert_eq!(err.matches("loading ").count(), 1, "one scene, loaded once: {err}");
     for name in ["raw-2", "raw-3"] {
         let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data.join(name).join("domain.json")).unwrap()).unwrap();
-        assert_eq!(rec["extraction"]["max_arrival_gap_s"], 4.0, "{name}");
-        assert_eq!(rec["extraction"]["trigger_tolerance_s"], 0.3, "{name}");
+        assert_eq!(rec["extraction"]["max_resolve_s"], 50.0, "{name}");
         assert_eq!(rec["balance"]["mode"], "min", "{name}");
         let s = ctsdg_sim::dataset::read_domain(&data.join(name)).unwrap();
         let pass = s.iter().filter(|x| x.label == ctsdg_sim::sample::Label::Pass).count();
         assert_eq!(2 * pass, s.len(), "{name}: balanced");
-        assert!(s.iter().all(|x| (x.window_end_tta_s - rec["extraction"]["trigger_tta_s"].as_f64().unwrap()).abs() <= 0.3 + 1e-9), "{name}: the tolerance applies");
         let stamp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(data.join(name).join("import.json")).unwrap()).unwrap();
         assert_eq!(stamp["balance"], "min");
     }
