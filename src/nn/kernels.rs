@@ -162,10 +162,13 @@ impl<const OUT: usize> DenseIn<OUT> {
 }
 
 /// A dense layer `y = x W + b` whose output width is chosen at run time (a head that
-/// predicts a step's inputs), kept transposed: `W^T` row-major `[out, IN]`. Each
-/// output is summed in input order, as [`Dense`] sums it.
+/// predicts a step's inputs), kept both ways: `W` row-major `[IN, out]` for the
+/// forward pass (each output summed in input order, as [`Dense`] sums it, the outputs
+/// side by side) and `W^T` `[out, IN]` for the backward pass.
 #[derive(Clone)]
 pub(crate) struct DenseOut<const IN: usize> {
+    /// `W`: `IN` rows of `out` weights.
+    pub(crate) w: Vec<f32>,
     /// `W^T`: one row of `IN` weights per output.
     pub(crate) wt: Vec<[f32; IN]>,
     pub(crate) b: Vec<f32>,
@@ -179,7 +182,7 @@ impl<const IN: usize> DenseOut<IN> {
         }
         let wv = tensor_vec(&l.w)?;
         let wt = (0..o).map(|j| std::array::from_fn(|k| wv[k * o + j])).collect();
-        Ok(DenseOut { wt, b: tensor_vec(&l.b)? })
+        Ok(DenseOut { w: wv, wt, b: tensor_vec(&l.b)? })
     }
 
     /// The output width.
@@ -190,12 +193,13 @@ impl<const IN: usize> DenseOut<IN> {
     /// `x W + b` into `y` (of [`Self::out_dim`] values), without fused multiply-adds.
     #[inline(always)]
     pub(crate) fn fwd_into(&self, x: &[f32; IN], y: &mut [f32]) {
-        for ((yj, row), bj) in y.iter_mut().zip(&self.wt).zip(&self.b) {
-            let mut acc = *bj;
-            for (xk, wk) in x.iter().zip(row) {
-                acc += xk * wk;
+        let out = self.b.len();
+        let y = &mut y[..out];
+        y.copy_from_slice(&self.b);
+        for (xk, row) in x.iter().zip(self.w.chunks_exact(out)) {
+            for (yj, wj) in y.iter_mut().zip(row) {
+                *yj += xk * wj;
             }
-            *yj = acc;
         }
     }
 
