@@ -13,7 +13,8 @@ pub const MAPPED_PARAMS: &[&str] = &[
 
 /// Rejects, for a highway-env domain, what the backend cannot express: rules other
 /// than yield and stop (no all-way stop, zipper or priority-to-the-right logic in
-/// highway-env), multi-lane roads, and driver parameters without an IDM/MOBIL
+/// highway-env), multi-lane roads, a roundabout's `path_b_leg` (its path B always starts
+/// two legs upstream), and driver parameters without an IDM/MOBIL
 /// counterpart (lateral sublane parameters among them: highway-env vehicles track
 /// the lane centre).
 pub fn check_expressible(t: &TopologySpec, rule: Rule, drivers: &DriverPopulation) -> Result<(), FieldError> {
@@ -30,6 +31,14 @@ pub fn check_expressible(t: &TopologySpec, rule: Rule, drivers: &DriverPopulatio
     };
     if lanes.1 != 1 {
         return Err(FieldError::new(lanes.0, format!("the highway-env backend builds single-lane roads, got {}", lanes.1)));
+    }
+    if let TopologySpec::Roundabout(r) = t {
+        if let Some(k) = r.path_b_leg {
+            return Err(FieldError::new(
+                "topology.path_b_leg",
+                format!("the highway-env backend starts path B two legs upstream of the conflict leg, got path_b_leg = {k} (use backend = \"sumo\", or leave path_b_leg out)"),
+            ));
+        }
     }
     for k in drivers.params.keys() {
         if !MAPPED_PARAMS.contains(&k.as_str()) {

@@ -115,6 +115,8 @@ fn what_highway_env_cannot_express_is_rejected() {
     assert!(m.starts_with("hwy.toml: domain X: drivers.lcSigma:") && m.contains("highway-env"), "{m}");
     let m = err("topology = { kind = \"crossing\" }", "topology = { kind = \"crossing\", lanes = 2 }");
     assert!(m.contains("domain X: topology.lanes") && m.contains("single-lane"), "{m}");
+    let m = err("approach_length_m = 80 }", "approach_length_m = 80, path_b_leg = 3 }");
+    assert!(m.starts_with("hwy.toml: domain R: topology.path_b_leg:") && m.contains("highway-env"), "{m}");
     // The same fields are fine in SUMO.
     let text = SUITE.replace("rule = \"stop\"", "rule = \"allway_stop\"").replace("backend = \"highway-env\"\nspeed_limit = \"25 mph\"\nrule = \"allway_stop\"", "speed_limit = \"25 mph\"\nrule = \"allway_stop\"");
     ctsdg_sim::scenario::parse(&text, Path::new("hwy.toml")).unwrap();
