@@ -27,6 +27,7 @@ pub mod report;
 pub mod sample;
 pub mod scenario;
 pub mod sim;
+pub mod strata;
 pub mod stream;
 pub mod topology;
 pub mod util;

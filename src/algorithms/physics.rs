@@ -38,7 +38,8 @@ use super::{check, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, Inp
 use crate::algorithms::common::require_default_spec;
 use crate::nn::data::{Split, TrainData};
 use crate::nn::normalizer::Window;
-pub use crate::nn::features::{cv_tta_s, tta_difference_s, unnormalize, STEP_S};
+pub use crate::nn::features::{cv_tta_s, tta_difference_s, STEP_S};
+pub use crate::nn::normalizer::unnormalize;
 use crate::nn::{Normalizer, DEVICE};
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
@@ -181,7 +182,7 @@ impl Algorithm for Physics {
         Err(AlgorithmError::Unsupported { algorithm: self.name, msg: "a reference rule has no training step (it is fitted by fit_direct)".into() })
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
-        let raw = crate::nn::features::raw_windows(self.normalizer()?, x, n)?;
+        let raw = crate::nn::normalizer::raw_windows(self.normalizer()?, x, n)?;
         let out: Vec<f32> = raw
             .iter()
             .flat_map(|w| {

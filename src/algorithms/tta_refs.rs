@@ -38,8 +38,8 @@ use super::physics::{P_FLOOR, P_MARGIN};
 use super::{check, rng_for, typed_hparams, Algorithm, AlgorithmError, Batch, Hparams, InputSpec, Losses};
 use crate::algorithms::common::require_default_spec;
 use crate::nn::data::{Split, TrainData};
-use crate::nn::features::{tta_features, unnormalize, N_TTA};
-use crate::nn::normalizer::Window;
+use crate::nn::features::{tta_features, N_TTA};
+use crate::nn::normalizer::{unnormalize, Window};
 use crate::nn::{Normalizer, DEVICE};
 use candle_core::Tensor;
 use linfa::prelude::{Fit, Predict};
@@ -295,7 +295,7 @@ impl Algorithm for TtaReference {
         Err(self.unsupported("a reference has no training step (it is fitted by fit_direct)"))
     }
     fn predict(&self, x: &Tensor, n: usize) -> Result<Tensor, AlgorithmError> {
-        let raw = crate::nn::features::raw_windows(self.normalizer()?, x, n)?;
+        let raw = crate::nn::normalizer::raw_windows(self.normalizer()?, x, n)?;
         let p = self.p_pass(&feature_matrix(&raw))?;
         let out: Vec<f32> = p.iter().flat_map(|&p| [(1.0 - p) as f32, p as f32]).collect();
         Ok(Tensor::from_vec(out, (n, 2), &DEVICE)?)

@@ -59,7 +59,7 @@
 //! react = true                    # also the reactive-vehicle run (safety, delay)
 //!
 //! # (in [benchmark]) windows with a cv-tta margin below this many seconds, or on
-//! # which cv-tta is wrong, form the interactive column (default 1; `bench::strata`)
+//! # which cv-tta is wrong, form the interactive column (default 1; `strata`)
 //! interactive_margin_s = 1.0
 //! ```
 //!
@@ -344,13 +344,13 @@ pub struct BenchConfig {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub recorded: Vec<String>,
     /// Windows whose cv-tta margin is below this (seconds), or on which cv-tta is
-    /// wrong, are *interactive* (`bench::strata`; default 1 s).
+    /// wrong, are *interactive* (`strata`; default 1 s).
     #[serde(default = "default_interactive_margin")]
     pub interactive_margin_s: f64,
 }
 
 fn default_interactive_margin() -> f64 {
-    super::strata::DEFAULT_INTERACTIVE_MARGIN_S
+    crate::strata::DEFAULT_INTERACTIVE_MARGIN_S
 }
 
 /// The preset's training options when the file does not give them: the paper's loop
@@ -700,9 +700,9 @@ impl BenchConfig {
             Some(r) => Some(resolve_in_domain(r, &splits, &methods, &hparams, suite, &err)?),
         };
         let references = methods.iter().filter(|m| algorithms::find(m).is_ok_and(|e| e.reference)).cloned().collect();
-        let interactive_margin_s = raw.interactive_margin_s.unwrap_or(super::strata::DEFAULT_INTERACTIVE_MARGIN_S);
-        if !(interactive_margin_s > 0.0 && interactive_margin_s <= super::strata::MARGIN_CAP_S) {
-            return Err(err("interactive_margin_s", format!("must be in (0, {}] seconds, got {interactive_margin_s}", super::strata::MARGIN_CAP_S)));
+        let interactive_margin_s = raw.interactive_margin_s.unwrap_or(crate::strata::DEFAULT_INTERACTIVE_MARGIN_S);
+        if !(interactive_margin_s > 0.0 && interactive_margin_s <= crate::strata::MARGIN_CAP_S) {
+            return Err(err("interactive_margin_s", format!("must be in (0, {}] seconds, got {interactive_margin_s}", crate::strata::MARGIN_CAP_S)));
         }
         let in_domain_uses = |d: &String| in_domain.as_ref().is_some_and(|i: &InDomainSpec| i.targets.contains(d));
         let recorded = suite

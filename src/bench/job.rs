@@ -5,7 +5,7 @@
 //! last the `done` marker (each atomically), so a killed worker leaves a job that
 //! simply runs again.
 use super::plan::{JobFile, JobKind, DONE_FILE, JOB_FILE, MODEL_DIR, RESULT_FILE};
-use super::strata::{self, Strata};
+use crate::strata::{self, Strata};
 use super::BenchError;
 use crate::model::store::DomainScore;
 use crate::model::train::{NoProgress, TrainSpec};
@@ -60,7 +60,7 @@ pub struct OfflineMetrics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_from: Option<String>,
     /// Scores per cv-tta margin stratum and on the interactive windows
-    /// ([`super::strata`]; absent from lines written before them).
+    /// ([`crate::strata`]; absent from lines written before them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub strata: Option<Strata>,
 }
@@ -101,7 +101,7 @@ pub struct ClosedLoopMetrics {
     #[serde(default)]
     pub trigger_pairs: usize,
     /// The trigger-moment scores per cv-tta margin stratum of the trigger window
-    /// ([`super::strata`]; absent from lines written before them).
+    /// ([`crate::strata`]; absent from lines written before them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trigger_strata: Option<Strata>,
     pub first_prediction_accuracy: f64,
@@ -194,7 +194,7 @@ pub fn read_job(dir: &Path) -> Result<JobFile, BenchError> {
     serde_json::from_slice(&bytes).map_err(|e| BenchError::Io { path: p, msg: format!("not a job file: {e}") })
 }
 
-/// Whether an ok result lacks the current strata (`bench::strata`) counted with
+/// Whether an ok result lacks the current strata (`strata`) counted with
 /// `threshold_s`: the job is then re-scored.
 pub fn needs_rescore(r: &JobResult, threshold_s: f64) -> bool {
     let current = |s: &Option<Strata>| s.as_ref().is_some_and(|s| s.is_current(threshold_s));
@@ -364,7 +364,7 @@ fn in_domain_parts(job: &JobFile) -> Result<(f64, Vec<crate::sample::Sample>, Ve
     Ok((params.train_fraction, pick(&h.train), pick(&h.test)))
 }
 
-/// `jobs/<key>/scored.csv`: every scored window with its tags ([`super::strata`]).
+/// `jobs/<key>/scored.csv`: every scored window with its tags ([`crate::strata`]).
 pub const SCORED_FILE: &str = "scored.csv";
 
 /// The interactive threshold of the job's suite, seconds.

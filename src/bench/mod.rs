@@ -21,7 +21,6 @@ pub mod job;
 pub mod plan;
 pub mod runner;
 pub mod slurm;
-pub mod strata;
 
 pub use config::{BenchConfig, ConfigError, SplitKind, SplitSpec};
 pub use job::{JobResult, Status};

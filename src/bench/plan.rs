@@ -48,7 +48,7 @@ pub struct ClosedLoopParams {
 
 /// 2: safety from the observed tracks (`stream::ssm`), the fair reactive vehicle, the
 /// oracle and the trigger-moment scores. 3: the pair records carry the cv-tta margin
-/// tags of their trigger window (`bench::strata`), for the trigger scores per stratum.
+/// tags of their trigger window (`strata`), for the trigger scores per stratum.
 pub const CLOSED_LOOP_VERSION: u32 = 3;
 
 /// Everything that determines a job's result (hashed into its key).

@@ -90,3 +90,25 @@ pub fn with_overrides(base: &ExtractConfig, overrides: &BTreeMap<String, f64>) -
     }
     serde_json::from_value(v).map_err(|e| (String::from("extraction"), e.to_string()))
 }
+
+/// Balancing of a recorded domain's classes, after reservoir sampling kept at most
+/// `samples_per_class` of each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Balance {
+    /// The reservoirs as they are (each class up to `samples_per_class`).
+    None,
+    /// Each class cut to the smaller class's count of the zone (a uniform subset).
+    Min,
+}
+
+impl std::str::FromStr for Balance {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(Balance::None),
+            "min" => Ok(Balance::Min),
+            _ => Err(format!("expected none or min, got {s:?}")),
+        }
+    }
+}

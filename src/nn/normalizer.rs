@@ -3,12 +3,11 @@
 //! trained one did. The normaliser is also the model's data front end: it knows the
 //! input representation (`features`, `nn::features::Features`) and turns a raw window
 //! into the model's standardised inputs ([`Normalizer::apply`]).
+pub use super::features::Window;
 use super::features::{inputs, Features};
 use crate::sample::{N_FEATURES, WINDOW_STEPS};
 use serde::{Deserialize, Serialize};
 
-/// A raw window: `WINDOW_STEPS` steps of (s_A, d_A, s_B, d_B), metres.
-pub type Window = [[f32; N_FEATURES]; WINDOW_STEPS];
 
 /// Smallest standard deviation an input is divided by, in the input's unit (m, s or
 /// m/s^2). A spread below 0.1 (e.g. d on a domain whose vehicles keep to the lane
@@ -104,6 +103,40 @@ impl Normalizer {
         }
         None
     }
+}
+
+/// The raw window (metres) of one normalised raw input (`WINDOW_STEPS` steps of
+/// `s_A, d_A, s_B, d_B`, step after step): `x = x' std + mean` per feature.
+///
+/// # Panics
+/// If `n` is not a normaliser of raw inputs, or `x` does not hold one window of them.
+pub fn unnormalize(n: &Normalizer, x: &[f32]) -> Window {
+    assert!(n.features.is_raw() && x.len() == WINDOW_STEPS * N_FEATURES, "unnormalize: a raw window, got {} values with {} inputs", x.len(), n.features);
+    let mut out: Window = [[0.0; N_FEATURES]; WINDOW_STEPS];
+    for (t, step) in out.iter_mut().enumerate() {
+        for (f, v) in step.iter_mut().enumerate() {
+            *v = x[t * N_FEATURES + f] * n.std[f] + n.mean[f];
+        }
+    }
+    out
+}
+
+/// The raw windows (metres) of a normalised time-major batch `x: [T * n, 4]` (rows
+/// `t * n .. (t + 1) * n` hold step `t`) of raw inputs.
+pub fn raw_windows(n_norm: &Normalizer, x: &candle_core::Tensor, n: usize) -> candle_core::Result<Vec<Window>> {
+    if !n_norm.features.is_raw() || x.dims2()?.1 != N_FEATURES {
+        candle_core::bail!("raw windows: the inputs are '{}' ({:?}), not the raw s, d of both vehicles", n_norm.features, x.dims());
+    }
+    let rows = x.to_vec2::<f32>()?;
+    Ok((0..n)
+        .map(|b| {
+            let mut w = Vec::with_capacity(WINDOW_STEPS * N_FEATURES);
+            for t in 0..WINDOW_STEPS {
+                w.extend_from_slice(&rows[t * n + b]);
+            }
+            unnormalize(n_norm, &w)
+        })
+        .collect())
 }
 
 #[cfg(test)]

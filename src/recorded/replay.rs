@@ -416,27 +416,7 @@ pub struct RecordedRecord {
     pub lateral: crate::sample::LateralSpread,
 }
 
-/// Balancing of a recorded domain's classes, after reservoir sampling kept at most
-/// `samples_per_class` of each.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Balance {
-    /// The reservoirs as they are (each class up to `samples_per_class`).
-    None,
-    /// Each class cut to the smaller class's count of the zone (a uniform subset).
-    Min,
-}
-
-impl std::str::FromStr for Balance {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "none" => Ok(Balance::None),
-            "min" => Ok(Balance::Min),
-            _ => Err(format!("expected none or min, got {s:?}")),
-        }
-    }
-}
+pub use crate::extract::settings::Balance;
 
 /// Samples kept per class of one zone, and the balancing.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,4 +1,4 @@
-//! Scores by difficulty (`bench::strata`): per group of splits (and per in-domain
+//! Scores by difficulty (`strata`): per group of splits (and per in-domain
 //! target, and for the closed-loop trigger scores), every method's accuracy on the
 //! windows of each cv-tta margin stratum and on the interactive windows, with the
 //! windows each column holds in its header; and accuracy against the margin as one line
@@ -6,7 +6,7 @@
 use super::stats;
 use super::table::{Cell, Row, Table};
 use super::{column_label, groups, main_methods, Summary};
-use crate::bench::strata::{StratumScore, Strata, N_STRATA, STRATUM_NAMES};
+use crate::strata::{StratumScore, Strata, N_STRATA, STRATUM_NAMES};
 use crate::bench::{JobResult, Plan};
 
 /// Columns of a strata table: the strata, the interactive windows, all windows.

@@ -84,7 +84,7 @@ pub struct RecordedInputs {
     /// Samples kept per class (default: the preset's `samples_per_class`).
     pub samples_per_class: Option<usize>,
     /// How the zone's classes are balanced (`balance = "min"`; default `none`).
-    pub balance: crate::recorded::replay::Balance,
+    pub balance: crate::extract::settings::Balance,
 }
 
 impl RecordedDomain {
@@ -598,7 +598,7 @@ fn parse_recorded(raws: &[(String, toml::Value)], file: &Path) -> Result<Vec<Rec
                     return Err(err(item, "samples_per_class", "must be at least 1".into()));
                 }
                 let balance = match &spec.balance {
-                    None => crate::recorded::replay::Balance::None,
+                    None => crate::extract::settings::Balance::None,
                     Some(b) => b.parse().map_err(|m: String| err(item, "balance", m))?,
                 };
                 let raw = RecordedInputs { tracks: tracks.iter().map(|t| base.join(t)).collect(), map: base.join(&map), zone: zone.trim().to_string(), extraction: spec.extraction.clone(), samples_per_class: spec.samples_per_class, balance };

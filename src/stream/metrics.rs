@@ -197,14 +197,14 @@ pub fn compute(model: &str, pairs: &[PairRecord]) -> ModelMetrics {
 
 /// The trigger-moment scores of `model` (the pairs of [`ModelMetrics::trigger_accuracy`])
 /// per cv-tta margin stratum of the trigger window and on its interactive pairs
-/// (`bench::strata`, threshold `threshold_s`); pairs without tags are left out.
-pub fn trigger_strata(model: &str, pairs: &[PairRecord], threshold_s: f64) -> crate::bench::strata::Strata {
+/// (`strata`, threshold `threshold_s`); pairs without tags are left out.
+pub fn trigger_strata(model: &str, pairs: &[PairRecord], threshold_s: f64) -> crate::strata::Strata {
     let tagged = pairs.iter().filter_map(|p| {
         let (tt, margin_s, cv_correct) = (p.offline_trigger_s?, p.trigger_margin_s?, p.trigger_cv_correct?);
         let &(_, q) = p.predictions.get(model)?.iter().find(|(t, _)| (t - tt).abs() < 1e-6)?;
-        Some((crate::bench::strata::Tag { margin_s, cv_correct }, (q >= 0.5) == p.a_passes()))
+        Some((crate::strata::Tag { margin_s, cv_correct }, (q >= 0.5) == p.a_passes()))
     });
-    crate::bench::strata::Strata::count(tagged, threshold_s)
+    crate::strata::Strata::count(tagged, threshold_s)
 }
 
 /// Percentile (0..100) of a sample, nearest rank.

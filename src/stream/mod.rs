@@ -361,8 +361,8 @@ fn run_mode(
     // Mark the pairs that pass the offline filters with their trigger moment (the
     // extractor kept every accepted pair: no class quota in the loop).
     let (accepted, _) = ex.into_samples();
-    let trig: HashMap<(&str, &str), (f64, crate::bench::strata::Tag)> =
-        accepted.iter().map(|s| ((s.veh_a.as_str(), s.veh_b.as_str()), (s.window_end_s, crate::bench::strata::tag(&s.features(), s.label.class() == 1)))).collect();
+    let trig: HashMap<(&str, &str), (f64, crate::strata::Tag)> =
+        accepted.iter().map(|s| ((s.veh_a.as_str(), s.veh_b.as_str()), (s.window_end_s, crate::strata::tag(&s.features(), s.label.class() == 1)))).collect();
     for r in records.iter_mut() {
         let t = trig.get(&(r.veh_a.as_str(), r.veh_b.as_str()));
         r.offline_trigger_s = t.map(|t| t.0);

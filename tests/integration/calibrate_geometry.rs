@@ -70,7 +70,10 @@ fn twin_road_from_an_exported_map_measures_within_the_tolerances() {
     let rec = ctsdg_sim::recorded::export::load_record(&ex).unwrap();
     let map = ex.join(&rec.map_file);
     common::run_bin(&["import", "interaction", "--tracks", ex.to_str().unwrap(), "--map", map.to_str().unwrap(), "--out", im.to_str().unwrap(), "--zone", &rec.zone, "--name", "geo"]);
-    let imported = im.join(format!("geo-{}", rec.zone));
+    // The one domain the import wrote (named after the zone's movement pair).
+    let imported: Vec<_> = std::fs::read_dir(&im).unwrap().flatten().map(|e| e.path()).filter(|p| p.join("domain.json").is_file()).collect();
+    assert_eq!(imported.len(), 1, "{imported:?}");
+    let imported = imported[0].clone();
 
     let g = measure(&imported).unwrap().expect("an import's domain.json has the zone and the map");
     assert_eq!(g.topology_kind, "roundabout", "{g:?}");
